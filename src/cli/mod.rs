@@ -1,0 +1,36 @@
+//! The `crossdem` command line: one module per command.
+
+pub mod codes_cmd;
+pub mod common;
+pub mod lattice_cmd;
+
+use clap::{Parser, Subcommand};
+
+/// crossdem: Hertz-Mindlin DEM engine and cross-validation harness (SI units, compression positive).
+#[derive(Parser, Debug)]
+#[command(name = "crossdem", version, about, long_about = None)]
+pub struct Cli {
+    /// The command to run.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The commands.
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Write a run directory for a reference code (LAMMPS, LIGGGHTS, YADE) for a packing's tests.
+    Emit(codes_cmd::EmitArgs),
+    /// Emit, run an installed reference code and print its results as crossdem.moduli.v1 JSON.
+    Run(codes_cmd::RunArgs),
+    /// Write a slightly compressed FCC crystal packing (a case with known answers).
+    Fcc(lattice_cmd::FccArgs),
+}
+
+/// Run a parsed command line; the error's exit code is chosen by [`common::exit_code`].
+pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
+        Command::Emit(a) => codes_cmd::emit(a),
+        Command::Run(a) => codes_cmd::run(a),
+        Command::Fcc(a) => lattice_cmd::fcc(a),
+    }
+}

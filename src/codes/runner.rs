@@ -1,0 +1,150 @@
+//! Running an installed reference code on an emitted directory, with a timeout, a kept log and a
+//! clear error that names the apt package when the program is missing.
+
+use super::{ReferenceCode, TestSpec};
+use crate::compare::{Moduli, ModuliResult, Tests, SCHEMA};
+use crate::io::Packing;
+use crate::measure::coordination;
+use anyhow::{bail, Context};
+use serde_json::{Map, Value};
+use std::path::Path;
+use std::process::Stdio;
+use std::time::{Duration, Instant};
+
+/// True when the code's program is on PATH.
+pub fn is_installed(code: &dyn ReferenceCode) -> bool {
+    which(code.program())
+}
+
+fn which(program: &str) -> bool {
+    std::env::var_os("PATH")
+        .map(|paths| std::env::split_paths(&paths).any(|d| d.join(program).is_file()))
+        .unwrap_or(false)
+}
+
+/// The last `n` lines of a file (empty if unreadable).
+pub fn tail(path: &Path, n: usize) -> String {
+    let text = std::fs::read_to_string(path).unwrap_or_default();
+    let lines: Vec<&str> = text.lines().collect();
+    lines[lines.len().saturating_sub(n)..].join("\n")
+}
+
+/// Emit, run and parse: the whole `crossdem run` for one code. The run directory keeps the input,
+/// the code's log (`log.txt`) and its raw output files.
+pub fn run_code(
+    code: &dyn ReferenceCode,
+    packing: &Packing,
+    packing_path: &Path,
+    spec: &TestSpec,
+    dir: &Path,
+    timeout: Duration,
+    np: usize,
+) -> anyhow::Result<ModuliResult> {
+    if !is_installed(code) {
+        bail!(
+            "{} is not installed: `{}` is not on PATH (install it with: apt-get install -y {})",
+            code.name(),
+            code.program(),
+            code.apt_package()
+        );
+    }
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    code.emit(packing, packing_path, spec, dir)?;
+    let log_path = dir.join("log.txt");
+    let log = std::fs::File::create(&log_path)
+        .with_context(|| format!("cannot create {}", log_path.display()))?;
+    let mut cmd = code.command(dir, np);
+    cmd.current_dir(dir)
+        .stdin(Stdio::null())
+        .stdout(log.try_clone()?)
+        .stderr(log);
+    {
+        use std::os::unix::process::CommandExt;
+        cmd.process_group(0);
+    }
+    let start = Instant::now();
+    let mut child = cmd
+        .spawn()
+        .with_context(|| format!("cannot start {}", code.program()))?;
+    let status = loop {
+        if let Some(s) = child.try_wait()? {
+            break s;
+        }
+        if start.elapsed() > timeout {
+            let _ = std::process::Command::new("kill")
+                .arg("-9")
+                .arg(format!("-{}", child.id()))
+                .status();
+            let _ = child.kill();
+            let _ = child.wait();
+            bail!(
+                "{} timed out after {:.0} s; the end of its log ({}):\n{}",
+                code.name(),
+                timeout.as_secs_f64(),
+                log_path.display(),
+                tail(&log_path, 30)
+            );
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    let wall = start.elapsed().as_secs_f64();
+    let parsed = code.parse(dir, packing, packing_path, spec);
+    if !status.success() && parsed.is_err() {
+        bail!(
+            "{} exited with {status}; the end of its log ({}):\n{}",
+            code.name(),
+            log_path.display(),
+            tail(&log_path, 30)
+        );
+    }
+    let mut r = parsed.with_context(|| {
+        format!(
+            "cannot read the results of {} in {}",
+            code.name(),
+            dir.display()
+        )
+    })?;
+    r.wall_s = wall;
+    Ok(r)
+}
+
+/// Build a result from what a code measured: its contact list in the reference state, its
+/// symmetric reference stress (Pa, compression positive) and its tests.
+#[allow(clippy::too_many_arguments)]
+pub fn assemble_result(
+    code: &str,
+    code_version: String,
+    packing_path: &Path,
+    packing: &Packing,
+    contact_pairs: &[(usize, usize)],
+    stress: [[f64; 3]; 3],
+    tests: Tests,
+    spec: &TestSpec,
+    unavailable: Map<String, Value>,
+    extra: Map<String, Value>,
+) -> ModuliResult {
+    let (z, z_nr, rattlers) = coordination(packing.len(), contact_pairs);
+    let moduli = Moduli::from_tests(&tests, spec.strain);
+    ModuliResult {
+        schema: SCHEMA.into(),
+        code: code.into(),
+        code_version,
+        packing: packing_path.display().to_string(),
+        n: packing.len(),
+        contacts: contact_pairs.len(),
+        z,
+        z_no_rattlers: z_nr,
+        rattlers,
+        phi: packing.phi(),
+        pressure: (stress[0][0] + stress[1][1] + stress[2][2]) / 3.0,
+        stress,
+        alpha: spec.alpha,
+        friction: spec.friction,
+        strain: spec.strain,
+        tests,
+        moduli,
+        wall_s: 0.0,
+        unavailable,
+        extra,
+    }
+}

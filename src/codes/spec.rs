@@ -1,0 +1,59 @@
+//! What every code is asked to run: the law's parameters, the strain, the time step and the
+//! relaxation's stopping rule, all derived once from the packing so every code gets the same.
+
+use crate::io::Packing;
+use crate::material::Material;
+use crate::protocol::survey::{auto_strain, survey};
+
+/// The tests to run on one packing, shared by crossdem and the reference codes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TestSpec {
+    /// Grain material.
+    pub material: Material,
+    /// Tangential stiffness multiplier alpha: k_t = alpha 8 G* sqrt(R* delta).
+    pub alpha: f64,
+    /// Coulomb friction coefficient.
+    pub friction: f64,
+    /// Strain amplitude e (tensor strain, compression positive).
+    pub strain: f64,
+    /// Relaxation stops when the force-imbalance ratio is below this.
+    pub tol: f64,
+    /// Relaxation step budget per run.
+    pub max_steps: u64,
+    /// Time step, s: half the stable limit of the stiffest contact.
+    pub dt: f64,
+    /// The stable limit it was derived from, s.
+    pub dt_crit: f64,
+    /// Neighbor skin, m.
+    pub skin: f64,
+    /// Steps over which a code applies the affine strain with affine velocities.
+    pub affine_steps: u64,
+    /// YADE only: keep its default `avoidGranularRatcheting=True` (to show the difference).
+    pub yade_ratcheting: bool,
+}
+
+impl TestSpec {
+    /// The spec for a packing, with `strain = None` for the automatic amplitude.
+    pub fn for_packing(
+        p: &Packing,
+        material: Material,
+        alpha: f64,
+        friction: f64,
+        strain: Option<f64>,
+    ) -> TestSpec {
+        let s = survey(p, &material, alpha.max(1.0));
+        TestSpec {
+            material,
+            alpha,
+            friction,
+            strain: strain.unwrap_or_else(|| auto_strain(&s)),
+            tol: 1e-8,
+            max_steps: 2_000_000,
+            dt: 0.5 * s.dt_crit,
+            dt_crit: s.dt_crit,
+            skin: 0.1 * p.max_radius(),
+            affine_steps: 10,
+            yade_ratcheting: false,
+        }
+    }
+}

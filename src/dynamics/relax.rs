@@ -1,0 +1,129 @@
+//! Relaxation at fixed cell to static equilibrium, by damped dynamics or FIRE, with a stopping
+//! rule on the force-imbalance ratio and a guard that stops a blow-up with the step and grain.
+
+use super::{verlet_step, Damping, Fire};
+use crate::measure::imbalance;
+use crate::physics::ContactLaw;
+use crate::system::{Contacts, System};
+use serde::{Deserialize, Serialize};
+
+/// How to relax.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum RelaxMethod {
+    /// Velocity Verlet with damping.
+    Damped(Damping),
+    /// FIRE.
+    Fire,
+}
+
+impl RelaxMethod {
+    /// A short name for reports: `damped-viscous`, `damped-local`, `fire`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            RelaxMethod::Fire => "fire",
+            RelaxMethod::Damped(Damping::Viscous { .. }) => "damped-viscous",
+            RelaxMethod::Damped(Damping::Local { .. }) => "damped-local",
+            RelaxMethod::Damped(Damping::None) => "undamped",
+        }
+    }
+}
+
+/// Settings of one relaxation.
+#[derive(Debug, Clone, Copy)]
+pub struct RelaxSettings {
+    /// Method.
+    pub method: RelaxMethod,
+    /// Stop when the force-imbalance ratio is below this.
+    pub tol: f64,
+    /// Step budget.
+    pub max_steps: u64,
+    /// Time step (FIRE's starting step), s.
+    pub dt: f64,
+    /// FIRE's largest step as a multiple of `dt`.
+    pub fire_dt_max: f64,
+    /// Check convergence every this many steps.
+    pub check_every: u64,
+}
+
+/// How a relaxation ended.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RelaxOutcome {
+    /// Steps taken.
+    pub steps: u64,
+    /// Final force-imbalance ratio.
+    pub residual: f64,
+    /// Whether `residual < tol` was reached within the budget.
+    pub converged: bool,
+}
+
+/// A run that blew up: the first non-finite grain and the step.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Blowup {
+    /// Step at which it was seen.
+    pub step: u64,
+    /// Id of the grain.
+    pub id: u64,
+    /// What was seen.
+    pub what: String,
+}
+
+impl std::fmt::Display for Blowup {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "simulation blew up at step {} on grain id {}: {}",
+            self.step, self.id, self.what
+        )
+    }
+}
+
+impl std::error::Error for Blowup {}
+
+/// The first grain with a non-finite position, velocity or force.
+pub fn find_blowup(sys: &System, step: u64) -> Option<Blowup> {
+    (0..sys.len())
+        .find(|&i| {
+            !(sys.pos[i].iter().all(|x| x.is_finite())
+                && sys.vel[i].iter().all(|x| x.is_finite())
+                && sys.force[i].iter().all(|x| x.is_finite()))
+        })
+        .map(|i| Blowup {
+            step,
+            id: sys.ids[i],
+            what: "non-finite position, velocity or force".into(),
+        })
+}
+
+/// Relax at fixed cell from the current state (forces are evaluated first). `observe` is called
+/// after every check with the step number.
+pub fn relax<L: ContactLaw>(
+    sys: &mut System,
+    c: &mut Contacts<L>,
+    s: &RelaxSettings,
+    mut observe: impl FnMut(u64, &System, &Contacts<L>),
+) -> Result<RelaxOutcome, Blowup> {
+    sys.compute_forces(c, s.dt, false);
+    let mut residual = imbalance(sys, c);
+    observe(0, sys, c);
+    let mut fire = Fire::new(s.dt, s.dt * s.fire_dt_max);
+    let mut steps = 0;
+    while residual >= s.tol && steps < s.max_steps {
+        for _ in 0..s.check_every {
+            match s.method {
+                RelaxMethod::Fire => fire.step(sys, c),
+                RelaxMethod::Damped(d) => verlet_step(sys, c, s.dt, d),
+            }
+        }
+        steps += s.check_every;
+        if let Some(b) = find_blowup(sys, steps) {
+            return Err(b);
+        }
+        residual = imbalance(sys, c);
+        observe(steps, sys, c);
+    }
+    Ok(RelaxOutcome {
+        steps,
+        residual,
+        converged: residual < s.tol,
+    })
+}

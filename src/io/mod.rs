@@ -1,0 +1,9 @@
+//! Files at the edges: the packing format, atomic writes and input errors that name their place.
+
+pub mod atomic;
+pub mod error;
+pub mod packing;
+
+pub use atomic::write_atomic;
+pub use error::InputError;
+pub use packing::Packing;

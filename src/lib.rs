@@ -1,0 +1,18 @@
+//! crossdem: a Hertz-Mindlin Discrete Element engine for spheres in a deformable periodic cell,
+//! and a harness that cross-validates it against LAMMPS, LIGGGHTS and YADE on the protocol of
+//! Makse, Gland, Johnson & Schwartz, PRL 83, 5070 (1999).
+//!
+//! Units are SI throughout; stress and strain are compression positive.
+
+pub mod cli;
+pub mod codes;
+pub mod dynamics;
+pub mod io;
+pub mod material;
+pub mod measure;
+pub mod physics;
+pub mod protocol;
+pub mod space;
+pub mod system;
+
+pub use crossdem_compare as compare;

@@ -1,0 +1,42 @@
+//! The interface of a contact law, chosen at compile time by the pair loop.
+
+use nalgebra::Vector3;
+
+/// Geometry of one touching pair (overlap > 0), seen from grain i.
+#[derive(Debug, Clone, Copy)]
+pub struct Geometry {
+    /// Unit normal from the centre of i to the centre of j.
+    pub n: Vector3<f64>,
+    /// Total overlap delta = r_i + r_j - |d| > 0.
+    pub delta: f64,
+    /// Effective radius R* = r_i r_j / (r_i + r_j).
+    pub r_star: f64,
+}
+
+/// A sphere-sphere contact law. `FRICTIONAL = false` compiles the pair loop without tangential
+/// history, relative velocities or rotations.
+pub trait ContactLaw: Sync + Send {
+    /// Per-contact history (a zero-sized type for a memoryless law).
+    type History: Copy + Default + Send + Sync + std::fmt::Debug;
+    /// Whether the law has tangential forces (and so torques, rotations and history).
+    const FRICTIONAL: bool;
+    /// Magnitude of the repulsive normal force, N.
+    fn normal_force(&self, delta: f64, r_star: f64) -> f64;
+    /// Normal stiffness dF_n/d(delta), N/m.
+    fn normal_stiffness(&self, delta: f64, r_star: f64) -> f64;
+    /// Tangential stiffness at this overlap, N/m (0 for a frictionless law).
+    fn tangential_stiffness(&self, delta: f64, r_star: f64) -> f64;
+    /// Advance the tangential force on grain i by one increment: `du` is the displacement of j's
+    /// contact point relative to i's over the increment, `twist` the mean spin about `n` times the
+    /// increment (rad). Returns the tangential force on i and whether the contact slid.
+    fn tangential(
+        &self,
+        hist: &mut Self::History,
+        geo: &Geometry,
+        du: &Vector3<f64>,
+        twist: f64,
+        f_n: f64,
+    ) -> (Vector3<f64>, bool);
+    /// The stored tangential force on i (zero for a memoryless law).
+    fn stored_tangential(&self, hist: &Self::History) -> Vector3<f64>;
+}

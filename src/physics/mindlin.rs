@@ -1,0 +1,71 @@
+//! Hertz-Mindlin with an incremental tangential spring and Coulomb sliding (the paper's law):
+//! dF_t = alpha 8 G* sqrt(R* delta) d(xi), |F_t| <= mu_f F_n. The stored force is carried into the
+//! current tangent plane each step (projected, magnitude kept) and turned with the pair's mean spin
+//! about the normal, so a rigidly rotating pair keeps its force (objectivity).
+
+use super::{ContactLaw, Geometry, Hertz};
+use nalgebra::Vector3;
+
+/// Hertz normal force with an incremental Mindlin tangential spring.
+#[derive(Debug, Clone, Copy)]
+pub struct HertzMindlin {
+    /// E* = G / (1 - nu), Pa.
+    pub e_star: f64,
+    /// alpha 8 G*, Pa: k_t = kt_coef sqrt(R* delta).
+    pub kt_coef: f64,
+    /// Coulomb friction coefficient mu_f.
+    pub friction: f64,
+}
+
+impl ContactLaw for HertzMindlin {
+    /// The tangential force on grain i.
+    type History = Vector3<f64>;
+    const FRICTIONAL: bool = true;
+    #[inline(always)]
+    fn normal_force(&self, delta: f64, r_star: f64) -> f64 {
+        Hertz::force(self.e_star, delta, r_star)
+    }
+    fn normal_stiffness(&self, delta: f64, r_star: f64) -> f64 {
+        2.0 * self.e_star * (r_star * delta).sqrt()
+    }
+    #[inline(always)]
+    fn tangential_stiffness(&self, delta: f64, r_star: f64) -> f64 {
+        self.kt_coef * (r_star * delta).sqrt()
+    }
+    #[inline(always)]
+    fn tangential(
+        &self,
+        ft: &mut Vector3<f64>,
+        geo: &Geometry,
+        du: &Vector3<f64>,
+        twist: f64,
+        f_n: f64,
+    ) -> (Vector3<f64>, bool) {
+        let n = &geo.n;
+        let mag2 = ft.norm_squared();
+        if mag2 > 0.0 {
+            let mut t = *ft - n * n.dot(ft);
+            let t2 = t.norm_squared();
+            if t2 > 0.0 {
+                t *= (mag2 / t2).sqrt();
+            }
+            if twist != 0.0 {
+                let (s, c) = twist.sin_cos();
+                t = t * c + n.cross(&t) * s;
+            }
+            *ft = t;
+        }
+        let du_t = du - n * n.dot(du);
+        *ft += du_t * self.tangential_stiffness(geo.delta, geo.r_star);
+        let cap = self.friction * f_n;
+        let m2 = ft.norm_squared();
+        if m2 > cap * cap {
+            *ft *= cap / m2.sqrt();
+            return (*ft, true);
+        }
+        (*ft, false)
+    }
+    fn stored_tangential(&self, ft: &Vector3<f64>) -> Vector3<f64> {
+        *ft
+    }
+}

@@ -1,0 +1,48 @@
+//! Crystal packings with known answers: a face-centred cubic crystal of equal spheres, slightly
+//! compressed, whose moduli follow from a lattice sum over its twelve contact directions.
+
+use crate::io::Packing;
+use crate::space::Cell;
+use nalgebra::Vector3;
+
+/// An FCC crystal of `cells^3` cubic unit cells (4 grains each) of spheres of radius `r`, with
+/// nearest neighbours at 2 r (1 - `overlap_ratio`), so each of the 12 contacts has overlap
+/// delta = 2 r `overlap_ratio`.
+pub fn fcc(cells: usize, r: f64, overlap_ratio: f64) -> Packing {
+    let a = 2.0 * r * (1.0 - overlap_ratio) * 2f64.sqrt();
+    let basis = [
+        [0.0, 0.0, 0.0],
+        [0.5, 0.5, 0.0],
+        [0.5, 0.0, 0.5],
+        [0.0, 0.5, 0.5],
+    ];
+    let mut pos = Vec::new();
+    for i in 0..cells {
+        for j in 0..cells {
+            for k in 0..cells {
+                for b in &basis {
+                    let s = Vector3::new(
+                        i as f64 + b[0] + 0.25,
+                        j as f64 + b[1] + 0.25,
+                        k as f64 + b[2] + 0.25,
+                    );
+                    pos.push(s * a);
+                }
+            }
+        }
+    }
+    let l = a * cells as f64;
+    let n = pos.len();
+    let mut meta = serde_json::Map::new();
+    meta.insert(
+        "generator".into(),
+        format!("crossdem fcc cells={cells} r={r:e} overlap_ratio={overlap_ratio:e}").into(),
+    );
+    Packing {
+        ids: (1..=n as u64).collect(),
+        pos,
+        radius: vec![r; n],
+        cell: Cell::orthorhombic([l, l, l]).expect("positive edges"),
+        meta,
+    }
+}

@@ -1,0 +1,7 @@
+//! Space: the periodic cell and the neighbor search over it.
+
+pub mod cell;
+pub mod neighbors;
+
+pub use cell::Cell;
+pub use neighbors::{NeighborList, Pair};

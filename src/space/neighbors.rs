@@ -1,0 +1,215 @@
+//! Neighbor search: a cell list in fractional coordinates feeding a Verlet list with a skin.
+//!
+//! Each pair stores the integer image of its second grain, so `d = x_j + h n - x_i` is right for any
+//! sheared cell and survives cell deformation between builds. A build is O(N) (counting sort into
+//! bins, 27 neighbor bins per grain) and parallel over grains, with the pair order fixed by the
+//! grain order, so the list does not depend on the number of threads.
+
+use super::Cell;
+use nalgebra::{Matrix3, Vector3};
+use rayon::prelude::*;
+
+/// One candidate pair: grains `i < j`, with `j` seen through the integer image `image`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Pair {
+    /// First grain.
+    pub i: u32,
+    /// Second grain (`j > i`).
+    pub j: u32,
+    /// Image of `j`: the separation is `x_j + h image - x_i`.
+    pub image: [i32; 3],
+}
+
+/// A Verlet list with the per-grain adjacency needed to gather pair forces in a fixed order.
+#[derive(Debug, Clone)]
+pub struct NeighborList {
+    /// Candidate pairs, ordered by `i` then by bin scan order.
+    pub pairs: Vec<Pair>,
+    /// Skin added to the contact distance r_i + r_j, m.
+    pub skin: f64,
+    /// For grain k, `adjacency[offsets[k]..offsets[k+1]]` are `2 * pair + side`, side 0 when k is
+    /// the pair's `i` and 1 when it is `j`, in increasing pair order.
+    pub offsets: Vec<u32>,
+    /// See `offsets`.
+    pub adjacency: Vec<u32>,
+    ref_pos: Vec<Vector3<f64>>,
+    ref_h: Matrix3<f64>,
+    /// Number of builds so far.
+    pub builds: u64,
+}
+
+impl NeighborList {
+    /// Build a list for wrapped positions `pos` (fractional coordinates in [0, 1)).
+    pub fn build(pos: &[Vector3<f64>], radius: &[f64], cell: &Cell, skin: f64) -> NeighborList {
+        let mut nl = NeighborList {
+            pairs: Vec::new(),
+            skin,
+            offsets: Vec::new(),
+            adjacency: Vec::new(),
+            ref_pos: Vec::new(),
+            ref_h: *cell.matrix(),
+            builds: 0,
+        };
+        nl.rebuild(pos, radius, cell);
+        nl
+    }
+
+    /// True when some pair may have come within contact since the last build: twice the largest
+    /// grain displacement plus the largest change of an image shift exceeds the skin.
+    pub fn needs_rebuild(&self, pos: &[Vector3<f64>], cell: &Cell) -> bool {
+        let max_d2 = pos
+            .par_iter()
+            .zip(self.ref_pos.par_iter())
+            .map(|(a, b)| (a - b).norm_squared())
+            .reduce(|| 0.0, f64::max);
+        let dh = (cell.matrix() - self.ref_h).norm() * 3f64.sqrt();
+        2.0 * max_d2.sqrt() + dh > self.skin
+    }
+
+    /// Rebuild from wrapped positions.
+    pub fn rebuild(&mut self, pos: &[Vector3<f64>], radius: &[f64], cell: &Cell) {
+        let n = pos.len();
+        let rmax = radius.iter().cloned().fold(0.0, f64::max);
+        let cutoff = 2.0 * rmax + self.skin;
+        let widths = cell.perpendicular_widths();
+        let nb: [usize; 3] =
+            std::array::from_fn(|k| ((widths[k] / cutoff).floor() as usize).clamp(1, 1024));
+        let frac: Vec<Vector3<f64>> = pos.par_iter().map(|x| cell.to_frac(x)).collect();
+        let bin_of = |s: &Vector3<f64>| -> [usize; 3] {
+            std::array::from_fn(|k| {
+                ((s[k] * nb[k] as f64).floor() as isize).clamp(0, nb[k] as isize - 1) as usize
+            })
+        };
+        let flat = |b: [usize; 3]| (b[2] * nb[1] + b[1]) * nb[0] + b[0];
+        let nbins = nb[0] * nb[1] * nb[2];
+        let bins: Vec<[usize; 3]> = frac.iter().map(bin_of).collect();
+        let mut start = vec![0u32; nbins + 1];
+        for b in &bins {
+            start[flat(*b) + 1] += 1;
+        }
+        for k in 0..nbins {
+            start[k + 1] += start[k];
+        }
+        let mut fill = start.clone();
+        let mut members = vec![0u32; n];
+        for (i, b) in bins.iter().enumerate() {
+            let f = flat(*b);
+            members[fill[f] as usize] = i as u32;
+            fill[f] += 1;
+        }
+        let h = *cell.matrix();
+        let per_grain: Vec<Vec<Pair>> = (0..n)
+            .into_par_iter()
+            .map(|i| {
+                let mut out = Vec::new();
+                let bi = bins[i];
+                for dz in -1i32..=1 {
+                    for dy in -1i32..=1 {
+                        for dx in -1i32..=1 {
+                            let off = [dx, dy, dz];
+                            let mut b = [0usize; 3];
+                            let mut image = [0i32; 3];
+                            for k in 0..3 {
+                                let raw = bi[k] as i32 + off[k];
+                                let m = nb[k] as i32;
+                                image[k] = raw.div_euclid(m);
+                                b[k] = raw.rem_euclid(m) as usize;
+                            }
+                            let f = flat(b);
+                            let shift =
+                                h * Vector3::new(image[0] as f64, image[1] as f64, image[2] as f64);
+                            for &j in &members[start[f] as usize..start[f + 1] as usize] {
+                                if j as usize <= i {
+                                    continue;
+                                }
+                                let d = pos[j as usize] + shift - pos[i];
+                                let reach = radius[i] + radius[j as usize] + self.skin;
+                                if d.norm_squared() < reach * reach {
+                                    out.push(Pair {
+                                        i: i as u32,
+                                        j,
+                                        image,
+                                    });
+                                }
+                            }
+                        }
+                    }
+                }
+                out
+            })
+            .collect();
+        self.pairs = per_grain.concat();
+        self.build_adjacency(n);
+        self.ref_pos = pos.to_vec();
+        self.ref_h = h;
+        self.builds += 1;
+    }
+
+    fn build_adjacency(&mut self, n: usize) {
+        let mut count = vec![0u32; n + 1];
+        for p in &self.pairs {
+            count[p.i as usize + 1] += 1;
+            count[p.j as usize + 1] += 1;
+        }
+        for k in 0..n {
+            count[k + 1] += count[k];
+        }
+        let mut fill = count.clone();
+        let mut adj = vec![0u32; 2 * self.pairs.len()];
+        for (k, p) in self.pairs.iter().enumerate() {
+            for (side, g) in [(0u32, p.i), (1u32, p.j)] {
+                adj[fill[g as usize] as usize] = 2 * k as u32 + side;
+                fill[g as usize] += 1;
+            }
+        }
+        self.offsets = count;
+        self.adjacency = adj;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    /// Every pair closer than r_i + r_j + skin, found by brute force over the 27 images.
+    fn brute(pos: &[Vector3<f64>], r: &[f64], cell: &Cell, skin: f64) -> Vec<(u32, u32, [i32; 3])> {
+        let mut v = Vec::new();
+        for i in 0..pos.len() {
+            for j in i + 1..pos.len() {
+                for a in -1..=1 {
+                    for b in -1..=1 {
+                        for c in -1..=1 {
+                            let im = [a, b, c];
+                            let d = pos[j] + cell.image_shift(&im) - pos[i];
+                            if d.norm() < r[i] + r[j] + skin {
+                                v.push((i as u32, j as u32, im));
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        v.sort();
+        v
+    }
+
+    #[test]
+    fn matches_brute_force_in_a_sheared_cell_of_any_bin_count() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        for l in [4.5, 7.0, 12.0] {
+            let cell = Cell::from_vectors([[l, 0.0, 0.0], [0.4, l, 0.0], [-0.3, 0.2, l]]).unwrap();
+            let n = (l * l * l * 0.8) as usize;
+            let r: Vec<f64> = (0..n).map(|_| rng.gen_range(0.4..0.6)).collect();
+            let pos: Vec<Vector3<f64>> = (0..n)
+                .map(|_| cell.to_cart(&Vector3::new(rng.gen(), rng.gen(), rng.gen())))
+                .collect();
+            let nl = NeighborList::build(&pos, &r, &cell, 0.1);
+            let mut got: Vec<_> = nl.pairs.iter().map(|p| (p.i, p.j, p.image)).collect();
+            got.sort();
+            assert_eq!(got, brute(&pos, &r, &cell, 0.1), "L = {l}");
+            // adjacency lists each pair twice, once per side
+            assert_eq!(nl.adjacency.len(), 2 * nl.pairs.len());
+        }
+    }
+}

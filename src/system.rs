@@ -1,0 +1,325 @@
+//! The simulated state (grains in a periodic cell) and the one generic pair loop.
+//!
+//! Forces are computed per pair in parallel, stored per pair, then gathered per grain in the fixed
+//! order of the neighbor list's adjacency, so the result is bitwise the same on any thread count.
+
+use crate::io::Packing;
+use crate::material::Material;
+use crate::physics::{ContactLaw, Geometry};
+use crate::space::{Cell, NeighborList};
+use nalgebra::{Matrix3, Vector3};
+use rayon::prelude::*;
+use std::collections::HashMap;
+
+/// Grains in a periodic cell with their kinematics. Angular quantities are only touched by
+/// frictional laws.
+#[derive(Debug, Clone)]
+pub struct System {
+    /// Periodic cell.
+    pub cell: Cell,
+    /// Grain ids from the packing.
+    pub ids: Vec<u64>,
+    /// Radii, m.
+    pub radius: Vec<f64>,
+    /// Masses, kg.
+    pub mass: Vec<f64>,
+    /// Moments of inertia 2/5 m r^2, kg m^2.
+    pub inertia: Vec<f64>,
+    /// Centres, m.
+    pub pos: Vec<Vector3<f64>>,
+    /// Velocities, m/s.
+    pub vel: Vec<Vector3<f64>>,
+    /// Angular velocities, rad/s.
+    pub omega: Vec<Vector3<f64>>,
+    /// Net contact force per grain, N.
+    pub force: Vec<Vector3<f64>>,
+    /// Net contact torque per grain, N m.
+    pub torque: Vec<Vector3<f64>>,
+    /// Verlet list.
+    pub nl: NeighborList,
+}
+
+/// A contact law with its per-pair history and the last per-pair forces.
+#[derive(Debug, Clone)]
+pub struct Contacts<L: ContactLaw> {
+    /// The law.
+    pub law: L,
+    /// History per neighbor-list pair.
+    pub hist: Vec<L::History>,
+    /// Force on grain i per pair (zero when not touching).
+    pub pair_force: Vec<Vector3<f64>>,
+    /// Torques on i and j per pair (empty for a frictionless law).
+    pub pair_torque: Vec<[Vector3<f64>; 2]>,
+    /// Contacts that slid in the last force evaluation.
+    pub slid: usize,
+}
+
+impl<L: ContactLaw> Contacts<L> {
+    /// A law with empty history.
+    pub fn new(law: L) -> Self {
+        Contacts {
+            law,
+            hist: Vec::new(),
+            pair_force: Vec::new(),
+            pair_torque: Vec::new(),
+            slid: 0,
+        }
+    }
+}
+
+impl System {
+    /// A resting system from a packing, with a neighbor skin in metres.
+    pub fn from_packing(p: &Packing, material: &Material, skin: f64) -> System {
+        let n = p.len();
+        let mass: Vec<f64> = p
+            .radius
+            .iter()
+            .map(|r| material.density * 4.0 / 3.0 * std::f64::consts::PI * r.powi(3))
+            .collect();
+        let inertia = mass
+            .iter()
+            .zip(&p.radius)
+            .map(|(m, r)| 0.4 * m * r * r)
+            .collect();
+        let pos: Vec<Vector3<f64>> = p.pos.iter().map(|x| p.cell.wrap(x)).collect();
+        let nl = NeighborList::build(&pos, &p.radius, &p.cell, skin);
+        System {
+            cell: p.cell,
+            ids: p.ids.clone(),
+            radius: p.radius.clone(),
+            mass,
+            inertia,
+            pos,
+            vel: vec![Vector3::zeros(); n],
+            omega: vec![Vector3::zeros(); n],
+            force: vec![Vector3::zeros(); n],
+            torque: vec![Vector3::zeros(); n],
+            nl,
+        }
+    }
+
+    /// Number of grains.
+    pub fn len(&self) -> usize {
+        self.pos.len()
+    }
+
+    /// True when there are no grains.
+    pub fn is_empty(&self) -> bool {
+        self.pos.is_empty()
+    }
+
+    /// The current state as a packing (positions wrapped into the cell), with metadata.
+    pub fn to_packing(&self, meta: serde_json::Map<String, serde_json::Value>) -> Packing {
+        Packing {
+            ids: self.ids.clone(),
+            pos: self.pos.iter().map(|x| self.cell.wrap(x)).collect(),
+            radius: self.radius.clone(),
+            cell: self.cell,
+            meta,
+        }
+    }
+
+    /// Separation vector of a list pair, `x_j + h n - x_i`.
+    #[inline(always)]
+    pub fn separation(&self, k: usize) -> Vector3<f64> {
+        let p = &self.nl.pairs[k];
+        let h = self.cell.matrix();
+        let im = Vector3::new(p.image[0] as f64, p.image[1] as f64, p.image[2] as f64);
+        self.pos[p.j as usize] + h * im - self.pos[p.i as usize]
+    }
+
+    /// Rebuild the neighbor list if needed, carrying each touching pair's history across.
+    pub fn refresh_neighbors<L: ContactLaw>(&mut self, contacts: &mut Contacts<L>) {
+        if !self.nl.needs_rebuild(&self.pos, &self.cell)
+            && contacts.hist.len() == self.nl.pairs.len()
+        {
+            return;
+        }
+        let cell = self.cell;
+        self.pos.par_iter_mut().for_each(|x| *x = cell.wrap(x));
+        let old: HashMap<(u32, u32), L::History> = if L::FRICTIONAL {
+            self.nl
+                .pairs
+                .iter()
+                .zip(&contacts.hist)
+                .zip(&contacts.pair_force)
+                .filter(|(_, f)| f.norm_squared() > 0.0)
+                .map(|((p, h), _)| ((p.i, p.j), *h))
+                .collect()
+        } else {
+            HashMap::new()
+        };
+        self.nl.rebuild(&self.pos, &self.radius, &self.cell);
+        let np = self.nl.pairs.len();
+        contacts.hist = if L::FRICTIONAL {
+            self.nl
+                .pairs
+                .iter()
+                .map(|p| old.get(&(p.i, p.j)).copied().unwrap_or_default())
+                .collect()
+        } else {
+            vec![L::History::default(); np]
+        };
+        contacts.pair_force = vec![Vector3::zeros(); np];
+        if L::FRICTIONAL {
+            contacts.pair_torque = vec![[Vector3::zeros(); 2]; np];
+        }
+    }
+
+    /// Evaluate contact forces (and torques for a frictional law). With `advance`, tangential
+    /// history moves by the relative contact-point velocity times `dt`; without it, history is
+    /// only read (a force evaluation that changes nothing).
+    pub fn compute_forces<L: ContactLaw>(
+        &mut self,
+        contacts: &mut Contacts<L>,
+        dt: f64,
+        advance: bool,
+    ) {
+        self.refresh_neighbors(contacts);
+        let h = *self.cell.matrix();
+        let (pos, vel, omega, radius) = (&self.pos, &self.vel, &self.omega, &self.radius);
+        let law = &contacts.law;
+        let pairs = &self.nl.pairs;
+        let slid: usize = if L::FRICTIONAL {
+            contacts
+                .hist
+                .par_iter_mut()
+                .zip(contacts.pair_force.par_iter_mut())
+                .zip(contacts.pair_torque.par_iter_mut())
+                .enumerate()
+                .map(|(k, ((hist, f), t))| {
+                    let p = &pairs[k];
+                    let (i, j) = (p.i as usize, p.j as usize);
+                    let d = pos[j] + h * image(p.image) - pos[i];
+                    let (ri, rj) = (radius[i], radius[j]);
+                    let dist2 = d.norm_squared();
+                    if dist2 >= (ri + rj) * (ri + rj) {
+                        *hist = L::History::default();
+                        *f = Vector3::zeros();
+                        *t = [Vector3::zeros(); 2];
+                        return 0;
+                    }
+                    let dist = dist2.sqrt();
+                    let n = d / dist;
+                    let delta = ri + rj - dist;
+                    let r_star = ri * rj / (ri + rj);
+                    let f_n = law.normal_force(delta, r_star);
+                    let geo = Geometry { n, delta, r_star };
+                    let (li, lj) = (ri - 0.5 * delta, rj - 0.5 * delta);
+                    let (ft, s) = if advance {
+                        let v_rel = vel[j] - vel[i] - (omega[i] * li + omega[j] * lj).cross(&n);
+                        let twist = 0.5 * (omega[i] + omega[j]).dot(&n) * dt;
+                        law.tangential(hist, &geo, &(v_rel * dt), twist, f_n)
+                    } else {
+                        (law.stored_tangential(hist), false)
+                    };
+                    *f = ft - n * f_n;
+                    let arm = n.cross(&ft);
+                    *t = [arm * li, arm * lj];
+                    s as usize
+                })
+                .sum()
+        } else {
+            contacts
+                .pair_force
+                .par_iter_mut()
+                .enumerate()
+                .for_each(|(k, f)| {
+                    let p = &pairs[k];
+                    let (i, j) = (p.i as usize, p.j as usize);
+                    let d = pos[j] + h * image(p.image) - pos[i];
+                    let (ri, rj) = (radius[i], radius[j]);
+                    let dist2 = d.norm_squared();
+                    if dist2 >= (ri + rj) * (ri + rj) {
+                        *f = Vector3::zeros();
+                        return;
+                    }
+                    let dist = dist2.sqrt();
+                    let delta = ri + rj - dist;
+                    let r_star = ri * rj / (ri + rj);
+                    *f = d * (-law.normal_force(delta, r_star) / dist);
+                });
+            0
+        };
+        contacts.slid = slid;
+        self.gather(contacts);
+    }
+
+    /// Sum per-pair forces (and torques) into grains in adjacency order.
+    fn gather<L: ContactLaw>(&mut self, contacts: &Contacts<L>) {
+        let (offsets, adj) = (&self.nl.offsets, &self.nl.adjacency);
+        let pf = &contacts.pair_force;
+        self.force.par_iter_mut().enumerate().for_each(|(g, out)| {
+            let mut s = Vector3::zeros();
+            for &e in &adj[offsets[g] as usize..offsets[g + 1] as usize] {
+                let f = &pf[(e >> 1) as usize];
+                if e & 1 == 0 {
+                    s += f;
+                } else {
+                    s -= f;
+                }
+            }
+            *out = s;
+        });
+        if L::FRICTIONAL {
+            let pt = &contacts.pair_torque;
+            self.torque.par_iter_mut().enumerate().for_each(|(g, out)| {
+                let mut s = Vector3::zeros();
+                for &e in &adj[offsets[g] as usize..offsets[g + 1] as usize] {
+                    s += pt[(e >> 1) as usize][(e & 1) as usize];
+                }
+                *out = s;
+            });
+        }
+    }
+
+    /// Apply an affine strain (compression positive): grains and cell follow F = I - eps, no spin.
+    /// With a frictional law every touching contact's tangential spring is loaded with the affine
+    /// tangential displacement of its contact points, as if the strain were applied slowly at
+    /// constant rate (the reference codes need many steps with affine velocities for this).
+    pub fn affine_strain<L: ContactLaw>(
+        &mut self,
+        contacts: &mut Contacts<L>,
+        eps: &Matrix3<f64>,
+    ) -> Result<(), String> {
+        let f = Cell::deformation_gradient(eps);
+        self.refresh_neighbors(contacts);
+        if L::FRICTIONAL {
+            // relative displacement of the contact points: du = (F - I) d = -eps d
+            let seps: Vec<Vector3<f64>> = (0..self.nl.pairs.len())
+                .map(|k| -(eps * self.separation(k)))
+                .collect();
+            self.pos.iter_mut().for_each(|x| *x = f * *x);
+            self.cell.deform(&f)?;
+            let h = *self.cell.matrix();
+            let (pos, radius, law) = (&self.pos, &self.radius, &contacts.law);
+            for (k, p) in self.nl.pairs.iter().enumerate() {
+                let (i, j) = (p.i as usize, p.j as usize);
+                let d = pos[j] + h * image(p.image) - pos[i];
+                let dist = d.norm();
+                let delta = radius[i] + radius[j] - dist;
+                if delta <= 0.0 {
+                    contacts.hist[k] = L::History::default();
+                    continue;
+                }
+                let r_star = radius[i] * radius[j] / (radius[i] + radius[j]);
+                let geo = Geometry {
+                    n: d / dist,
+                    delta,
+                    r_star,
+                };
+                let f_n = law.normal_force(delta, r_star);
+                law.tangential(&mut contacts.hist[k], &geo, &seps[k], 0.0, f_n);
+            }
+        } else {
+            self.pos.iter_mut().for_each(|x| *x = f * *x);
+            self.cell.deform(&f)?;
+        }
+        Ok(())
+    }
+}
+
+#[inline(always)]
+fn image(n: [i32; 3]) -> Vector3<f64> {
+    Vector3::new(n[0] as f64, n[1] as f64, n[2] as f64)
+}
