@@ -142,9 +142,8 @@ impl System {
                 .pairs
                 .iter()
                 .zip(&contacts.hist)
-                .zip(&contacts.pair_force)
-                .filter(|(_, f)| f.norm_squared() > 0.0)
-                .map(|((p, h), _)| ((p.i, p.j), *h))
+                .filter(|(_, h)| **h != L::History::default())
+                .map(|(p, h)| ((p.i, p.j), *h))
                 .collect()
         } else {
             HashMap::new()

@@ -3,6 +3,7 @@
 pub mod codes_cmd;
 pub mod common;
 pub mod lattice_cmd;
+pub mod moduli_cmd;
 
 use clap::{Parser, Subcommand};
 
@@ -18,6 +19,8 @@ pub struct Cli {
 /// The commands.
 #[derive(Subcommand, Debug)]
 pub enum Command {
+    /// The paper's three small-strain tests (affine and relaxed) on a static packing: JSON on stdout.
+    Moduli(moduli_cmd::ModuliArgs),
     /// Write a run directory for a reference code (LAMMPS, LIGGGHTS, YADE) for a packing's tests.
     Emit(codes_cmd::EmitArgs),
     /// Emit, run an installed reference code and print its results as crossdem.moduli.v1 JSON.
@@ -29,6 +32,7 @@ pub enum Command {
 /// Run a parsed command line; the error's exit code is chosen by [`common::exit_code`].
 pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
+        Command::Moduli(a) => moduli_cmd::moduli(a),
         Command::Emit(a) => codes_cmd::emit(a),
         Command::Run(a) => codes_cmd::run(a),
         Command::Fcc(a) => lattice_cmd::fcc(a),

@@ -17,7 +17,7 @@ pub struct Geometry {
 /// history, relative velocities or rotations.
 pub trait ContactLaw: Sync + Send {
     /// Per-contact history (a zero-sized type for a memoryless law).
-    type History: Copy + Default + Send + Sync + std::fmt::Debug;
+    type History: Copy + Default + PartialEq + Send + Sync + std::fmt::Debug;
     /// Whether the law has tangential forces (and so torques, rotations and history).
     const FRICTIONAL: bool;
     /// Magnitude of the repulsive normal force, N.
@@ -37,6 +37,8 @@ pub trait ContactLaw: Sync + Send {
         twist: f64,
         f_n: f64,
     ) -> (Vector3<f64>, bool);
+    /// The largest tangential force a contact with normal force `f_n` carries (Coulomb), N.
+    fn friction_cap(&self, f_n: f64) -> f64;
     /// The stored tangential force on i (zero for a memoryless law).
     fn stored_tangential(&self, hist: &Self::History) -> Vector3<f64>;
 }

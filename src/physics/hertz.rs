@@ -42,6 +42,9 @@ impl ContactLaw for Hertz {
     ) -> (Vector3<f64>, bool) {
         (Vector3::zeros(), false)
     }
+    fn friction_cap(&self, _: f64) -> f64 {
+        f64::INFINITY
+    }
     fn stored_tangential(&self, _: &()) -> Vector3<f64> {
         Vector3::zeros()
     }

@@ -57,13 +57,16 @@ impl ContactLaw for HertzMindlin {
         }
         let du_t = du - n * n.dot(du);
         *ft += du_t * self.tangential_stiffness(geo.delta, geo.r_star);
-        let cap = self.friction * f_n;
+        let cap = self.friction_cap(f_n);
         let m2 = ft.norm_squared();
         if m2 > cap * cap {
             *ft *= cap / m2.sqrt();
             return (*ft, true);
         }
         (*ft, false)
+    }
+    fn friction_cap(&self, f_n: f64) -> f64 {
+        self.friction * f_n
     }
     fn stored_tangential(&self, ft: &Vector3<f64>) -> Vector3<f64> {
         *ft

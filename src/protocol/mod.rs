@@ -1,4 +1,6 @@
 //! Protocols composed from the engine: surveying a packing's contacts, the moduli tests.
 
+pub mod jam;
 pub mod lattice;
+pub mod moduli;
 pub mod survey;

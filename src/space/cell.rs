@@ -40,7 +40,7 @@ impl Cell {
         }
         let det = h.determinant();
         let scale = h.column(0).norm() * h.column(1).norm() * h.column(2).norm();
-        if !(det > 1e-12 * scale) {
+        if det.is_nan() || det <= 1e-12 * scale {
             return Err(format!(
                 "cell matrix is singular or left-handed (det = {det:e})"
             ));

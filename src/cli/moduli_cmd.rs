@@ -1,0 +1,156 @@
+//! `crossdem moduli`: the paper's three small-strain tests on a static packing, as JSON on stdout.
+
+use super::common::{check_law, check_range, parse_strain, Failed};
+use crate::codes::TestSpec;
+use crate::dynamics::Damping;
+use crate::io::{InputError, Packing};
+use crate::material::Material;
+use crate::protocol::moduli::{run_moduli, ModuliSettings, RelaxChoice};
+use clap::Args;
+use std::path::PathBuf;
+
+/// `crossdem moduli` flags.
+#[derive(Args, Debug)]
+pub struct ModuliArgs {
+    /// Packing CSV (with its JSON sidecar beside it), static and frictionless-prepared.
+    #[arg(long)]
+    pub packing: PathBuf,
+    /// Tangential stiffness multiplier alpha (0: frictionless law, no history, no rotations).
+    #[arg(long, default_value_t = 1.0)]
+    pub alpha: f64,
+    /// Coulomb friction coefficient.
+    #[arg(long, default_value_t = 0.3)]
+    pub friction: f64,
+    /// Strain amplitude (tensor strain, compression positive) or `auto` (1e-3 x mean overlap ratio).
+    #[arg(long, default_value = "auto")]
+    pub strain: String,
+    /// Relaxation: auto, damped or fire.
+    #[arg(long, default_value = "auto")]
+    pub relax: String,
+    /// Damping for `--relax damped`: `local:C` (Cundall, C in [0,1)) or `viscous:GAMMA` (1/s).
+    #[arg(long, default_value = "local:0.7")]
+    pub damping: String,
+    /// Stop relaxing when the force-imbalance ratio is below this.
+    #[arg(long, default_value_t = 1e-8)]
+    pub tol: f64,
+    /// Relaxation step budget per run.
+    #[arg(long, default_value_t = 2_000_000)]
+    pub max_steps: u64,
+    /// Time step as a fraction of the stable limit of the stiffest contact.
+    #[arg(long, default_value_t = 0.5)]
+    pub dt_factor: f64,
+    /// Skip the +-2e runs (no linearity error; half the work).
+    #[arg(long)]
+    pub no_linearity: bool,
+    /// Worker threads (default: all cores). Results are bitwise the same for any number.
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Also write the JSON to this file (atomically).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+/// Parse `--damping`.
+pub fn parse_damping(s: &str) -> Result<Damping, InputError> {
+    let bad = || {
+        InputError::flag(
+            "--damping",
+            format!("expected local:C or viscous:GAMMA, got {s:?}"),
+        )
+    };
+    let (kind, v) = s.split_once(':').ok_or_else(bad)?;
+    let v: f64 = v.parse().map_err(|_| bad())?;
+    match kind {
+        "local" if (0.0..1.0).contains(&v) => Ok(Damping::Local { coefficient: v }),
+        "viscous" if v >= 0.0 && v.is_finite() => Ok(Damping::Viscous { gamma: v }),
+        _ => Err(bad()),
+    }
+}
+
+/// Parse `--relax`.
+pub fn parse_relax(s: &str, damping: Damping) -> Result<RelaxChoice, InputError> {
+    match s {
+        "auto" => Ok(RelaxChoice::Auto),
+        "fire" => Ok(RelaxChoice::Fire),
+        "damped" => Ok(RelaxChoice::Damped(damping)),
+        _ => Err(InputError::flag(
+            "--relax",
+            format!("expected auto, damped or fire, got {s:?}"),
+        )),
+    }
+}
+
+/// Set the worker threads once for the process.
+pub fn set_threads(threads: Option<usize>) -> Result<(), InputError> {
+    if let Some(t) = threads {
+        if t == 0 {
+            return Err(InputError::flag("--threads", "must be >= 1"));
+        }
+        let _ = rayon::ThreadPoolBuilder::new()
+            .num_threads(t)
+            .build_global();
+    }
+    Ok(())
+}
+
+/// Run the tests and print the result.
+pub fn moduli(a: ModuliArgs) -> anyhow::Result<()> {
+    check_law(a.alpha, a.friction)?;
+    let strain = parse_strain(&a.strain)?;
+    check_range("--tol", a.tol, 1e-16, 1.0, "tol must be in [1e-16, 1]")?;
+    check_range(
+        "--dt-factor",
+        a.dt_factor,
+        1e-6,
+        1.0,
+        "dt-factor must be in (0, 1]: above 1 the step exceeds the stable limit",
+    )?;
+    let relax = parse_relax(&a.relax, parse_damping(&a.damping)?)?;
+    set_threads(a.threads)?;
+    let packing = Packing::read(&a.packing)?;
+    let mut spec =
+        TestSpec::for_packing(&packing, Material::default(), a.alpha, a.friction, strain);
+    spec.tol = a.tol;
+    spec.max_steps = a.max_steps;
+    spec.dt = a.dt_factor * spec.dt_crit;
+    if !spec.dt.is_finite() {
+        return Err(
+            InputError::file(&a.packing, "no grain touches another: not a static packing").into(),
+        );
+    }
+    let settings = ModuliSettings {
+        spec,
+        relax,
+        linearity: !a.no_linearity,
+        record: None,
+        progress: true,
+    };
+    let run = run_moduli(&packing, &a.packing, &settings).map_err(anyhow::Error::msg)?;
+    let json = serde_json::to_string_pretty(&run.result)?;
+    if let Some(out) = &a.out {
+        if let Some(d) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(d)?;
+        }
+        crate::io::write_atomic(out, json.as_bytes())?;
+    }
+    println!("{json}");
+    if !run.unconverged.is_empty() {
+        let list: Vec<String> = run
+            .unconverged
+            .iter()
+            .map(|(t, e, steps, r)| {
+                format!("{t} at strain {e:e}: residual {r:.3e} after {steps} steps")
+            })
+            .collect();
+        return Err(Failed {
+            code: 1,
+            message: format!(
+                "relaxation did not reach tol {:e}: {}",
+                a.tol,
+                list.join("; ")
+            ),
+        }
+        .into());
+    }
+    Ok(())
+}

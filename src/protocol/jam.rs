@@ -1,0 +1,117 @@
+//! Quick jammed packings for tests and examples: spheres at random positions in a cubic periodic
+//! cell at a packing fraction above jamming, relaxed frictionless by FIRE at fixed cell. (The
+//! paper's servo protocol is `prepare`; this is the shortcut the engine tests use.)
+
+use crate::dynamics::{relax, RelaxMethod, RelaxOutcome, RelaxSettings};
+use crate::io::Packing;
+use crate::material::Material;
+use crate::measure;
+use crate::physics::{timestep, ContactLaw, Hertz};
+use crate::space::Cell;
+use crate::system::{Contacts, System};
+use nalgebra::Vector3;
+use rand::{Rng, SeedableRng};
+
+/// The paper's bidisperse radii, m: half the grains 0.105 mm, half 0.095 mm.
+pub const PAPER_RADII: [f64; 2] = [0.105e-3, 0.095e-3];
+
+/// `n` grains (alternating the two radii) at uniformly random positions in a cube sized for packing
+/// fraction `phi`. Seeded: the same seed gives the same bits.
+pub fn random_packing(n: usize, phi: f64, seed: u64, radii: [f64; 2]) -> Packing {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let radius: Vec<f64> = (0..n).map(|i| radii[i % 2]).collect();
+    let vs: f64 = radius
+        .iter()
+        .map(|r| 4.0 / 3.0 * std::f64::consts::PI * r.powi(3))
+        .sum();
+    let l = (vs / phi).cbrt();
+    let pos = (0..n)
+        .map(|_| {
+            Vector3::new(
+                rng.gen::<f64>() * l,
+                rng.gen::<f64>() * l,
+                rng.gen::<f64>() * l,
+            )
+        })
+        .collect();
+    let mut meta = serde_json::Map::new();
+    meta.insert(
+        "generator".into(),
+        format!("crossdem random_packing n={n} phi={phi} seed={seed}").into(),
+    );
+    Packing {
+        ids: (1..=n as u64).collect(),
+        pos,
+        radius,
+        cell: Cell::orthorhombic([l, l, l]).expect("positive edge"),
+        meta,
+    }
+}
+
+/// The stable step of the frictionless law for the current contacts of `sys` (forces current).
+pub fn frictionless_dt_crit(sys: &System, c: &Contacts<Hertz>) -> f64 {
+    let mut w: f64 = 0.0;
+    for (k, f) in c.pair_force.iter().enumerate() {
+        if f.norm_squared() > 0.0 {
+            let p = sys.nl.pairs[k];
+            let (i, j) = (p.i as usize, p.j as usize);
+            let (ri, rj) = (sys.radius[i], sys.radius[j]);
+            let delta = ri + rj - sys.separation(k).norm();
+            let kn = c.law.normal_stiffness(delta, ri * rj / (ri + rj));
+            w = w.max(timestep::contact_omega(kn, 0.0, sys.mass[i], sys.mass[j]));
+        }
+    }
+    if w > 0.0 {
+        timestep::critical_step(w)
+    } else {
+        f64::INFINITY
+    }
+}
+
+/// Relax a packing frictionless by FIRE at fixed cell until the imbalance ratio is below `tol`.
+pub fn relax_frictionless(
+    p: &Packing,
+    m: &Material,
+    tol: f64,
+    max_steps: u64,
+) -> Result<(Packing, RelaxOutcome), String> {
+    let mut sys = System::from_packing(p, m, 0.1 * p.max_radius());
+    let mut c = Contacts::new(Hertz { e_star: m.e_star() });
+    let mut total = RelaxOutcome {
+        steps: 0,
+        residual: f64::INFINITY,
+        converged: false,
+    };
+    // The step shrinks as overlaps relax away from a random start: re-derive it in rounds.
+    while total.steps < max_steps {
+        sys.compute_forces(&mut c, 0.0, false);
+        let dt = 0.5 * frictionless_dt_crit(&sys, &c);
+        if !dt.is_finite() {
+            return Err("no contacts left: the packing fraction is below jamming".into());
+        }
+        let s = RelaxSettings {
+            method: RelaxMethod::Fire,
+            tol,
+            max_steps: (max_steps - total.steps).min(20_000),
+            dt,
+            fire_dt_max: 10.0,
+            check_every: 10,
+        };
+        let out = relax(&mut sys, &mut c, &s, |_, _, _| {}).map_err(|b| b.to_string())?;
+        total = RelaxOutcome {
+            steps: total.steps + out.steps,
+            residual: out.residual,
+            converged: out.converged,
+        };
+        if out.converged {
+            break;
+        }
+    }
+    sys.vel.iter_mut().for_each(|v| v.fill(0.0));
+    let mut meta = p.meta.clone();
+    let snap = measure::snapshot(&sys, &c);
+    meta.insert("pressure".into(), snap.pressure.into());
+    meta.insert("imbalance".into(), snap.imbalance.into());
+    meta.insert("z".into(), snap.z.into());
+    Ok((sys.to_packing(meta), total))
+}

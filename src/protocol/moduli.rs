@@ -1,0 +1,440 @@
+//! The moduli tests of the paper on a static packing: friction restored with tangential springs
+//! at zero force; uniaxial, pure-shear and biaxial strain, each as an affine step (which loads the
+//! tangential springs with the affine contact displacement) and a relaxation at fixed cell; central
+//! differences over +e and -e, and the same at 2e for the linearity error.
+//!
+//! Strain is a tensor strain, compression positive (F = I - eps). Stress is the symmetric
+//! Love-Weber stress, compression positive, with current volume and branch vectors.
+
+use crate::codes::TestSpec;
+use crate::compare::{Moduli, ModuliResult, TestResult, Tests, SCHEMA};
+use crate::dynamics::{relax, Damping, RelaxMethod, RelaxSettings};
+use crate::io::Packing;
+use crate::measure::{self, rows, symmetric};
+use crate::physics::{ContactLaw, Hertz, HertzMindlin};
+use crate::system::{Contacts, System};
+use indicatif::{ProgressBar, ProgressStyle};
+use nalgebra::Matrix3;
+use rayon::prelude::*;
+use serde_json::{json, Map, Value};
+use std::path::Path;
+use std::time::Instant;
+
+/// The three tests.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TestKind {
+    /// eps = diag(e, 0, 0).
+    Uniaxial,
+    /// eps_xy = eps_yx = e.
+    PureShear,
+    /// eps = diag(-e, e, 0).
+    Biaxial,
+}
+
+impl TestKind {
+    /// All three, in the schema's order.
+    pub const ALL: [TestKind; 3] = [TestKind::Uniaxial, TestKind::PureShear, TestKind::Biaxial];
+
+    /// The schema key.
+    pub fn key(&self) -> &'static str {
+        match self {
+            TestKind::Uniaxial => "uniaxial",
+            TestKind::PureShear => "pure_shear",
+            TestKind::Biaxial => "biaxial",
+        }
+    }
+
+    /// The strain tensor of amplitude `e`.
+    pub fn strain(&self, e: f64) -> Matrix3<f64> {
+        let mut m = Matrix3::zeros();
+        match self {
+            TestKind::Uniaxial => m[(0, 0)] = e,
+            TestKind::PureShear => {
+                m[(0, 1)] = e;
+                m[(1, 0)] = e;
+            }
+            TestKind::Biaxial => {
+                m[(0, 0)] = -e;
+                m[(1, 1)] = e;
+            }
+        }
+        m
+    }
+
+    /// The stress-change component whose ratio to strain is this test's modulus (times a constant).
+    fn signal(&self, d: &Matrix3<f64>) -> f64 {
+        match self {
+            TestKind::Uniaxial => d[(0, 0)],
+            TestKind::PureShear => d[(0, 1)],
+            TestKind::Biaxial => d[(1, 1)] - d[(0, 0)],
+        }
+    }
+}
+
+/// How to relax after the affine step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum RelaxChoice {
+    /// The fastest that converges for the scene: FIRE (see `docs/relaxation.md`).
+    Auto,
+    /// Damped velocity Verlet with the given damping.
+    Damped(Damping),
+    /// FIRE.
+    Fire,
+}
+
+impl RelaxChoice {
+    /// The method actually used.
+    pub fn resolve(&self) -> RelaxMethod {
+        match self {
+            RelaxChoice::Auto | RelaxChoice::Fire => RelaxMethod::Fire,
+            RelaxChoice::Damped(d) => RelaxMethod::Damped(*d),
+        }
+    }
+}
+
+/// What to run.
+#[derive(Debug, Clone)]
+pub struct ModuliSettings {
+    /// Law, strain, time step and stopping rule shared with the reference codes.
+    pub spec: TestSpec,
+    /// Relaxation method.
+    pub relax: RelaxChoice,
+    /// Also run +-2e for the linearity error.
+    pub linearity: bool,
+    /// Record the stress during the relaxation of this test at +e (the paper's Fig. 4b).
+    pub record: Option<TestKind>,
+    /// Show progress bars.
+    pub progress: bool,
+}
+
+/// One point of a recorded relaxation: step, time (s) and the symmetric stress (Pa).
+#[derive(Debug, Clone, Copy)]
+pub struct SeriesPoint {
+    /// Step.
+    pub step: u64,
+    /// Nominal time since the affine step: steps x the base time step, s (FIRE varies its step).
+    pub time: f64,
+    /// Symmetric stress, Pa, compression positive.
+    pub stress: [[f64; 3]; 3],
+}
+
+/// A finished moduli run.
+#[derive(Debug, Clone)]
+pub struct ModuliRun {
+    /// The result in the schema.
+    pub result: ModuliResult,
+    /// The recorded relaxation, if asked for.
+    pub series: Vec<SeriesPoint>,
+    /// Runs that did not reach the tolerance: (test, amplitude, steps, residual).
+    pub unconverged: Vec<(String, f64, u64, f64)>,
+}
+
+/// One strained copy of the reference state: the affine and relaxed stress and how it went.
+#[derive(Debug, Clone)]
+struct Probe {
+    affine: Matrix3<f64>,
+    relaxed: Matrix3<f64>,
+    initial_imbalance: f64,
+    steps: u64,
+    residual: f64,
+    converged: bool,
+    opened: usize,
+    closed: usize,
+    sliding: usize,
+    wall_s: f64,
+    series: Vec<SeriesPoint>,
+}
+
+/// Run the three tests on a packing.
+pub fn run_moduli(
+    packing: &Packing,
+    packing_path: &Path,
+    s: &ModuliSettings,
+) -> Result<ModuliRun, String> {
+    if s.spec.alpha == 0.0 {
+        // alpha = 0 has no tangential force: the frictionless law, no history, no rotations.
+        run_with_law(
+            Hertz {
+                e_star: s.spec.material.e_star(),
+            },
+            packing,
+            packing_path,
+            s,
+        )
+    } else {
+        let law = HertzMindlin {
+            e_star: s.spec.material.e_star(),
+            kt_coef: s.spec.alpha * 8.0 * s.spec.material.g_star(),
+            friction: s.spec.friction,
+        };
+        run_with_law(law, packing, packing_path, s)
+    }
+}
+
+fn run_with_law<L: ContactLaw + Copy>(
+    law: L,
+    packing: &Packing,
+    packing_path: &Path,
+    s: &ModuliSettings,
+) -> Result<ModuliRun, String> {
+    let start = Instant::now();
+    let spec = &s.spec;
+    let mut base = System::from_packing(packing, &spec.material, spec.skin);
+    let mut c0 = Contacts::new(law);
+    base.compute_forces(&mut c0, spec.dt, false);
+    let snap = measure::snapshot(&base, &c0);
+    let base_pairs = measure::contact_pairs(&base, &c0);
+    let e = spec.strain;
+    let amps: Vec<f64> = if s.linearity {
+        vec![e, 2.0 * e]
+    } else {
+        vec![e]
+    };
+    let mut jobs = Vec::new();
+    for t in TestKind::ALL {
+        for &a in &amps {
+            for sign in [1.0, -1.0] {
+                jobs.push((t, a, sign));
+            }
+        }
+    }
+    let bar = if s.progress {
+        ProgressBar::new(jobs.len() as u64)
+    } else {
+        ProgressBar::hidden()
+    };
+    bar.set_style(
+        ProgressStyle::with_template("moduli {bar:30} {pos}/{len} runs {elapsed} {msg}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let method = s.relax.resolve();
+    let probes: Vec<Result<Probe, String>> = jobs
+        .par_iter()
+        .map(|&(t, a, sign)| {
+            let record = s.record == Some(t) && a == e && sign > 0.0;
+            let p = probe(
+                &base,
+                law,
+                &base_pairs,
+                &t.strain(a * sign),
+                spec,
+                method,
+                record,
+            );
+            bar.inc(1);
+            p
+        })
+        .collect();
+    bar.finish_and_clear();
+    let mut probes_ok = Vec::with_capacity(probes.len());
+    for p in probes {
+        probes_ok.push(p?);
+    }
+    let find = |t: TestKind, a: f64, sign: f64| -> &Probe {
+        let k = jobs
+            .iter()
+            .position(|j| j.0 == t && j.1 == a && j.2 == sign)
+            .expect("every job ran");
+        &probes_ok[k]
+    };
+    let mut tests = Tests {
+        uniaxial: None,
+        pure_shear: None,
+        biaxial: None,
+    };
+    let mut unconverged = Vec::new();
+    let mut series = Vec::new();
+    for t in TestKind::ALL {
+        let (p, m) = (find(t, e, 1.0), find(t, e, -1.0));
+        let aff = (p.affine - m.affine) * 0.5;
+        let rel = (p.relaxed - m.relaxed) * 0.5;
+        let mut extra = Map::new();
+        if s.linearity {
+            let (p2, m2) = (find(t, 2.0 * e, 1.0), find(t, 2.0 * e, -1.0));
+            let aff2 = (p2.affine - m2.affine) * 0.5;
+            let rel2 = (p2.relaxed - m2.relaxed) * 0.5;
+            let lin = |d1: &Matrix3<f64>, d2: &Matrix3<f64>| {
+                let (s1, s2) = (t.signal(d1), t.signal(d2) / 2.0);
+                ((s2 - s1) / s1).abs()
+            };
+            extra.insert("linearity_affine".into(), json!(lin(&aff, &aff2)));
+            extra.insert("linearity_relaxed".into(), json!(lin(&rel, &rel2)));
+        }
+        let runs: Vec<&Probe> = jobs
+            .iter()
+            .zip(&probes_ok)
+            .filter(|(j, _)| j.0 == t)
+            .map(|(_, p)| p)
+            .collect();
+        for (j, pr) in jobs.iter().zip(&probes_ok).filter(|(j, _)| j.0 == t) {
+            if !pr.converged {
+                unconverged.push((t.key().to_string(), j.1 * j.2, pr.steps, pr.residual));
+            }
+        }
+        extra.insert(
+            "initial_imbalance".into(),
+            json!(p.initial_imbalance.min(m.initial_imbalance)),
+        );
+        extra.insert("relax_steps_each".into(), json!([p.steps, m.steps]));
+        extra.insert("residual_each".into(), json!([p.residual, m.residual]));
+        extra.insert("converged".into(), json!(runs.iter().all(|r| r.converged)));
+        extra.insert(
+            "contacts_opened".into(),
+            json!(runs.iter().map(|r| r.opened).max().unwrap_or(0)),
+        );
+        extra.insert(
+            "contacts_closed".into(),
+            json!(runs.iter().map(|r| r.closed).max().unwrap_or(0)),
+        );
+        extra.insert(
+            "contacts_slid".into(),
+            json!(runs.iter().map(|r| r.sliding).max().unwrap_or(0)),
+        );
+        extra.insert(
+            "wall_s".into(),
+            json!(runs.iter().map(|r| r.wall_s).sum::<f64>()),
+        );
+        if !p.series.is_empty() {
+            series = p.series.clone();
+        }
+        let tr = TestResult {
+            affine_dstress: rows(&symmetric(&aff)),
+            relaxed_dstress: rows(&symmetric(&rel)),
+            relax_steps: p.steps.max(m.steps),
+            residual: p.residual.max(m.residual),
+            extra,
+        };
+        match t {
+            TestKind::Uniaxial => tests.uniaxial = Some(tr),
+            TestKind::PureShear => tests.pure_shear = Some(tr),
+            TestKind::Biaxial => tests.biaxial = Some(tr),
+        }
+    }
+    let moduli = Moduli::from_tests(&tests, e);
+    let mut extra = Map::new();
+    extra.insert("relax_method".into(), json!(method.name()));
+    extra.insert(
+        "law".into(),
+        json!(if L::FRICTIONAL {
+            "hertz-mindlin"
+        } else {
+            "hertz (alpha = 0: frictionless)"
+        }),
+    );
+    extra.insert(
+        "stress_antisymmetric".into(),
+        json!(measure::antisymmetric_max(&snap.stress)),
+    );
+    extra.insert("imbalance".into(), json!(snap.imbalance));
+    extra.insert("tol".into(), json!(spec.tol));
+    extra.insert("dt".into(), json!(spec.dt));
+    extra.insert("dt_crit".into(), json!(spec.dt_crit));
+    extra.insert("threads".into(), json!(rayon::current_num_threads()));
+    let stress = symmetric(&snap.stress);
+    let result = ModuliResult {
+        schema: SCHEMA.into(),
+        code: "crossdem".into(),
+        code_version: env!("CARGO_PKG_VERSION").into(),
+        packing: packing_path.display().to_string(),
+        n: packing.len(),
+        contacts: snap.contacts,
+        z: snap.z,
+        z_no_rattlers: snap.z_no_rattlers,
+        rattlers: snap.rattlers,
+        phi: snap.phi,
+        pressure: snap.pressure,
+        stress: rows(&stress),
+        alpha: spec.alpha,
+        friction: spec.friction,
+        strain: e,
+        tests,
+        moduli,
+        wall_s: start.elapsed().as_secs_f64(),
+        unavailable: Map::new(),
+        extra: extra.into_iter().collect::<Map<String, Value>>(),
+    };
+    Ok(ModuliRun {
+        result,
+        series,
+        unconverged,
+    })
+}
+
+/// Strain a copy of the reference state affinely, then relax it at fixed cell.
+fn probe<L: ContactLaw + Copy>(
+    base: &System,
+    law: L,
+    base_pairs: &[(usize, usize)],
+    eps: &Matrix3<f64>,
+    spec: &TestSpec,
+    method: RelaxMethod,
+    record: bool,
+) -> Result<Probe, String> {
+    let t0 = Instant::now();
+    let mut sys = base.clone();
+    let mut c = Contacts::new(law);
+    sys.compute_forces(&mut c, spec.dt, false);
+    sys.affine_strain(&mut c, eps)?;
+    sys.compute_forces(&mut c, spec.dt, false);
+    let affine = symmetric(&measure::stress_tensor(&sys, &c));
+    let initial_imbalance = measure::imbalance(&sys, &c);
+    let settings = RelaxSettings {
+        method,
+        tol: spec.tol,
+        max_steps: spec.max_steps,
+        dt: spec.dt,
+        fire_dt_max: 10.0,
+        check_every: 10,
+    };
+    let mut series = Vec::new();
+    let out = relax(&mut sys, &mut c, &settings, |step, sys, c| {
+        if record {
+            series.push(SeriesPoint {
+                step,
+                time: step as f64 * spec.dt,
+                stress: rows(&symmetric(&measure::stress_tensor(sys, c))),
+            });
+        }
+    })
+    .map_err(|b| b.to_string())?;
+    let relaxed = symmetric(&measure::stress_tensor(&sys, &c));
+    let now: std::collections::HashSet<(usize, usize)> =
+        measure::contact_pairs(&sys, &c).into_iter().collect();
+    let before: std::collections::HashSet<(usize, usize)> = base_pairs.iter().copied().collect();
+    let sliding = if L::FRICTIONAL {
+        sliding_contacts(&sys, &c)
+    } else {
+        0
+    };
+    Ok(Probe {
+        affine,
+        relaxed,
+        initial_imbalance,
+        steps: out.steps,
+        residual: out.residual,
+        converged: out.converged,
+        opened: before.difference(&now).count(),
+        closed: now.difference(&before).count(),
+        sliding,
+        wall_s: t0.elapsed().as_secs_f64(),
+        series,
+    })
+}
+
+/// Contacts whose tangential force sits at the Coulomb cap (to 1e-9 relative).
+fn sliding_contacts<L: ContactLaw>(sys: &System, c: &Contacts<L>) -> usize {
+    let mut n = 0;
+    for (k, f) in c.pair_force.iter().enumerate() {
+        if f.norm_squared() == 0.0 {
+            continue;
+        }
+        let d = sys.separation(k);
+        let nrm = d / d.norm();
+        let f_n = -f.dot(&nrm);
+        let f_t = (f + nrm * f_n).norm();
+        if f_t > 0.0 && f_t >= (1.0 - 1e-9) * c.law.friction_cap(f_n) {
+            n += 1;
+        }
+    }
+    n
+}
