@@ -1,8 +1,20 @@
 //! `crossdem-compare`: the `crossdem.moduli.v1` result schema that every code's results are read
-//! into, and (in later issues) the cross-code comparison built on it.
+//! into, and the cross-code comparison built on it: quantity-by-quantity checks against a
+//! reference result with derived tolerances ([`tolerance`]), a catalogue of likely causes
+//! ([`catalogue`]), reports ([`report`]), plots ([`plot`]) and a teaching page ([`explain`]).
+//! It depends only on the schema, so it judges results from any code.
 //!
 //! Units: SI (Pa, m, s). Sign convention: compression positive for stress and strain.
 
+pub mod catalogue;
+pub mod check;
+pub mod quantity;
 pub mod schema;
+#[cfg(test)]
+mod synthetic;
+pub mod tolerance;
 
+pub use catalogue::Catalogue;
+pub use check::{compare, regression, Check, Comparison, Run, Verdict};
 pub use schema::{Moduli, ModuliResult, ModuliSet, TestResult, Tests, SCHEMA};
+pub use tolerance::Tolerance;

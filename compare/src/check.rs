@@ -1,0 +1,736 @@
+//! Checking results quantity by quantity against a reference result: each check carries the two
+//! values, the relative difference, the tolerance with its reason, a verdict and the likely causes.
+
+use crate::catalogue::{Catalogue, Evidence};
+use crate::quantity::{max_abs, Group, Modulus, Quantity, Stage, TestName};
+use crate::schema::{ModuliResult, ModuliSet, Tensor};
+use crate::tolerance::{tolerance, Tolerance, ROUNDOFF_TOL};
+use serde::Serialize;
+
+/// Schema name of the verdict JSON.
+pub const VERDICT_SCHEMA: &str = "crossdem.compare.v1";
+
+/// Outcome of one check. Ordered from best to worst.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Verdict {
+    /// |diff| <= tol.
+    Pass,
+    /// The quantity is missing from one of the two results (with the reason).
+    NotAvailable,
+    /// tol < |diff| <= 3 tol.
+    Marginal,
+    /// |diff| > 3 tol (or not a number).
+    Fail,
+}
+
+impl Verdict {
+    /// Judge a relative difference against a relative tolerance.
+    pub fn judge(diff: f64, tol: f64) -> Verdict {
+        let d = diff.abs();
+        if d <= tol {
+            Verdict::Pass
+        } else if d <= 3.0 * tol {
+            Verdict::Marginal
+        } else {
+            Verdict::Fail
+        }
+    }
+
+    /// `pass`, `not available`, `marginal`, `FAIL`.
+    pub fn label(self) -> &'static str {
+        match self {
+            Verdict::Pass => "pass",
+            Verdict::NotAvailable => "not available",
+            Verdict::Marginal => "marginal",
+            Verdict::Fail => "FAIL",
+        }
+    }
+
+    /// Failed or marginal.
+    pub fn deviates(self) -> bool {
+        matches!(self, Verdict::Marginal | Verdict::Fail)
+    }
+}
+
+/// One result with the name it is shown under.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Run {
+    /// Label in the reports (for example `lammps` or `lammps:run2`); unique in a comparison.
+    pub label: String,
+    /// The result.
+    pub result: ModuliResult,
+}
+
+/// One quantity of one run judged against the reference (or, for consistency checks, against
+/// the run itself).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Check {
+    /// Label of the run judged.
+    pub run: String,
+    /// Its code.
+    pub code: String,
+    /// Quantity id (see [`Quantity::id`] and [`consistency_ids`]).
+    pub quantity: String,
+    /// Report group.
+    pub group: Group,
+    /// The run's value (for a consistency check, its discrepancy).
+    pub value: Option<f64>,
+    /// The reference's value (none for consistency checks).
+    pub reference: Option<f64>,
+    /// (value - reference) / scale of the reference (largest |component| for a tensor component);
+    /// for a consistency check, the relative discrepancy.
+    pub diff: Option<f64>,
+    /// Tolerance and its reason.
+    pub tolerance: Tolerance,
+    /// Verdict.
+    pub verdict: Verdict,
+    /// Why the check could not be made ("not available in liggghts: ...").
+    pub note: Option<String>,
+    /// Ids of the catalogue causes that fit this deviation.
+    pub causes: Vec<String>,
+}
+
+/// A catalogue cause that fits the deviations of one run.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CauseMatch {
+    /// Label of the run.
+    pub run: String,
+    /// Catalogue id.
+    pub id: String,
+    /// Catalogue title.
+    pub title: String,
+    /// The deviating quantities it explains.
+    pub quantities: Vec<String>,
+}
+
+/// Summary of one run.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RunSummary {
+    /// Label.
+    pub label: String,
+    /// Code.
+    pub code: String,
+    /// The code's version.
+    pub code_version: String,
+    /// Worst verdict of its checks (not-available checks do not count).
+    pub verdict: Verdict,
+    /// Checks passed.
+    pub passed: usize,
+    /// Checks marginal.
+    pub marginal: usize,
+    /// Checks failed.
+    pub failed: usize,
+    /// Checks that could not be made.
+    pub not_available: usize,
+}
+
+/// A whole comparison: every check of every run against the reference.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Comparison {
+    /// Always [`VERDICT_SCHEMA`].
+    pub schema: &'static str,
+    /// Worst verdict over all runs.
+    pub verdict: Verdict,
+    /// Label of the reference run.
+    pub reference: String,
+    /// One summary per run, the reference first.
+    pub runs: Vec<RunSummary>,
+    /// All checks, run by run, in report order.
+    pub checks: Vec<Check>,
+    /// Causes that fit the deviations.
+    pub causes: Vec<CauseMatch>,
+    /// The runs compared, the reference first (not written to the verdict JSON).
+    #[serde(skip)]
+    pub results: Vec<Run>,
+}
+
+impl Comparison {
+    /// No check failed (marginal checks are reported but do not fail the comparison).
+    pub fn passed(&self) -> bool {
+        self.verdict != Verdict::Fail
+    }
+
+    /// The verdict as pretty JSON (schema [`VERDICT_SCHEMA`]).
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).expect("a comparison serialises")
+    }
+
+    /// The checks of one run.
+    pub fn checks_of<'a>(&'a self, label: &'a str) -> impl Iterator<Item = &'a Check> + 'a {
+        self.checks.iter().filter(move |c| c.run == label)
+    }
+
+    /// The result of a run by label.
+    pub fn result(&self, label: &str) -> Option<&ModuliResult> {
+        self.results
+            .iter()
+            .find(|r| r.label == label)
+            .map(|r| &r.result)
+    }
+}
+
+/// Compare every run with the reference using the built-in catalogue. The reference gets only its
+/// consistency checks. Labels are made unique by appending `#2`, `#3`, ...
+pub fn compare(reference: Run, runs: Vec<Run>) -> Comparison {
+    compare_with(reference, runs, Catalogue::builtin())
+}
+
+/// Regression mode: judge a fresh crossdem result against a stored golden one, with the same
+/// tolerances and catalogue as a cross-code comparison.
+pub fn regression(fresh: &ModuliResult, golden: &ModuliResult) -> Comparison {
+    compare(
+        Run {
+            label: "golden".into(),
+            result: golden.clone(),
+        },
+        vec![Run {
+            label: "fresh".into(),
+            result: fresh.clone(),
+        }],
+    )
+}
+
+/// [`compare`] with a given catalogue.
+pub fn compare_with(reference: Run, runs: Vec<Run>, catalogue: &Catalogue) -> Comparison {
+    let mut all = vec![reference];
+    all.extend(runs);
+    unique_labels(&mut all);
+    let reference = &all[0];
+    let mut checks = Vec::new();
+    let mut causes = Vec::new();
+    for (k, run) in all.iter().enumerate() {
+        let mut own = consistency_checks(run);
+        if k > 0 {
+            own.extend(
+                Quantity::all()
+                    .iter()
+                    .map(|q| check_quantity(q, run, reference)),
+            );
+        }
+        if own.iter().any(|c| c.verdict.deviates()) {
+            let evidence = Evidence {
+                run: &run.result,
+                reference: &reference.result,
+                checks: &own,
+            };
+            for cause in catalogue.matches(&evidence) {
+                let explained: Vec<String> = own
+                    .iter()
+                    .filter(|c| c.verdict.deviates() && cause.explains_quantity(&c.quantity))
+                    .map(|c| c.quantity.clone())
+                    .collect();
+                if explained.is_empty() {
+                    continue;
+                }
+                for c in own.iter_mut().filter(|c| explained.contains(&c.quantity)) {
+                    c.causes.push(cause.id.clone());
+                }
+                causes.push(CauseMatch {
+                    run: run.label.clone(),
+                    id: cause.id.clone(),
+                    title: cause.title.clone(),
+                    quantities: explained,
+                });
+            }
+        }
+        checks.extend(own);
+    }
+    let runs: Vec<RunSummary> = all.iter().map(|r| summarise(r, &checks)).collect();
+    let verdict = runs
+        .iter()
+        .map(|r| r.verdict)
+        .max()
+        .unwrap_or(Verdict::Pass);
+    Comparison {
+        schema: VERDICT_SCHEMA,
+        verdict,
+        reference: all[0].label.clone(),
+        runs,
+        checks,
+        causes,
+        results: all,
+    }
+}
+
+fn unique_labels(runs: &mut [Run]) {
+    let mut seen: Vec<String> = Vec::new();
+    for r in runs.iter_mut() {
+        let base = r.label.clone();
+        let mut k = 1;
+        while seen.contains(&r.label) {
+            k += 1;
+            r.label = format!("{base}#{k}");
+        }
+        seen.push(r.label.clone());
+    }
+}
+
+fn summarise(run: &Run, checks: &[Check]) -> RunSummary {
+    let own: Vec<&Check> = checks.iter().filter(|c| c.run == run.label).collect();
+    let count = |v: Verdict| own.iter().filter(|c| c.verdict == v).count();
+    RunSummary {
+        label: run.label.clone(),
+        code: run.result.code.clone(),
+        code_version: run.result.code_version.clone(),
+        verdict: own
+            .iter()
+            .map(|c| c.verdict)
+            .filter(|v| *v != Verdict::NotAvailable)
+            .max()
+            .unwrap_or(Verdict::Pass),
+        passed: count(Verdict::Pass),
+        marginal: count(Verdict::Marginal),
+        failed: count(Verdict::Fail),
+        not_available: count(Verdict::NotAvailable),
+    }
+}
+
+/// Why `r` cannot give quantity `q`, from its `unavailable` map.
+fn unavailable_reason(r: &ModuliResult, q: &Quantity) -> String {
+    let keys = q.unavailable_keys();
+    keys.iter()
+        .find_map(|k| r.unavailable.get(k))
+        .map(|v| match v.as_str() {
+            Some(s) => s.to_string(),
+            None => v.to_string(),
+        })
+        .unwrap_or_else(|| {
+            format!(
+                "no reason given (its `unavailable` map has none of {})",
+                keys.join(", ")
+            )
+        })
+}
+
+/// Judge one quantity of `run` against `reference`.
+pub fn check_quantity(q: &Quantity, run: &Run, reference: &Run) -> Check {
+    let (a, b) = (&run.result, &reference.result);
+    let (value, refv) = (q.value(a), q.value(b));
+    let tol = tolerance(q, a, b);
+    let mut check = Check {
+        run: run.label.clone(),
+        code: a.code.clone(),
+        quantity: q.id(),
+        group: q.group(),
+        value,
+        reference: refv,
+        diff: None,
+        tolerance: tol,
+        verdict: Verdict::NotAvailable,
+        note: None,
+        causes: Vec::new(),
+    };
+    match (value, refv) {
+        (Some(v), Some(r)) => {
+            let scale = q.scale(b).unwrap_or(0.0);
+            let d = relative(v - r, scale);
+            check.diff = Some(d);
+            check.verdict = Verdict::judge(d, check.tolerance.rel);
+        }
+        (None, _) => {
+            check.note = Some(format!(
+                "not available in {}: {}",
+                run.label,
+                unavailable_reason(a, q)
+            ));
+        }
+        (Some(_), None) => {
+            check.note = Some(format!(
+                "not available in the reference {}: {}",
+                reference.label,
+                unavailable_reason(b, q)
+            ));
+        }
+    }
+    check
+}
+
+/// `d / scale`, with 0/0 = 0 and d/0 = +-inf.
+fn relative(d: f64, scale: f64) -> f64 {
+    if d == 0.0 {
+        0.0
+    } else {
+        d / scale
+    }
+}
+
+/// Ids of the consistency checks, which compare a result with itself.
+pub fn consistency_ids() -> Vec<String> {
+    let mut ids = vec![
+        "consistency.stress.symmetry".to_string(),
+        "consistency.pressure".to_string(),
+        "consistency.z".to_string(),
+    ];
+    for t in TestName::ALL {
+        for s in Stage::ALL {
+            ids.push(format!("consistency.{}.{}.symmetry", t.key(), s.key()));
+        }
+    }
+    for s in Stage::ALL {
+        ids.push(format!("consistency.{}.moduli", s.key()));
+    }
+    ids
+}
+
+/// Every id a check can have: the quantities and the consistency checks.
+pub fn all_ids() -> Vec<String> {
+    let mut ids: Vec<String> = Quantity::all().iter().map(Quantity::id).collect();
+    ids.extend(consistency_ids());
+    ids
+}
+
+fn asymmetry(t: &Tensor) -> f64 {
+    let mut m: f64 = 0.0;
+    for i in 0..3 {
+        for j in 0..3 {
+            m = m.max((t[i][j] - t[j][i]).abs());
+        }
+    }
+    relative(m, max_abs(t))
+}
+
+/// Largest relative difference between reported and recomputed moduli; infinite when one is
+/// given and the other is not.
+fn moduli_mismatch(reported: &ModuliSet, recomputed: &ModuliSet) -> f64 {
+    let mut worst: f64 = 0.0;
+    for m in [
+        Modulus::M,
+        Modulus::K,
+        Modulus::MuPureShear,
+        Modulus::MuBiaxial,
+    ] {
+        match (m.value(reported), m.value(recomputed)) {
+            (Some(a), Some(b)) => worst = worst.max(relative(a - b, b).abs()),
+            (None, None) => {}
+            _ => worst = f64::INFINITY,
+        }
+    }
+    worst
+}
+
+/// The checks of a result against itself: symmetric tensors, pressure = tr/3, Z = 2C/N and
+/// moduli that follow from the stress changes by the schema's formulas.
+pub fn consistency_checks(run: &Run) -> Vec<Check> {
+    let r = &run.result;
+    let make = |id: String, disc: f64, reason: &str| Check {
+        run: run.label.clone(),
+        code: r.code.clone(),
+        quantity: id,
+        group: Group::Consistency,
+        value: Some(disc),
+        reference: None,
+        diff: Some(disc),
+        tolerance: Tolerance {
+            rel: ROUNDOFF_TOL,
+            reason: reason.into(),
+        },
+        verdict: Verdict::judge(disc, ROUNDOFF_TOL),
+        note: None,
+        causes: Vec::new(),
+    };
+    const SYM: &str = "the schema stores the symmetric part; 1e-12 admits round-off";
+    let trace = (r.stress[0][0] + r.stress[1][1] + r.stress[2][2]) / 3.0;
+    let mut v = vec![
+        make(
+            "consistency.stress.symmetry".into(),
+            asymmetry(&r.stress),
+            SYM,
+        ),
+        make(
+            "consistency.pressure".into(),
+            relative(r.pressure - trace, trace).abs(),
+            "pressure = tr(sigma)/3; 1e-12 admits round-off",
+        ),
+        make(
+            "consistency.z".into(),
+            relative(r.z - 2.0 * r.contacts as f64 / r.n as f64, r.z).abs(),
+            "Z = 2 contacts / n; 1e-12 admits round-off",
+        ),
+    ];
+    for t in TestName::ALL {
+        if let Some(tr) = t.get(&r.tests) {
+            for s in Stage::ALL {
+                v.push(make(
+                    format!("consistency.{}.{}.symmetry", t.key(), s.key()),
+                    asymmetry(s.dstress(tr)),
+                    SYM,
+                ));
+            }
+        }
+    }
+    let recomputed = crate::schema::Moduli::from_tests(&r.tests, r.strain);
+    for s in Stage::ALL {
+        let again = match s {
+            Stage::Affine => &recomputed.affine,
+            Stage::Relaxed => &recomputed.relaxed,
+        };
+        v.push(make(
+            format!("consistency.{}.moduli", s.key()),
+            moduli_mismatch(s.moduli(r), again),
+            "moduli follow from the stress changes by the schema's formulas; 1e-12 admits round-off",
+        ));
+    }
+    v
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::synthetic::{self, as_code, base, plant, scale_all_stresses};
+
+    fn run(label: &str, r: ModuliResult) -> Run {
+        Run {
+            label: label.into(),
+            result: r,
+        }
+    }
+
+    fn against_base(r: ModuliResult) -> Comparison {
+        compare(run("crossdem", base()), vec![run(&r.code.clone(), r)])
+    }
+
+    fn check<'a>(c: &'a Comparison, id: &str) -> &'a Check {
+        c.checks
+            .iter()
+            .find(|k| k.run != c.reference && k.quantity == id)
+            .unwrap_or_else(|| panic!("no check {id}"))
+    }
+
+    fn causes_of(c: &Comparison) -> Vec<&str> {
+        c.causes.iter().map(|m| m.id.as_str()).collect()
+    }
+
+    #[test]
+    fn identical_results_pass_every_check() {
+        let c = against_base(as_code("lammps"));
+        assert_eq!(c.verdict, Verdict::Pass);
+        assert!(c.passed());
+        assert!(c.causes.is_empty());
+        assert!(c.checks.iter().all(|k| k.verdict == Verdict::Pass));
+        // Every quantity and every consistency check is there.
+        assert_eq!(
+            c.checks.len(),
+            2 * consistency_ids().len() + Quantity::all().len()
+        );
+    }
+
+    #[test]
+    fn mu_off_by_three_percent_fails_and_names_the_tangential_stiffness() {
+        let mut r = as_code("lammps");
+        for t in [TestName::PureShear, TestName::Biaxial] {
+            for s in Stage::ALL {
+                plant(&mut r, t, s, |d| {
+                    d.iter_mut().flatten().for_each(|v| *v *= 1.03)
+                });
+            }
+        }
+        let c = against_base(r);
+        assert_eq!(c.verdict, Verdict::Fail);
+        let mu = check(&c, "relaxed.mu_biaxial");
+        assert_eq!(mu.verdict, Verdict::Fail);
+        assert!((mu.diff.unwrap() - 0.03).abs() < 1e-12);
+        assert_eq!(check(&c, "affine.K").verdict, Verdict::Pass);
+        assert!(
+            mu.causes.contains(&"tangential-stiffness".to_string()),
+            "{:?}",
+            c.causes
+        );
+        assert!(!causes_of(&c).contains(&"wrong-material-constant"));
+    }
+
+    #[test]
+    fn one_missing_contact_is_named() {
+        let mut r = as_code("yade");
+        r.contacts -= 1;
+        r.z = 2.0 * r.contacts as f64 / r.n as f64;
+        // The pressure loses one average contact's share.
+        scale_all_stresses(&mut r, 1.0 - 1.0 / synthetic::CONTACTS as f64);
+        let c = against_base(r);
+        assert_eq!(check(&c, "contacts").verdict, Verdict::Fail);
+        let p = check(&c, "pressure");
+        assert_eq!(p.verdict, Verdict::Fail);
+        assert!(
+            p.causes.contains(&"missing-contact".to_string()),
+            "{:?}",
+            c.causes
+        );
+        assert!(check(&c, "contacts")
+            .causes
+            .contains(&"missing-contact".to_string()));
+        assert!(!causes_of(&c).contains(&"contacts-differ"));
+    }
+
+    #[test]
+    fn tension_positive_stress_is_named() {
+        let mut r = as_code("yade");
+        scale_all_stresses(&mut r, -1.0);
+        let c = against_base(r);
+        let p = check(&c, "pressure");
+        assert_eq!(p.verdict, Verdict::Fail);
+        assert_eq!(p.causes, vec!["tension-positive".to_string()]);
+        assert_eq!(
+            check(&c, "affine.K").causes,
+            vec!["tension-positive".to_string()]
+        );
+        // K/mu does not change sign and passes.
+        assert_eq!(check(&c, "relaxed.K/mu_biaxial").verdict, Verdict::Pass);
+        assert!(!causes_of(&c).contains(&"wrong-material-constant"));
+    }
+
+    #[test]
+    fn pure_shear_from_sigma_xy_alone_is_named_unsymmetrised() {
+        // The code wrote sigma_xy of an unsymmetrised tensor into both off-diagonal places.
+        let mut r = as_code("lammps");
+        plant(&mut r, TestName::PureShear, Stage::Affine, |d| {
+            d[0][1] /= 20.0;
+            d[1][0] = d[0][1];
+        });
+        let c = against_base(r);
+        let mu = check(&c, "affine.mu_pure_shear");
+        assert_eq!(mu.verdict, Verdict::Fail);
+        assert!(
+            mu.causes.contains(&"unsymmetrised-stress".to_string()),
+            "{:?}",
+            c.causes
+        );
+        assert!(!causes_of(&c).contains(&"tangential-not-loaded"));
+        assert_eq!(check(&c, "affine.mu_biaxial").verdict, Verdict::Pass);
+    }
+
+    #[test]
+    fn an_unsymmetric_tensor_is_caught_by_the_consistency_check() {
+        let mut r = as_code("lammps");
+        let t = r.tests.pure_shear.as_mut().unwrap();
+        t.affine_dstress[1][0] = 2.0 * t.affine_dstress[0][1];
+        let c = against_base(r);
+        let sym = check(&c, "consistency.pure_shear.affine.symmetry");
+        assert_eq!(sym.verdict, Verdict::Fail);
+        assert!(sym.causes.contains(&"unsymmetrised-stress".to_string()));
+    }
+
+    #[test]
+    fn unloaded_tangential_springs_are_named() {
+        // Normal-only affine response: K unchanged, mu and M reduced (Hertz C_n / (C_n + 1.5 C_t)).
+        let mut r = as_code("liggghts");
+        let f = 5.0 / (5.0 + 6.67);
+        let mu = synthetic::MU_AFFINE * f;
+        let k = synthetic::K_AFFINE;
+        let e = synthetic::E;
+        plant(&mut r, TestName::Uniaxial, Stage::Affine, |d| {
+            d[0][0] = (k + 4.0 / 3.0 * mu) * e;
+            d[1][1] = (k - 2.0 / 3.0 * mu) * e;
+            d[2][2] = d[1][1];
+        });
+        plant(&mut r, TestName::Biaxial, Stage::Affine, |d| {
+            d[0][0] = -2.0 * mu * e;
+            d[1][1] = 2.0 * mu * e;
+        });
+        let c = against_base(r);
+        assert_eq!(check(&c, "affine.K").verdict, Verdict::Pass);
+        let m = check(&c, "affine.mu_biaxial");
+        assert_eq!(m.verdict, Verdict::Fail);
+        assert!(
+            m.causes.contains(&"tangential-not-loaded".to_string()),
+            "{:?}",
+            c.causes
+        );
+        assert!(!causes_of(&c).contains(&"unsymmetrised-stress"));
+    }
+
+    #[test]
+    fn every_stress_scaled_alike_names_a_material_constant() {
+        let mut r = as_code("lammps");
+        scale_all_stresses(&mut r, 1.02);
+        let c = against_base(r);
+        assert!(
+            causes_of(&c).contains(&"wrong-material-constant"),
+            "{:?}",
+            c.causes
+        );
+        assert!(!causes_of(&c).contains(&"tension-positive"));
+    }
+
+    #[test]
+    fn a_large_residual_widens_the_tolerance_and_an_unconverged_run_is_named() {
+        let mut r = as_code("yade");
+        let t = r.tests.biaxial.as_mut().unwrap();
+        t.residual = 1e-5;
+        plant(&mut r, TestName::Biaxial, Stage::Relaxed, |d| {
+            d.iter_mut().flatten().for_each(|v| *v *= 1.05)
+        });
+        let c = against_base(r);
+        let mu = check(&c, "relaxed.mu_biaxial");
+        assert!(mu.tolerance.rel > 2.0 * synthetic::LIN_RELAXED);
+        assert_eq!(mu.verdict, Verdict::Fail);
+        assert!(
+            mu.causes.contains(&"relaxation-not-converged".to_string()),
+            "{:?}",
+            c.causes
+        );
+        assert_eq!(check(&c, "affine.mu_biaxial").verdict, Verdict::Pass);
+    }
+
+    #[test]
+    fn a_marginal_difference_is_marginal_and_does_not_fail_the_comparison() {
+        let mut r = as_code("lammps");
+        // 2 x the affine tolerance (2 x 3e-4) on the biaxial test's xx and yy.
+        plant(&mut r, TestName::Biaxial, Stage::Affine, |d| {
+            d[0][0] *= 1.0 + 1.2e-3;
+            d[1][1] *= 1.0 + 1.2e-3;
+        });
+        let c = against_base(r);
+        assert_eq!(check(&c, "affine.mu_biaxial").verdict, Verdict::Marginal);
+        assert_eq!(c.verdict, Verdict::Marginal);
+        assert!(c.passed());
+    }
+
+    #[test]
+    fn a_test_a_code_cannot_run_is_not_available_with_its_reason() {
+        let mut r = as_code("liggghts");
+        r.tests.pure_shear = None;
+        r.moduli = crate::schema::Moduli::from_tests(&r.tests, r.strain);
+        r.unavailable.insert(
+            "pure_shear".into(),
+            "triclinic cells lose periodic contacts in LIGGGHTS 3.8".into(),
+        );
+        let c = against_base(r);
+        let mu = check(&c, "relaxed.mu_pure_shear");
+        assert_eq!(mu.verdict, Verdict::NotAvailable);
+        assert!(mu.note.as_ref().unwrap().contains("triclinic"));
+        let xy = check(&c, "pure_shear.affine.xy");
+        assert!(xy
+            .note
+            .as_ref()
+            .unwrap()
+            .contains("not available in liggghts: triclinic"));
+        assert_eq!(c.verdict, Verdict::Pass);
+        let mut silent = as_code("liggghts");
+        silent.tests.biaxial = None;
+        silent.moduli = crate::schema::Moduli::from_tests(&silent.tests, silent.strain);
+        let c = against_base(silent);
+        assert!(check(&c, "affine.mu_biaxial")
+            .note
+            .as_ref()
+            .unwrap()
+            .contains("no reason given"));
+    }
+
+    #[test]
+    fn regression_against_itself_passes_and_against_a_change_fails() {
+        let golden = base();
+        assert!(regression(&golden, &golden).passed());
+        let mut fresh = golden.clone();
+        fresh.contacts += 1;
+        let c = regression(&fresh, &golden);
+        assert!(!c.passed());
+        assert_eq!(c.reference, "golden");
+        assert_eq!(c.runs[1].label, "fresh");
+    }
+
+    #[test]
+    fn labels_are_made_unique() {
+        let c = compare(run("crossdem", base()), vec![run("crossdem", base())]);
+        assert_eq!(c.runs[1].label, "crossdem#2");
+    }
+}
