@@ -284,7 +284,7 @@ impl Cause {
 
     /// Does the signature fit the evidence (and the run's code, when the cause is code-specific)?
     pub fn fits(&self, ev: &Evidence) -> bool {
-        (self.codes.is_empty() || self.codes.iter().any(|c| *c == ev.run.code))
+        (self.codes.is_empty() || self.codes.contains(&ev.run.code))
             && self
                 .when
                 .iter()

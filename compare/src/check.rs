@@ -2,7 +2,7 @@
 //! values, the relative difference, the tolerance with its reason, a verdict and the likely causes.
 
 use crate::catalogue::{Catalogue, Evidence};
-use crate::quantity::{max_abs, Group, Modulus, Quantity, Stage, TestName};
+use crate::quantity::{max_abs, max_abs_diff, Group, Modulus, Quantity, Stage, TestName};
 use crate::schema::{ModuliResult, ModuliSet, Tensor};
 use crate::tolerance::{tolerance, Tolerance, ROUNDOFF_TOL};
 use serde::Serialize;
@@ -380,14 +380,10 @@ pub fn all_ids() -> Vec<String> {
     ids
 }
 
+/// Largest |t_ij - t_ji| relative to the tensor's size.
 fn asymmetry(t: &Tensor) -> f64 {
-    let mut m: f64 = 0.0;
-    for i in 0..3 {
-        for j in 0..3 {
-            m = m.max((t[i][j] - t[j][i]).abs());
-        }
-    }
-    relative(m, max_abs(t))
+    let transposed: Tensor = std::array::from_fn(|i| std::array::from_fn(|j| t[j][i]));
+    relative(max_abs_diff(t, &transposed), max_abs(t))
 }
 
 /// Largest relative difference between reported and recomputed moduli; infinite when one is

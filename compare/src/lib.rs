@@ -8,7 +8,10 @@
 
 pub mod catalogue;
 pub mod check;
+pub mod explain;
+pub mod plot;
 pub mod quantity;
+pub mod report;
 pub mod schema;
 #[cfg(test)]
 mod synthetic;
@@ -16,5 +19,6 @@ pub mod tolerance;
 
 pub use catalogue::Catalogue;
 pub use check::{compare, regression, Check, Comparison, Run, Verdict};
+pub use report::{terminal_table, write_reports};
 pub use schema::{Moduli, ModuliResult, ModuliSet, TestResult, Tests, SCHEMA};
 pub use tolerance::Tolerance;

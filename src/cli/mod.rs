@@ -2,6 +2,7 @@
 
 pub mod codes_cmd;
 pub mod common;
+pub mod compare_cmd;
 pub mod lattice_cmd;
 
 use clap::{Parser, Subcommand};
@@ -24,6 +25,8 @@ pub enum Command {
     Run(codes_cmd::RunArgs),
     /// Write a slightly compressed FCC crystal packing (a case with known answers).
     Fcc(lattice_cmd::FccArgs),
+    /// Check crossdem.moduli.v1 results against a reference result; write reports and plots.
+    Compare(compare_cmd::CompareArgs),
 }
 
 /// Run a parsed command line; the error's exit code is chosen by [`common::exit_code`].
@@ -32,5 +35,6 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
         Command::Emit(a) => codes_cmd::emit(a),
         Command::Run(a) => codes_cmd::run(a),
         Command::Fcc(a) => lattice_cmd::fcc(a),
+        Command::Compare(a) => compare_cmd::compare(a),
     }
 }
