@@ -110,7 +110,7 @@ pub enum Whose {
 pub type Range = [f64; 2];
 
 /// One condition of a signature.
-#[derive(Debug, Clone, Deserialize, Default)]
+#[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Condition {
     /// Globs of the check ids tested.

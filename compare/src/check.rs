@@ -712,6 +712,79 @@ mod tests {
             .contains("no reason given"));
     }
 
+    /// Scale a test's stress changes at one stage by `f`.
+    fn scaled(r: &mut ModuliResult, t: TestName, s: Stage, f: f64) {
+        plant(r, t, s, |d| d.iter_mut().flatten().for_each(|v| *v *= f));
+    }
+
+    #[test]
+    fn each_planted_fault_names_its_cause() {
+        type Plant = fn(&mut ModuliResult);
+        let cases: [(&str, Plant, &str); 8] = [
+            (
+                "yade",
+                |r| {
+                    scaled(r, TestName::PureShear, Stage::Affine, 1.002);
+                    scaled(r, TestName::Biaxial, Stage::Affine, 1.002);
+                },
+                "yade-granular-ratcheting",
+            ),
+            (
+                "liggghts",
+                |r| scaled(r, TestName::Biaxial, Stage::Affine, 1.001),
+                "liggghts-total-displacement-spring",
+            ),
+            (
+                "lammps",
+                |r| scaled(r, TestName::Biaxial, Stage::Relaxed, 1.004),
+                "lever-arm",
+            ),
+            (
+                "lammps",
+                |r| {
+                    let t = r.tests.biaxial.as_mut().unwrap();
+                    t.extra.insert("contacts_slid".into(), 4.into());
+                    scaled(r, TestName::Biaxial, Stage::Relaxed, 1.03);
+                },
+                "contacts-changed-during-test",
+            ),
+            (
+                "lammps",
+                |r| {
+                    let t = r.tests.uniaxial.as_mut().unwrap();
+                    t.extra.insert("linearity_affine".into(), 0.02.into());
+                    scaled(r, TestName::Uniaxial, Stage::Affine, 1.2);
+                },
+                "strain-too-large",
+            ),
+            ("lammps", |r| r.alpha = 0.5, "setup-differs"),
+            (
+                "liggghts",
+                |r| {
+                    r.contacts -= 360;
+                    r.z = 2.0 * r.contacts as f64 / r.n as f64;
+                },
+                "contacts-differ",
+            ),
+            ("lammps", |r| r.stress[1][0] += 50.0, "unsymmetrised-stress"),
+        ];
+        for (code, fault, cause) in cases {
+            let mut r = as_code(code);
+            fault(&mut r);
+            let c = against_base(r);
+            assert!(c.verdict.deviates(), "{cause}: nothing deviates");
+            assert!(
+                causes_of(&c).contains(&cause),
+                "{cause} not named: {:?}",
+                c.causes
+            );
+            // Every deviating check is explained by something.
+            for k in c.checks.iter().filter(|k| k.verdict.deviates()) {
+                assert!(!k.causes.is_empty(), "{cause}: {} unexplained", k.quantity);
+            }
+        }
+    }
+
     #[test]
     fn regression_against_itself_passes_and_against_a_change_fails() {
         let golden = base();
