@@ -94,7 +94,7 @@ pub fn relax_frictionless(
             tol,
             max_steps: (max_steps - total.steps).min(20_000),
             dt,
-            fire_dt_max: 10.0,
+            fire_dt_max: crate::protocol::moduli::FIRE_DT_MAX,
             check_every: 10,
         };
         let out = relax(&mut sys, &mut c, &s, |_, _, _| {}).map_err(|b| b.to_string())?;

@@ -20,6 +20,11 @@ use serde_json::{json, Map, Value};
 use std::path::Path;
 use std::time::Instant;
 
+/// FIRE's largest step as a multiple of the base step (half the stable limit): twice the stable
+/// limit of the stiffest contact, which that limit's margin (it assumes 12 such contacts on a
+/// grain) still integrates stably; 10x, the textbook value, blows up a frictionless packing.
+pub const FIRE_DT_MAX: f64 = 4.0;
+
 /// The three tests.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum TestKind {
@@ -383,7 +388,7 @@ fn probe<L: ContactLaw + Copy>(
         tol: spec.tol,
         max_steps: spec.max_steps,
         dt: spec.dt,
-        fire_dt_max: 10.0,
+        fire_dt_max: FIRE_DT_MAX,
         check_every: 10,
     };
     let mut series = Vec::new();
