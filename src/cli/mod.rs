@@ -1,5 +1,6 @@
 //! The `crossdem` command line: one module per command.
 
+pub mod bench_cmd;
 pub mod codes_cmd;
 pub mod common;
 pub mod compare_cmd;
@@ -20,6 +21,8 @@ pub struct Cli {
 /// The commands.
 #[derive(Subcommand, Debug)]
 pub enum Command {
+    /// Particle-steps per second of the engine's frictional and frictionless stages.
+    Bench(bench_cmd::BenchArgs),
     /// The paper's three small-strain tests (affine and relaxed) on a static packing: JSON on stdout.
     Moduli(moduli_cmd::ModuliArgs),
     /// Write a run directory for a reference code (LAMMPS, LIGGGHTS, YADE) for a packing's tests.
@@ -35,6 +38,7 @@ pub enum Command {
 /// Run a parsed command line; the error's exit code is chosen by [`common::exit_code`].
 pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
+        Command::Bench(a) => bench_cmd::bench(a),
         Command::Moduli(a) => moduli_cmd::moduli(a),
         Command::Emit(a) => codes_cmd::emit(a),
         Command::Run(a) => codes_cmd::run(a),

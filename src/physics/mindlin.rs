@@ -50,8 +50,10 @@ impl ContactLaw for HertzMindlin {
                 t *= (mag2 / t2).sqrt();
             }
             if twist != 0.0 {
-                let (s, c) = twist.sin_cos();
-                t = t * c + n.cross(&t) * s;
+                // Cayley rotation about n: keeps |t| exactly, turns by 2 atan(twist/2) (the twist
+                // per step is tiny, so this is the rotation to third order) without sin/cos.
+                let q = 0.25 * twist * twist;
+                t = (t * (1.0 - q) + n.cross(&t) * twist) / (1.0 + q);
             }
             *ft = t;
         }

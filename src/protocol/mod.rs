@@ -1,5 +1,6 @@
 //! Protocols composed from the engine: surveying a packing's contacts, the moduli tests.
 
+pub mod bench;
 pub mod jam;
 pub mod lattice;
 pub mod moduli;
