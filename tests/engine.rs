@@ -12,16 +12,28 @@ use crossdem::system::{Contacts, System};
 use nalgebra::{Matrix3, Rotation3, Vector3};
 
 fn two_spheres(cell: Cell, a: Vector3<f64>, b: Vector3<f64>, r: [f64; 2]) -> Packing {
-    Packing { ids: vec![1, 2], pos: vec![a, b], radius: r.to_vec(), cell, meta: Default::default() }
+    Packing {
+        ids: vec![1, 2],
+        pos: vec![a, b],
+        radius: r.to_vec(),
+        cell,
+        meta: Default::default(),
+    }
 }
 
 fn hertz() -> Hertz {
-    Hertz { e_star: Material::default().e_star() }
+    Hertz {
+        e_star: Material::default().e_star(),
+    }
 }
 
 fn mindlin(alpha: f64, friction: f64) -> HertzMindlin {
     let m = Material::default();
-    HertzMindlin { e_star: m.e_star(), kt_coef: alpha * 8.0 * m.g_star(), friction }
+    HertzMindlin {
+        e_star: m.e_star(),
+        kt_coef: alpha * 8.0 * m.g_star(),
+        friction,
+    }
 }
 
 /// 2 * integral_0^1 dx / sqrt(1 - x^(5/2)) by the substitution x = 1 - u^2 (removes the endpoint
@@ -50,7 +62,12 @@ fn hertz_time_integral() -> f64 {
 fn collide(steps_per_contact: f64) -> (f64, f64, f64, f64) {
     let r = 1e-4;
     let cell = Cell::orthorhombic([2e-3; 3]).unwrap();
-    let p = two_spheres(cell, Vector3::new(0.5e-3, 1e-3, 1e-3), Vector3::new(0.5e-3 + 2.0 * r + 1e-7, 1e-3, 1e-3), [r, r]);
+    let p = two_spheres(
+        cell,
+        Vector3::new(0.5e-3, 1e-3, 1e-3),
+        Vector3::new(0.5e-3 + 2.0 * r + 1e-7, 1e-3, 1e-3),
+        [r, r],
+    );
     let m = Material::default();
     let mut sys = System::from_packing(&p, &m, 0.2 * r);
     let v = 0.1; // approach speed, m/s
@@ -64,12 +81,17 @@ fn collide(steps_per_contact: f64) -> (f64, f64, f64, f64) {
     let delta_max = (5.0 * m_star * v * v / (4.0 * k)).powf(0.4);
     let t_c = hertz_time_integral() * delta_max / v;
     let t_c_issue = 2.868 * (m_star * m_star / (r_star * e_star * e_star * v)).powf(0.2);
-    assert!((t_c / t_c_issue - 1.0).abs() < 1e-3, "quadrature {t_c} vs the issue's formula {t_c_issue}");
+    assert!(
+        (t_c / t_c_issue - 1.0).abs() < 1e-3,
+        "quadrature {t_c} vs the issue's formula {t_c_issue}"
+    );
     let dt = t_c / steps_per_contact;
     let mut c = Contacts::new(hertz());
     sys.compute_forces(&mut c, dt, false);
     let gap = |s: &System| (s.pos[1] - s.pos[0]).norm() - 2.0 * r;
-    let energy = |s: &System, c: &Contacts<Hertz>| measure::kinetic_energy(s, false) + measure::normal_elastic_energy(s, c).0;
+    let energy = |s: &System, c: &Contacts<Hertz>| {
+        measure::kinetic_energy(s, false) + measure::normal_elastic_energy(s, c).0
+    };
     let e0 = energy(&sys, &c);
     let (mut t, mut t_in, mut t_out) = (0.0, None, None);
     let mut prev = gap(&sys);
@@ -87,19 +109,30 @@ fn collide(steps_per_contact: f64) -> (f64, f64, f64, f64) {
     }
     let duration = t_out.unwrap() - t_in.unwrap();
     let v_after = (sys.vel[0] - sys.vel[1]).norm();
-    (duration, t_c, v_after / v, (energy(&sys, &c) / e0 - 1.0).abs())
+    (
+        duration,
+        t_c,
+        v_after / v,
+        (energy(&sys, &c) / e0 - 1.0).abs(),
+    )
 }
 
 #[test]
 fn hertz_collision_time_restitution_and_energy() {
     let (duration, t_c, e, _) = collide(100.0);
-    assert!((duration / t_c - 1.0).abs() < 5e-3, "contact time {duration} vs {t_c}");
+    assert!(
+        (duration / t_c - 1.0).abs() < 5e-3,
+        "contact time {duration} vs {t_c}"
+    );
     assert!((e - 1.0).abs() < 1e-4, "restitution {e}");
     // Velocity Verlet's energy error over one collision scales as dt^2.5 (the force's second
     // derivative is singular at contact onset): 0.5-1.3e-5 at t_c/100 depending on where the
     // onset falls in a step, below 4e-7 at t_c/400. The 1e-6 bound is checked at t_c/400.
     let (_, _, _, drift) = collide(400.0);
-    assert!(drift < 1e-6, "energy drift over the collision {drift:e} at t_c/400");
+    assert!(
+        drift < 1e-6,
+        "energy drift over the collision {drift:e} at t_c/400"
+    );
 }
 
 #[test]
@@ -108,7 +141,12 @@ fn mindlin_loading_then_sliding_at_fixed_overlap() {
     let delta = 2e-8;
     let cell = Cell::orthorhombic([2e-3; 3]).unwrap();
     let a = Vector3::new(1e-3, 1e-3, 1e-3);
-    let p = two_spheres(cell, a, a + Vector3::new(r1 + r2 - delta, 0.0, 0.0), [r1, r2]);
+    let p = two_spheres(
+        cell,
+        a,
+        a + Vector3::new(r1 + r2 - delta, 0.0, 0.0),
+        [r1, r2],
+    );
     let m = Material::default();
     let mut sys = System::from_packing(&p, &m, 0.1 * r2);
     let law = mindlin(1.0, 0.3);
@@ -134,7 +172,10 @@ fn mindlin_loading_then_sliding_at_fixed_overlap() {
         let expected = (k_t * xi).min(0.3 * f_n);
         // the overlap shrinks at second order in xi/d: compare within that
         let tol = 1e-6 * f_n;
-        assert!((ft - expected.min(0.3 * normal_now)).abs() < tol, "step {step}: F_t {ft:e} vs {expected:e}");
+        assert!(
+            (ft - expected.min(0.3 * normal_now)).abs() < tol,
+            "step {step}: F_t {ft:e} vs {expected:e}"
+        );
         if step > 210 {
             assert!(c.slid == 1, "sliding at step {step}");
         }
@@ -180,7 +221,13 @@ fn fcc_affine_equals_lattice_sum_and_relaxed_equals_affine() {
     let m = Material::default();
     let mut spec = TestSpec::for_packing(&p, m, 1.0, 0.3, Some(1e-7));
     spec.tol = 1e-12;
-    let s = ModuliSettings { spec, relax: RelaxChoice::Fire, linearity: false, record: None, progress: false };
+    let s = ModuliSettings {
+        spec,
+        relax: RelaxChoice::Fire,
+        linearity: false,
+        record: None,
+        progress: false,
+    };
     let run = run_moduli(&p, std::path::Path::new("fcc"), &s).unwrap();
     assert_eq!(run.result.contacts, 6 * p.len());
     let law = mindlin(1.0, 0.3);
@@ -196,8 +243,15 @@ fn fcc_affine_equals_lattice_sum_and_relaxed_equals_affine() {
         for i in 0..3 {
             for j in 0..3 {
                 let (a, r) = (tr.affine_dstress[i][j], tr.relaxed_dstress[i][j]);
-                assert!((a - lat[(i, j)]).abs() < 1e-6 * scale, "{t:?} [{i}{j}] engine {a:e} lattice {:e}", lat[(i, j)]);
-                assert!((r - a).abs() < 1e-9 * scale, "{t:?} [{i}{j}] relaxed {r:e} affine {a:e}");
+                assert!(
+                    (a - lat[(i, j)]).abs() < 1e-6 * scale,
+                    "{t:?} [{i}{j}] engine {a:e} lattice {:e}",
+                    lat[(i, j)]
+                );
+                assert!(
+                    (r - a).abs() < 1e-9 * scale,
+                    "{t:?} [{i}{j}] relaxed {r:e} affine {a:e}"
+                );
             }
         }
     }
@@ -206,7 +260,8 @@ fn fcc_affine_equals_lattice_sum_and_relaxed_equals_affine() {
 #[test]
 fn a_pair_across_a_sheared_boundary_feels_the_unwrapped_force() {
     let l = 1e-3;
-    let cell = Cell::from_vectors([[l, 0.0, 0.0], [0.35 * l, l, 0.0], [0.1 * l, -0.2 * l, l]]).unwrap();
+    let cell =
+        Cell::from_vectors([[l, 0.0, 0.0], [0.35 * l, l, 0.0], [0.1 * l, -0.2 * l, l]]).unwrap();
     let r = 1e-4;
     let offset = Vector3::new(0.6, 0.7, 0.8).normalize() * (2.0 * r - 3e-8);
     let m = Material::default();
@@ -221,14 +276,21 @@ fn a_pair_across_a_sheared_boundary_feels_the_unwrapped_force() {
     // the second grain lies beyond the upper corner: its partner is an image across three faces
     let across = force_of(cell.to_cart(&Vector3::new(0.97, 0.96, 0.98)));
     assert!(inside.norm() > 0.0);
-    assert!((inside - across).norm() < 1e-9 * inside.norm(), "{inside:?} vs {across:?}");
+    assert!(
+        (inside - across).norm() < 1e-9 * inside.norm(),
+        "{inside:?} vs {across:?}"
+    );
 }
 
 #[test]
 fn love_weber_stress_is_the_virial_of_unwrapped_pair_forces() {
-    let p0 = crossdem::protocol::jam::random_packing(120, 0.70, 5, crossdem::protocol::jam::PAPER_RADII);
+    let p0 =
+        crossdem::protocol::jam::random_packing(120, 0.70, 5, crossdem::protocol::jam::PAPER_RADII);
     let mut p = p0.clone();
-    p.cell = Cell::from_matrix(p0.cell.matrix() * Matrix3::new(1.0, 0.05, 0.0, 0.0, 1.0, 0.02, 0.0, 0.0, 1.0)).unwrap();
+    p.cell = Cell::from_matrix(
+        p0.cell.matrix() * Matrix3::new(1.0, 0.05, 0.0, 0.0, 1.0, 0.02, 0.0, 0.0, 1.0),
+    )
+    .unwrap();
     let m = Material::default();
     let mut sys = System::from_packing(&p, &m, 1e-5);
     let mut c = Contacts::new(hertz());
@@ -247,7 +309,8 @@ fn love_weber_stress_is_the_virial_of_unwrapped_pair_forces() {
                         let delta = p.radius[i] + p.radius[j] - d.norm();
                         if delta > 0.0 {
                             let rs = p.radius[i] * p.radius[j] / (p.radius[i] + p.radius[j]);
-                            let f_j = d / d.norm() * (4.0 / 3.0 * m.e_star() * rs.sqrt() * delta.powf(1.5));
+                            let f_j = d / d.norm()
+                                * (4.0 / 3.0 * m.e_star() * rs.sqrt() * delta.powf(1.5));
                             // virial of the pair's two forces at unwrapped positions
                             w += f_j * xj.transpose() - f_j * pos[i].transpose();
                         }
@@ -303,8 +366,17 @@ fn a_rigidly_rotating_pair_keeps_its_tangential_force() {
     }
     let ft = c.hist[0];
     let full = Rotation3::from_axis_angle(&axis, std::f64::consts::FRAC_PI_2);
-    assert!((ft.norm() / ft0.norm() - 1.0).abs() < 1e-9, "|F_t| {:e} -> {:e}", ft0.norm(), ft.norm());
-    assert!((ft - full * ft0).norm() < 1e-3 * ft0.norm(), "F_t turned with the pair: {ft:?} vs {:?}", full * ft0);
+    assert!(
+        (ft.norm() / ft0.norm() - 1.0).abs() < 1e-9,
+        "|F_t| {:e} -> {:e}",
+        ft0.norm(),
+        ft.norm()
+    );
+    assert!(
+        (ft - full * ft0).norm() < 1e-3 * ft0.norm(),
+        "F_t turned with the pair: {ft:?} vs {:?}",
+        full * ft0
+    );
     let sym = symmetric(&stress_tensor(&sys, &c));
     assert!(sym.iter().all(|x| x.is_finite()));
 }
@@ -312,16 +384,34 @@ fn a_rigidly_rotating_pair_keeps_its_tangential_force() {
 #[test]
 fn one_and_two_threads_give_the_same_bits() {
     let dir = tempfile::tempdir().unwrap();
-    let p = crossdem::protocol::jam::random_packing(300, 0.66, 11, crossdem::protocol::jam::PAPER_RADII);
-    let (q, _) = crossdem::protocol::jam::relax_frictionless(&p, &Material::default(), 1e-9, 200_000).unwrap();
+    let p = crossdem::protocol::jam::random_packing(
+        300,
+        0.66,
+        11,
+        crossdem::protocol::jam::PAPER_RADII,
+    );
+    let (q, _) =
+        crossdem::protocol::jam::relax_frictionless(&p, &Material::default(), 1e-9, 200_000)
+            .unwrap();
     let path = dir.path().join("p.csv");
     q.write(&path).unwrap();
     let run = |threads: &str| {
         let out = std::process::Command::new(env!("CARGO_BIN_EXE_crossdem"))
-            .args(["moduli", "--packing", path.to_str().unwrap(), "--threads", threads, "--no-linearity"])
+            .args([
+                "moduli",
+                "--packing",
+                path.to_str().unwrap(),
+                "--threads",
+                threads,
+                "--no-linearity",
+            ])
             .output()
             .unwrap();
-        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
         let mut v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
         let o = v.as_object_mut().unwrap();
         o.remove("wall_s");
@@ -334,6 +424,11 @@ fn one_and_two_threads_give_the_same_bits() {
     let (a, b) = (run("1"), run("2"));
     assert_eq!(a, b);
     // and the packing writer itself is deterministic
-    let p2 = crossdem::protocol::jam::random_packing(300, 0.66, 11, crossdem::protocol::jam::PAPER_RADII);
+    let p2 = crossdem::protocol::jam::random_packing(
+        300,
+        0.66,
+        11,
+        crossdem::protocol::jam::PAPER_RADII,
+    );
     assert_eq!(p, p2);
 }

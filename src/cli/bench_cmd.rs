@@ -30,7 +30,11 @@ pub struct BenchArgs {
 /// Run the benchmark and print the table.
 pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
     if a.threads == 0 || a.steps == 0 || a.n < 10 {
-        return Err(crate::io::InputError::flag("--threads/--steps/--n", "must be positive (n >= 10)").into());
+        return Err(crate::io::InputError::flag(
+            "--threads/--steps/--n",
+            "must be positive (n >= 10)",
+        )
+        .into());
     }
     std::fs::create_dir_all(&a.out)?;
     let packing = match &a.packing {
@@ -40,9 +44,17 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
             if let Ok(p) = Packing::read(&path) {
                 p
             } else {
-                eprintln!("making a dense packing of {} grains (phi 0.66, FIRE)...", a.n);
-                let (p, _) = relax_frictionless(&random_packing(a.n, 0.66, 1, PAPER_RADII), &Material::default(), 1e-6, 200_000)
-                    .map_err(anyhow::Error::msg)?;
+                eprintln!(
+                    "making a dense packing of {} grains (phi 0.66, FIRE)...",
+                    a.n
+                );
+                let (p, _) = relax_frictionless(
+                    &random_packing(a.n, 0.66, 1, PAPER_RADII),
+                    &Material::default(),
+                    1e-6,
+                    200_000,
+                )
+                .map_err(anyhow::Error::msg)?;
                 p.write(&path)?;
                 p
             }
@@ -53,7 +65,10 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(t).build()?;
         rows.extend(pool.install(|| bench_engine(&packing, a.steps)));
     }
-    println!("{:<10} {:<13} {:>7} {:>7} {:>8} {:>9} {:>14} {:>12}", "code", "stage", "n", "threads", "steps", "wall_s", "p-steps/s", "B/particle");
+    println!(
+        "{:<10} {:<13} {:>7} {:>7} {:>8} {:>9} {:>14} {:>12}",
+        "code", "stage", "n", "threads", "steps", "wall_s", "p-steps/s", "B/particle"
+    );
     for r in &rows {
         println!(
             "{:<10} {:<13} {:>7} {:>7} {:>8} {:>9.3} {:>14.3e} {:>12.0}",

@@ -39,21 +39,34 @@ pub fn peak_rss_bytes() -> u64 {
     std::fs::read_to_string("/proc/self/status")
         .ok()
         .and_then(|s| {
-            s.lines()
-                .find(|l| l.starts_with("VmHWM:"))
-                .and_then(|l| l.split_whitespace().nth(1).and_then(|k| k.parse::<u64>().ok()))
+            s.lines().find(|l| l.starts_with("VmHWM:")).and_then(|l| {
+                l.split_whitespace()
+                    .nth(1)
+                    .and_then(|k| k.parse::<u64>().ok())
+            })
         })
         .map(|kb| kb * 1024)
         .unwrap_or(0)
 }
 
-fn time_stage<L: ContactLaw>(p: &Packing, m: &Material, law: L, dt: f64, steps: u64, stage: &str) -> BenchRow {
+fn time_stage<L: ContactLaw>(
+    p: &Packing,
+    m: &Material,
+    law: L,
+    dt: f64,
+    steps: u64,
+    stage: &str,
+) -> BenchRow {
     let mut sys = System::from_packing(p, m, 0.1 * p.max_radius());
     // small random velocities so contacts slide and history turns over, as during a relaxation
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
     let vmax = 1e-3 * p.max_radius() / (1000.0 * dt);
     for v in sys.vel.iter_mut() {
-        *v = Vector3::new(rng.gen_range(-1.0..1.0), rng.gen_range(-1.0..1.0), rng.gen_range(-1.0..1.0)) * vmax;
+        *v = Vector3::new(
+            rng.gen_range(-1.0..1.0),
+            rng.gen_range(-1.0..1.0),
+            rng.gen_range(-1.0..1.0),
+        ) * vmax;
     }
     let mut c = Contacts::new(law);
     sys.compute_forces(&mut c, dt, false);
@@ -83,9 +96,20 @@ fn time_stage<L: ContactLaw>(p: &Packing, m: &Material, law: L, dt: f64, steps: 
 pub fn bench_engine(p: &Packing, steps: u64) -> Vec<BenchRow> {
     let m = Material::default();
     let dt = 0.5 * survey(p, &m, 1.0).dt_crit;
-    let fr = HertzMindlin { e_star: m.e_star(), kt_coef: 8.0 * m.g_star(), friction: 0.3 };
+    let fr = HertzMindlin {
+        e_star: m.e_star(),
+        kt_coef: 8.0 * m.g_star(),
+        friction: 0.3,
+    };
     vec![
         time_stage(p, &m, fr, dt, steps, "frictional"),
-        time_stage(p, &m, Hertz { e_star: m.e_star() }, dt, steps, "frictionless"),
+        time_stage(
+            p,
+            &m,
+            Hertz { e_star: m.e_star() },
+            dt,
+            steps,
+            "frictionless",
+        ),
     ]
 }
