@@ -355,11 +355,11 @@ fn a_rigidly_rotating_pair_keeps_its_tangential_force() {
     let c0 = (x0[0] + x0[1]) / 2.0;
     for k in 1..=steps {
         let rot = Rotation3::from_axis_angle(&axis, dtheta * k as f64);
-        for g in 0..2 {
-            sys.pos[g] = c0 + rot * (x0[g] - c0);
+        for (g, x) in x0.iter().enumerate() {
+            sys.pos[g] = c0 + rot * (x - c0);
             // the velocity of the rigid motion at the current positions (the force law reads
             // velocities and positions together)
-            sys.vel[g] = w.cross(&(rot * (x0[g] - c0)));
+            sys.vel[g] = w.cross(&(rot * (x - c0)));
             sys.omega[g] = w;
         }
         sys.compute_forces(&mut c, dt, true);
