@@ -248,7 +248,7 @@ impl System {
     fn gather<L: ContactLaw>(&mut self, contacts: &Contacts<L>) {
         let (offsets, adj) = (&self.nl.offsets, &self.nl.adjacency);
         let pf = &contacts.pair_force;
-        self.force.par_iter_mut().enumerate().for_each(|(g, out)| {
+        let sum_forces = |g: usize| {
             let mut s = Vector3::zeros();
             for &e in &adj[offsets[g] as usize..offsets[g + 1] as usize] {
                 let f = &pf[(e >> 1) as usize];
@@ -258,17 +258,33 @@ impl System {
                     s -= f;
                 }
             }
-            *out = s;
-        });
+            s
+        };
         if L::FRICTIONAL {
             let pt = &contacts.pair_torque;
-            self.torque.par_iter_mut().enumerate().for_each(|(g, out)| {
-                let mut s = Vector3::zeros();
-                for &e in &adj[offsets[g] as usize..offsets[g + 1] as usize] {
-                    s += pt[(e >> 1) as usize][(e & 1) as usize];
-                }
-                *out = s;
-            });
+            self.force
+                .par_iter_mut()
+                .zip(self.torque.par_iter_mut())
+                .enumerate()
+                .for_each(|(g, (f, t))| {
+                    let (mut sf, mut st) = (Vector3::zeros(), Vector3::zeros());
+                    for &e in &adj[offsets[g] as usize..offsets[g + 1] as usize] {
+                        let k = (e >> 1) as usize;
+                        if e & 1 == 0 {
+                            sf += pf[k];
+                        } else {
+                            sf -= pf[k];
+                        }
+                        st += pt[k][(e & 1) as usize];
+                    }
+                    *f = sf;
+                    *t = st;
+                });
+        } else {
+            self.force
+                .par_iter_mut()
+                .enumerate()
+                .for_each(|(g, out)| *out = sum_forces(g));
         }
     }
 
