@@ -432,3 +432,32 @@ fn one_and_two_threads_give_the_same_bits() {
     );
     assert_eq!(p, p2);
 }
+
+#[test]
+fn a_time_step_far_above_the_stable_limit_stops_with_step_and_grain() {
+    use crossdem::dynamics::{relax, RelaxMethod, RelaxSettings};
+    let p = crossdem::protocol::jam::random_packing(200, 0.70, 3, crossdem::protocol::jam::PAPER_RADII);
+    let m = Material::default();
+    let mut sys = System::from_packing(&p, &m, 1e-5);
+    let mut c = Contacts::new(hertz());
+    sys.compute_forces(&mut c, 0.0, false);
+    let dt_crit = crossdem::protocol::jam::frictionless_dt_crit(&sys, &c);
+    for (factor, blows) in [(0.5, false), (20.0, true)] {
+        let mut s2 = sys.clone();
+        let mut c2 = c.clone();
+        let settings = RelaxSettings {
+            method: RelaxMethod::Damped(Damping::None),
+            tol: 0.0,
+            max_steps: 2000,
+            dt: factor * dt_crit,
+            fire_dt_max: 1.0,
+            check_every: 10,
+        };
+        let out = relax(&mut s2, &mut c2, &settings, |_, _, _| {});
+        match (blows, out) {
+            (true, Err(b)) => assert!(b.to_string().contains("grain id") && b.step <= 2000, "{b}"),
+            (false, Ok(o)) => assert_eq!(o.steps, 2000),
+            (_, other) => panic!("dt = {factor} x limit: {other:?}"),
+        }
+    }
+}

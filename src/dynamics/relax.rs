@@ -2,7 +2,7 @@
 //! rule on the force-imbalance ratio and a guard that stops a blow-up with the step and grain.
 
 use super::{verlet_step, Damping, Fire};
-use crate::measure::imbalance;
+use crate::measure::{imbalance, kinetic_energy, normal_elastic_energy};
 use crate::physics::ContactLaw;
 use crate::system::{Contacts, System};
 use serde::{Deserialize, Serialize};
@@ -94,6 +94,22 @@ pub fn find_blowup(sys: &System, step: u64) -> Option<Blowup> {
         })
 }
 
+/// The fastest grain, when the kinetic energy exceeds ten times `energy0`.
+pub fn energy_blowup(sys: &System, energy0: f64, step: u64) -> Option<Blowup> {
+    let ke = kinetic_energy(sys, true);
+    if ke <= 10.0 * energy0 {
+        return None;
+    }
+    let fastest = (0..sys.len()).max_by(|&a, &b| sys.vel[a].norm_squared().total_cmp(&sys.vel[b].norm_squared()))?;
+    Some(Blowup {
+        step,
+        id: sys.ids[fastest],
+        what: format!(
+            "kinetic energy {ke:.3e} J exceeds ten times the starting energy {energy0:.3e} J (time step above the stable limit?); fastest grain"
+        ),
+    })
+}
+
 /// Relax at fixed cell from the current state (forces are evaluated first). `observe` is called
 /// after every check with the step number.
 pub fn relax<L: ContactLaw>(
@@ -104,6 +120,9 @@ pub fn relax<L: ContactLaw>(
 ) -> Result<RelaxOutcome, Blowup> {
     sys.compute_forces(c, s.dt, false);
     let mut residual = imbalance(sys, c);
+    // Damping only removes energy: kinetic energy above ten times the energy at the start (normal
+    // springs plus motion; tangential springs hold less than the normal ones) is a blow-up.
+    let energy0 = kinetic_energy(sys, L::FRICTIONAL) + normal_elastic_energy(sys, c).0;
     observe(0, sys, c);
     let mut fire = Fire::new(s.dt, s.dt * s.fire_dt_max);
     let mut steps = 0;
@@ -115,7 +134,7 @@ pub fn relax<L: ContactLaw>(
             }
         }
         steps += s.check_every;
-        if let Some(b) = find_blowup(sys, steps) {
+        if let Some(b) = find_blowup(sys, steps).or_else(|| energy_blowup(sys, energy0, steps)) {
             return Err(b);
         }
         residual = imbalance(sys, c);
