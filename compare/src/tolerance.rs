@@ -156,7 +156,8 @@ impl Pair<'_> {
     }
 
     /// rel = c * (lin_run + lin_reference) + relax_run + relax_reference + RELAXED_FLOOR, where
-    /// relax = min(1, residual / initial_imbalance * |affine - relaxed| / |relaxed|).
+    /// relax = min(min(1, residual / initial_imbalance * |affine - relaxed| / |relaxed|),
+    /// residual * pressure / |relaxed dstress|).
     fn relaxed(&self, t: TestName, un_run: Option<f64>, un_ref: Option<f64>) -> Tolerance {
         let mut rel = RELAXED_FLOOR;
         let mut lin_parts = Vec::new();
@@ -211,7 +212,8 @@ fn linearity(r: &ModuliResult, t: TestName, key: &str) -> Term {
 
 /// A run's relaxation error estimate and its description: the fraction of the initial imbalance
 /// left (residual / initial imbalance, at most 1) times the part of the response that relaxation
-/// removes (|affine - relaxed| / |relaxed|), capped at 1. The initial imbalance is the run's own,
+/// removes (|affine - relaxed| / |relaxed|), capped at 1, or the dimensional estimate
+/// residual x pressure / |relaxed dstress|, whichever is smaller. The initial imbalance is the run's own,
 /// else the other run's same test, else [`DEFAULT_INITIAL_IMBALANCE`].
 fn relaxation(
     r: &ModuliResult,
@@ -238,11 +240,24 @@ fn relaxation(
         1.0
     };
     let unrelaxed = unrelaxed.filter(|u| u.is_finite()).unwrap_or(1.0);
-    let term = (left * unrelaxed).min(1.0);
+    let by_fraction = (left * unrelaxed).min(1.0);
+    // A second, dimensional estimate: a force imbalance `residual` (relative to the mean contact
+    // force) leaves a stress error of about residual x pressure, against the stress change.
+    let scale = tr
+        .relaxed_dstress
+        .iter()
+        .flatten()
+        .fold(0.0f64, |a, x| a.max(x.abs()));
+    let by_stress = if scale > 0.0 && tr.residual.is_finite() {
+        tr.residual * r.pressure.abs() / scale
+    } else {
+        f64::INFINITY
+    };
+    let term = by_fraction.min(by_stress);
     (
         term,
         format!(
-            "residual {:.1e} / initial imbalance {imb0:.1e}{source} x unrelaxed {unrelaxed:.2} = {term:.1e}",
+            "min(residual {:.1e} / initial imbalance {imb0:.1e}{source} x unrelaxed {unrelaxed:.2}, residual x p / |dstress| = {by_stress:.1e}) = {term:.1e}",
             tr.residual
         ),
     )

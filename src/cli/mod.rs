@@ -6,6 +6,7 @@ pub mod common;
 pub mod compare_cmd;
 pub mod lattice_cmd;
 pub mod moduli_cmd;
+pub mod validate_cmd;
 
 use clap::{Parser, Subcommand};
 
@@ -21,6 +22,8 @@ pub struct Cli {
 /// The commands.
 #[derive(Subcommand, Debug)]
 pub enum Command {
+    /// Run crossdem and the installed reference codes on one packing and compare every quantity.
+    Validate(validate_cmd::ValidateArgs),
     /// Particle-steps per second of the engine's frictional and frictionless stages.
     Bench(bench_cmd::BenchArgs),
     /// The paper's three small-strain tests (affine and relaxed) on a static packing: JSON on stdout.
@@ -38,6 +41,7 @@ pub enum Command {
 /// Run a parsed command line; the error's exit code is chosen by [`common::exit_code`].
 pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
+        Command::Validate(a) => validate_cmd::validate(a),
         Command::Bench(a) => bench_cmd::bench(a),
         Command::Moduli(a) => moduli_cmd::moduli(a),
         Command::Emit(a) => codes_cmd::emit(a),

@@ -1,0 +1,235 @@
+//! `crossdem validate`: run crossdem and each requested installed reference code on one packing,
+//! compare every quantity with its tolerance, and write the reports; or, with `--against`, check
+//! crossdem's fresh results against a stored golden result (regression mode).
+
+use super::common::{check_law, parse_strain, Failed};
+use crate::codes::{self, is_installed, run_code, ReferenceCode, TestSpec};
+use crate::compare::{self, ModuliResult, Run};
+use crate::io::{write_atomic, InputError, Packing};
+use crate::material::Material;
+use crate::protocol::jam::{random_packing, relax_frictionless, PAPER_RADII};
+use crate::protocol::moduli::{run_moduli, ModuliSettings, RelaxChoice};
+use anyhow::Context;
+use clap::Args;
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+/// `crossdem validate` flags.
+#[derive(Args, Debug)]
+pub struct ValidateArgs {
+    /// Packing CSV; without it a small jammed packing is made first (in DIR/packing.csv).
+    #[arg(long)]
+    pub packing: Option<PathBuf>,
+    /// Codes to run beside crossdem: `all` or a comma list of lammps, liggghts, yade.
+    #[arg(long, default_value = "all")]
+    pub codes: String,
+    /// Tangential stiffness multiplier alpha.
+    #[arg(long, default_value_t = 1.0)]
+    pub alpha: f64,
+    /// Coulomb friction coefficient.
+    #[arg(long, default_value_t = 0.3)]
+    pub friction: f64,
+    /// Strain amplitude or `auto`.
+    #[arg(long, default_value = "auto")]
+    pub strain: String,
+    /// Relaxation stopping tolerance on the force-imbalance ratio, for every code.
+    #[arg(long, default_value_t = 1e-8)]
+    pub tol: f64,
+    /// Compare crossdem's fresh results with this golden result instead of running other codes.
+    #[arg(long)]
+    pub against: Option<PathBuf>,
+    /// Wall-clock limit per reference code, s.
+    #[arg(long, default_value_t = 1800.0)]
+    pub timeout: f64,
+    /// MPI processes for LAMMPS and LIGGGHTS.
+    #[arg(long, default_value_t = 1)]
+    pub np: usize,
+    /// Output directory.
+    #[arg(long, default_value = "out/validate")]
+    pub out: PathBuf,
+}
+
+/// The codes named by `--codes`.
+fn requested(list: &str) -> Result<Vec<&'static dyn ReferenceCode>, InputError> {
+    if list == "all" {
+        return Ok(codes::all());
+    }
+    list.split(',')
+        .map(|n| {
+            codes::by_name(n.trim()).map_err(|_| {
+                InputError::flag(
+                    "--codes",
+                    format!("unknown code {n:?}: expected all or a list of lammps, liggghts, yade"),
+                )
+            })
+        })
+        .collect()
+}
+
+/// The demonstration packing: 250 grains placed at random at phi = 0.645 and relaxed
+/// frictionless by FIRE (a few MPa): small enough for all four codes in a minute or two.
+fn demo_packing(dir: &Path) -> anyhow::Result<PathBuf> {
+    let path = dir.join("packing.csv");
+    if Packing::read(&path).is_ok() {
+        return Ok(path);
+    }
+    eprintln!("making a jammed packing of 250 grains (phi 0.645, FIRE)...");
+    let (p, _) = relax_frictionless(
+        &random_packing(250, 0.645, 1, PAPER_RADII),
+        &Material::default(),
+        1e-10,
+        1_000_000,
+    )
+    .map_err(anyhow::Error::msg)?;
+    p.write(&path)?;
+    Ok(path)
+}
+
+fn save(path: &Path, r: &ModuliResult) -> anyhow::Result<()> {
+    write_atomic(path, serde_json::to_string_pretty(r)?.as_bytes())
+        .with_context(|| format!("cannot write {}", path.display()))
+}
+
+/// Run the validation.
+pub fn validate(a: ValidateArgs) -> anyhow::Result<()> {
+    check_law(a.alpha, a.friction)?;
+    let strain = parse_strain(&a.strain)?;
+    let wanted = if a.against.is_some() {
+        Vec::new()
+    } else {
+        requested(&a.codes)?
+    };
+    let golden = match &a.against {
+        Some(g) => {
+            let text = std::fs::read_to_string(g)
+                .map_err(|e| InputError::file(g, format!("cannot read: {e}")))?;
+            Some(ModuliResult::from_json(&text).map_err(|e| InputError::file(g, e))?)
+        }
+        None => None,
+    };
+    std::fs::create_dir_all(&a.out)
+        .with_context(|| format!("cannot create {}", a.out.display()))?;
+    let packing_path = match (&a.packing, &golden) {
+        (Some(p), _) => p.clone(),
+        (None, Some(g)) => PathBuf::from(&g.packing),
+        (None, None) => demo_packing(&a.out)?,
+    };
+    let packing = Packing::read(&packing_path)?;
+    let (alpha, friction, strain) = match &golden {
+        Some(g) => (g.alpha, g.friction, Some(g.strain)),
+        None => (a.alpha, a.friction, strain),
+    };
+    let mut spec = TestSpec::for_packing(&packing, Material::default(), alpha, friction, strain);
+    spec.tol = a.tol;
+    eprintln!(
+        "crossdem: moduli on {} ({} grains)",
+        packing_path.display(),
+        packing.len()
+    );
+    let settings = ModuliSettings {
+        spec,
+        relax: RelaxChoice::Auto,
+        linearity: true,
+        record: None,
+        progress: true,
+    };
+    let ours = run_moduli(&packing, &packing_path, &settings)
+        .map_err(anyhow::Error::msg)?
+        .result;
+    save(&a.out.join("crossdem.json"), &ours)?;
+
+    let (comparison, not_run, errors) = if let Some(g) = golden {
+        (compare::regression(&ours, &g), Vec::new(), Vec::new())
+    } else {
+        let mut runs = Vec::new();
+        let mut not_run = Vec::new();
+        let mut errors = Vec::new();
+        for code in wanted {
+            if !is_installed(code) {
+                not_run.push(format!(
+                    "{}: not installed (`{}` not on PATH); install with `apt-get install -y {}`",
+                    code.name(),
+                    code.program(),
+                    code.apt_package()
+                ));
+                continue;
+            }
+            eprintln!("{}: running...", code.name());
+            let dir = a.out.join(code.name());
+            match run_code(
+                code,
+                &packing,
+                &packing_path,
+                &spec,
+                &dir,
+                Duration::from_secs_f64(a.timeout),
+                a.np,
+            ) {
+                Ok(r) => {
+                    save(&a.out.join(format!("{}.json", code.name())), &r)?;
+                    runs.push(Run {
+                        label: code.name().into(),
+                        result: r,
+                    });
+                }
+                Err(e) => errors.push(format!("{}: {e:#}", code.name())),
+            }
+        }
+        if runs.is_empty() {
+            let why = [not_run.clone(), errors.clone()].concat().join("; ");
+            return Err(anyhow::anyhow!("no reference code ran: {why}"));
+        }
+        (
+            compare::compare(
+                Run {
+                    label: "crossdem".into(),
+                    result: ours,
+                },
+                runs,
+            ),
+            not_run,
+            errors,
+        )
+    };
+    print!("{}", compare::terminal_table(&comparison));
+    compare::write_reports(&comparison, &a.out, true)
+        .with_context(|| format!("cannot write the reports to {}", a.out.display()))?;
+    if !not_run.is_empty() || !errors.is_empty() {
+        let report = a.out.join("report.md");
+        let mut text = std::fs::read_to_string(&report).unwrap_or_default();
+        text.push_str("\n## Codes not run (counted as not run, never as passed)\n\n");
+        for line in not_run.iter().chain(&errors) {
+            text.push_str(&format!("- {line}\n"));
+        }
+        write_atomic(&report, text.as_bytes())?;
+        for line in not_run.iter().chain(&errors) {
+            eprintln!("not run: {line}");
+        }
+    }
+    if !comparison.passed() {
+        let failed: usize = comparison.runs.iter().map(|r| r.failed).sum();
+        return Err(Failed {
+            code: 1,
+            message: format!(
+                "{failed} checks failed (see {})",
+                a.out.join("report.md").display()
+            ),
+        }
+        .into());
+    }
+    if !errors.is_empty() || !not_run.is_empty() {
+        return Err(Failed {
+            code: 2,
+            message: format!(
+                "{} requested codes did not run",
+                errors.len() + not_run.len()
+            ),
+        }
+        .into());
+    }
+    eprintln!(
+        "validate: every check passed ({})",
+        a.out.join("report.md").display()
+    );
+    Ok(())
+}
