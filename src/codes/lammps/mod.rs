@@ -26,6 +26,23 @@ use std::collections::HashMap;
 use std::path::Path;
 use std::process::Command;
 
+/// One recorded state of a run.
+struct State {
+    /// Full Love-Weber stress in the protocol's frame, Pa.
+    stress: Matrix3<f64>,
+    /// Its line of results.txt.
+    record: Record,
+    /// Touching pairs (packing indices, lower first), sorted.
+    pairs: Vec<(usize, usize)>,
+    /// Contacts at the Coulomb cap.
+    sliding: usize,
+}
+
+/// How many of the sorted pairs `a` are not in the sorted pairs `b`.
+fn difference(a: &[(usize, usize)], b: &[(usize, usize)]) -> usize {
+    a.iter().filter(|p| b.binary_search(p).is_err()).count()
+}
+
 /// The LAMMPS reference code.
 pub struct Lammps;
 
@@ -129,17 +146,16 @@ impl ReferenceCode for Lammps {
             .map(|(k, id)| (*id, k))
             .collect();
         let mut virial_rel: f64 = 0.0;
-        // The full stress of one state in the protocol's frame, and its record.
+        // One recorded state, with its stress turned into the protocol's frame.
         let mut state = |run: &str,
                          stage: &str,
                          turn: Option<&LammpsDeformation>|
-         -> anyhow::Result<(Matrix3<f64>, Record, Vec<(usize, usize)>)> {
-            let rec = *results
+         -> anyhow::Result<State> {
+            let record = *results
                 .get(&(run.to_string(), stage.to_string()))
                 .ok_or_else(|| anyhow!("results.txt has no line for {run} {stage}"))?;
             let contacts = read_contacts(&dir.join(format!("contacts_{run}_{stage}.txt")))?;
-            let s = love_weber(&contacts, rec.volume);
-            let v = rec.virial;
+            let s = love_weber(&contacts, record.volume);
             let lammps = [
                 s[(0, 0)],
                 s[(1, 1)],
@@ -149,7 +165,7 @@ impl ReferenceCode for Lammps {
                 s[(2, 1)],
             ];
             let scale = s.trace().abs() / 3.0;
-            for (a, b) in lammps.iter().zip(&v) {
+            for (a, b) in lammps.iter().zip(&record.virial) {
                 virial_rel = virial_rel.max((a - b).abs() / scale);
             }
             let mut pairs = Vec::with_capacity(contacts.len());
@@ -162,45 +178,69 @@ impl ReferenceCode for Lammps {
                 pairs.push((i.min(j), i.max(j)));
             }
             pairs.sort_unstable();
-            let s = turn.map_or(s, |d| d.unrotate(&s));
-            Ok((s, rec, pairs))
+            let at_cap = |c: &&output::Contact| {
+                spec.friction > 0.0
+                    && c.tangential.norm() >= (1.0 - 1e-9) * spec.friction * c.normal
+            };
+            let sliding = if input::frictionless(spec) {
+                0
+            } else {
+                contacts.iter().filter(at_cap).count()
+            };
+            Ok(State {
+                stress: turn.map_or(s, |d| d.unrotate(&s)),
+                record,
+                pairs,
+                sliding,
+            })
         };
 
-        let (stress, _, pairs) = state("reference", "state", None)?;
+        let reference = state("reference", "state", None)?;
         let mut per_test = HashMap::new();
         for test in Test::ALL {
             let mut affine = Vec::new();
             let mut relaxed = Vec::new();
             let mut extra = Map::new();
+            let (mut opened, mut closed, mut slid) = (0usize, 0usize, 0usize);
             for sign in [1i8, -1] {
                 let case = Case { test, sign };
                 let name = case.name();
                 let d = LammpsDeformation::new(packing.cell.matrix(), &case.gradient(spec.strain));
-                let (a, start, _) = state(&name, "affine", Some(&d))?;
-                let (r, mut rec, rp) = state(&name, "relaxed", Some(&d))?;
-                rec.step -= start.step;
+                let a = state(&name, "affine", Some(&d))?;
+                let r = state(&name, "relaxed", Some(&d))?;
+                let steps = r.record.step - a.record.step;
                 let tag = if sign > 0 { "plus" } else { "minus" };
-                extra.insert(format!("relax_steps_{tag}"), json!(rec.step));
-                extra.insert(format!("residual_{tag}"), json!(rec.imbalance));
-                extra.insert(format!("contacts_relaxed_{tag}"), json!(rp.len()));
+                extra.insert(format!("relax_steps_{tag}"), json!(steps));
+                extra.insert(format!("residual_{tag}"), json!(r.record.imbalance));
+                extra.insert(
+                    format!("initial_imbalance_{tag}"),
+                    json!(a.record.imbalance),
+                );
                 extra.insert(
                     format!("affine_antisymmetric_{tag}"),
-                    json!(antisymmetric_max(&a)),
+                    json!(antisymmetric_max(&a.stress)),
                 );
                 let wall = log.loop_time.get(&name).copied().unwrap_or(0.0);
                 extra.insert(format!("loop_time_s_{tag}"), json!(wall));
-                affine.push((symmetric(&a), rec));
-                relaxed.push((symmetric(&r), rec));
+                opened = opened.max(difference(&reference.pairs, &r.pairs));
+                closed = closed.max(difference(&r.pairs, &reference.pairs));
+                slid = slid.max(r.sliding);
+                affine.push((symmetric(&a.stress), a.record.imbalance));
+                relaxed.push((symmetric(&r.stress), r.record.imbalance, steps));
             }
-            let half = |v: &[(Matrix3<f64>, Record)]| rows(&((v[0].0 - v[1].0) * 0.5));
-            let steps = relaxed.iter().map(|(_, r)| r.step).max().unwrap_or(0);
-            let residual = relaxed.iter().map(|(_, r)| r.imbalance).fold(0.0, f64::max);
+            let initial = affine.iter().map(|a| a.1).fold(0.0, f64::max);
+            let residual = relaxed.iter().map(|r| r.1).fold(0.0, f64::max);
+            let steps = relaxed.iter().map(|r| r.2).max().unwrap_or(0);
+            extra.insert("initial_imbalance".into(), json!(initial));
+            extra.insert("contacts_opened".into(), json!(opened));
+            extra.insert("contacts_closed".into(), json!(closed));
+            extra.insert("contacts_slid".into(), json!(slid));
             extra.insert("converged".into(), json!(residual < spec.tol));
             per_test.insert(
                 test,
                 TestResult {
-                    affine_dstress: half(&affine),
-                    relaxed_dstress: half(&relaxed),
+                    affine_dstress: rows(&((affine[0].0 - affine[1].0) * 0.5)),
+                    relaxed_dstress: rows(&((relaxed[0].0 - relaxed[1].0) * 0.5)),
                     relax_steps: steps,
                     residual,
                     extra,
@@ -233,8 +273,8 @@ impl ReferenceCode for Lammps {
             log.version,
             packing_path,
             packing,
-            &pairs,
-            rows(&symmetric(&stress)),
+            &reference.pairs,
+            rows(&symmetric(&reference.stress)),
             tests,
             spec,
             Map::new(),

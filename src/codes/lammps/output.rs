@@ -10,8 +10,10 @@ use std::path::Path;
 pub struct Contact {
     /// Ids of the two grains.
     pub ids: (u64, u64),
-    /// Force on the first grain from the second (normal plus tangential), N.
-    pub force: Vector3<f64>,
+    /// Normal force, N (positive when the grains push apart).
+    pub normal: f64,
+    /// Tangential force on the first grain from the second, N.
+    pub tangential: Vector3<f64>,
     /// Branch vector x_first - x_second, m.
     pub branch: Vector3<f64>,
 }
@@ -44,12 +46,11 @@ pub fn read_contacts(path: &Path) -> anyhow::Result<Vec<Contact>> {
                 v.len()
             );
         }
-        let branch = Vector3::new(v[6], v[7], v[8]);
-        let n = branch / branch.norm();
         out.push(Contact {
             ids: (v[0] as u64, v[1] as u64),
-            force: n * v[2] + Vector3::new(v[3], v[4], v[5]),
-            branch,
+            normal: v[2],
+            tangential: Vector3::new(v[3], v[4], v[5]),
+            branch: Vector3::new(v[6], v[7], v[8]),
         });
     }
     if out.len() != count {
@@ -62,12 +63,19 @@ pub fn read_contacts(path: &Path) -> anyhow::Result<Vec<Contact>> {
     Ok(out)
 }
 
+impl Contact {
+    /// Force on the first grain from the second (normal plus tangential), N.
+    pub fn force(&self) -> Vector3<f64> {
+        self.branch * (self.normal / self.branch.norm()) + self.tangential
+    }
+}
+
 /// The full Love-Weber stress sum f (x) d / V, compression positive (not symmetrised).
 pub fn love_weber(contacts: &[Contact], volume: f64) -> Matrix3<f64> {
     // the force on j from i is -force and d = x_j - x_i = -branch: the signs cancel
     let mut s = Matrix3::zeros();
     for c in contacts {
-        s += c.force * c.branch.transpose();
+        s += c.force() * c.branch.transpose();
     }
     s / volume
 }
@@ -174,7 +182,7 @@ mod tests {
         let c = read_contacts(&p).unwrap();
         assert_eq!(c.len(), 2);
         assert_eq!(c[0].ids, (1, 2));
-        assert_eq!(c[0].force, Vector3::new(-2.0, 0.0, 0.5));
+        assert_eq!(c[0].force(), Vector3::new(-2.0, 0.0, 0.5));
         let s = love_weber(&c, 2.0);
         // contact 1: (-2, 0, 0.5) (x) (-1, 0, 0) / 2; contact 2: (0, 1, 0) (x) (0, 2, 0) / 2
         assert_eq!(s[(0, 0)], 1.0);

@@ -1,0 +1,241 @@
+//! The real LAMMPS (`lmp`) on the crossdem protocol: the FCC crystal against its lattice sum (serial,
+//! two MPI processes, frictionless), and a planted wrong Poisson ratio that the checks must catch.
+//! LAMMPS must be installed (apt-get install -y lammps): these tests fail, not skip, without it.
+
+use crossdem::codes::lammps::Lammps;
+use crossdem::codes::{is_installed, run_code, ReferenceCode, TestSpec};
+use crossdem::compare::schema::Tensor;
+use crossdem::compare::{ModuliResult, ModuliSet};
+use crossdem::io::Packing;
+use crossdem::material::Material;
+use nalgebra::{Matrix3, Vector3};
+use std::path::{Path, PathBuf};
+use std::process::Stdio;
+use std::time::Duration;
+
+const TIMEOUT: Duration = Duration::from_secs(600);
+
+fn fcc_path() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("reference_inputs/packings/fcc.csv")
+}
+
+fn require_lammps() {
+    assert!(
+        is_installed(&Lammps),
+        "LAMMPS is not installed: `lmp` is not on PATH (apt-get install -y lammps)"
+    );
+}
+
+/// The FCC stress and affine stress changes from the lattice sum over the twelve contact
+/// directions, including the geometric terms (rotation of the normal, change of branch vector
+/// and of volume), for the crystal written by `crossdem fcc`.
+struct Lattice {
+    n: usize,
+    d: f64,
+    volume: f64,
+    f_n: f64,
+    k_n: f64,
+    k_t: f64,
+}
+
+impl Lattice {
+    fn of(p: &Packing, m: &Material, alpha: f64) -> Lattice {
+        let r = p.radius[0];
+        let a = p.cell.matrix()[(0, 0)] / 3.0;
+        let d = a / 2f64.sqrt();
+        let delta = 2.0 * r - d;
+        let rs = r / 2.0;
+        let c = (rs * delta).sqrt();
+        Lattice {
+            n: p.len(),
+            d,
+            volume: p.cell.volume(),
+            f_n: 4.0 / 3.0 * m.e_star() * rs.sqrt() * delta.powf(1.5),
+            k_n: 2.0 * m.e_star() * c,
+            k_t: alpha * 8.0 * m.g_star() * c,
+        }
+    }
+    fn directions() -> Vec<Vector3<f64>> {
+        let mut v = Vec::new();
+        for x in [-1.0f64, 0.0, 1.0] {
+            for y in [-1.0f64, 0.0, 1.0] {
+                for z in [-1.0f64, 0.0, 1.0] {
+                    if x.abs() + y.abs() + z.abs() == 2.0 {
+                        v.push(Vector3::new(x, y, z) / 2f64.sqrt());
+                    }
+                }
+            }
+        }
+        assert_eq!(v.len(), 12);
+        v
+    }
+    fn stress(&self) -> Matrix3<f64> {
+        let s: Matrix3<f64> = Self::directions()
+            .iter()
+            .map(|n| n * n.transpose() * (self.f_n * self.d))
+            .sum();
+        s * (0.5 * self.n as f64 / self.volume)
+    }
+    /// The symmetric affine stress change for strain `eps` (compression positive, F = I - eps).
+    fn affine(&self, eps: &Matrix3<f64>) -> Matrix3<f64> {
+        let dd = self.d * self.d;
+        let mut s = Matrix3::zeros();
+        for n in Self::directions() {
+            let en = eps * n;
+            let nen = n.dot(&en);
+            let ent = en - n * nen;
+            s += n * n.transpose() * (self.k_n * dd * nen) + ent * n.transpose() * (self.k_t * dd)
+                - ent * n.transpose() * (self.f_n * self.d)
+                - n * en.transpose() * (self.f_n * self.d);
+        }
+        let s = s * (0.5 * self.n as f64 / self.volume) + self.stress() * eps.trace();
+        (s + s.transpose()) * 0.5
+    }
+    fn moduli(&self, e: f64) -> ModuliSet {
+        let t = |m: Matrix3<f64>| -> Tensor {
+            std::array::from_fn(|i| std::array::from_fn(|j| m[(i, j)]))
+        };
+        let uni = t(self.affine(&Matrix3::from_diagonal(&Vector3::new(e, 0.0, 0.0))));
+        let ps = t(self.affine(&Matrix3::new(0.0, e, 0.0, e, 0.0, 0.0, 0.0, 0.0, 0.0)));
+        let bi = t(self.affine(&Matrix3::from_diagonal(&Vector3::new(-e, e, 0.0))));
+        ModuliSet::from_dstress(Some(&uni), Some(&ps), Some(&bi), e)
+    }
+}
+
+fn pairs(m: &ModuliSet) -> [(&'static str, Option<f64>); 4] {
+    [
+        ("M", m.m),
+        ("K", m.k),
+        ("mu_pure_shear", m.mu_pure_shear),
+        ("mu_biaxial", m.mu_biaxial),
+    ]
+}
+
+/// Every way a LAMMPS result on the FCC crystal differs from the lattice sum (empty: none).
+fn fcc_failures(r: &ModuliResult, p: &Packing, alpha: f64) -> Vec<String> {
+    let mut bad = Vec::new();
+    let lat = Lattice::of(p, &Material::default(), alpha);
+    if r.contacts != 648 || r.z != 12.0 {
+        bad.push(format!(
+            "contacts {} (z {}), expected 648 (z 12)",
+            r.contacts, r.z
+        ));
+    }
+    let s0 = lat.stress();
+    let p0 = s0.trace() / 3.0;
+    let mut worst: f64 = 0.0;
+    for i in 0..3 {
+        for j in 0..3 {
+            worst = worst.max((r.stress[i][j] - s0[(i, j)]).abs() / p0);
+        }
+    }
+    if worst > 1e-9 {
+        bad.push(format!(
+            "stress differs from the lattice value by {worst:e} of p"
+        ));
+    }
+    let want = lat.moduli(r.strain);
+    for ((name, got), (_, exp)) in pairs(&r.moduli.affine).into_iter().zip(pairs(&want)) {
+        let (g, x) = (got.unwrap_or(f64::NAN), exp.unwrap());
+        // the lattice sum is exact to first order: LAMMPS agrees far better than the 1e-3 asked
+        if !((g - x).abs() <= 1e-6 * x.abs()) {
+            bad.push(format!("affine {name} = {g:e}, lattice sum {x:e}"));
+        }
+    }
+    for ((name, aff), (_, rel)) in pairs(&r.moduli.affine)
+        .into_iter()
+        .zip(pairs(&r.moduli.relaxed))
+    {
+        let (a, b) = (aff.unwrap_or(f64::NAN), rel.unwrap_or(f64::NAN));
+        if !((a - b).abs() <= 1e-6 * a.abs()) {
+            bad.push(format!("relaxed {name} = {b:e} differs from affine {a:e}"));
+        }
+    }
+    let v = r.extra["virial_check"].as_f64().unwrap_or(f64::NAN);
+    if !(v < 1e-10) {
+        bad.push(format!("pair/local and the virial disagree by {v:e}"));
+    }
+    bad
+}
+
+fn fcc_spec(p: &Packing, alpha: f64) -> TestSpec {
+    TestSpec::for_packing(p, Material::default(), alpha, 0.3, None)
+}
+
+fn run_fcc(alpha: f64, np: usize) -> (ModuliResult, Packing) {
+    require_lammps();
+    let path = fcc_path();
+    let p = Packing::read(&path).unwrap();
+    let spec = fcc_spec(&p, alpha);
+    let dir = tempfile::tempdir().unwrap();
+    let r = run_code(&Lammps, &p, &path, &spec, dir.path(), TIMEOUT, np).unwrap();
+    (r, p)
+}
+
+#[test]
+fn fcc_with_friction_matches_the_lattice_sum() {
+    let (r, p) = run_fcc(1.0, 1);
+    let bad = fcc_failures(&r, &p, 1.0);
+    assert!(bad.is_empty(), "{}", bad.join("\n"));
+    assert_eq!(r.code, "lammps");
+    assert!(
+        r.code_version.contains("20"),
+        "version {:?}",
+        r.code_version
+    );
+    let t = r.tests.pure_shear.as_ref().unwrap();
+    assert!(t.residual < 1e-8 && t.extra["converged"] == true);
+}
+
+#[test]
+fn fcc_on_two_mpi_processes_matches_the_lattice_sum() {
+    let (r, p) = run_fcc(1.0, 2);
+    let bad = fcc_failures(&r, &p, 1.0);
+    assert!(bad.is_empty(), "{}", bad.join("\n"));
+}
+
+#[test]
+fn fcc_frictionless_relaxed_by_fire_matches_the_lattice_sum() {
+    let (r, p) = run_fcc(0.0, 1);
+    assert_eq!(r.extra["relax_method"], "fire");
+    let bad = fcc_failures(&r, &p, 0.0);
+    assert!(bad.is_empty(), "{}", bad.join("\n"));
+}
+
+#[test]
+fn a_wrong_poisson_ratio_in_the_input_is_caught() {
+    require_lammps();
+    let path = fcc_path();
+    let p = Packing::read(&path).unwrap();
+    let spec = fcc_spec(&p, 1.0);
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    Lammps.emit(&p, &path, &spec, d).unwrap();
+    let setup = std::fs::read_to_string(d.join("setup.lmp")).unwrap();
+    let planted = setup.replace(
+        "hertz/material 6.96e10 0 2e-1",
+        "hertz/material 6.96e10 0 2.5e-1",
+    );
+    assert_ne!(
+        planted, setup,
+        "the Poisson ratio was not found in setup.lmp"
+    );
+    std::fs::write(d.join("setup.lmp"), planted).unwrap();
+    let log = std::fs::File::create(d.join("log.txt")).unwrap();
+    let status = Lammps
+        .command(d, 1)
+        .current_dir(d)
+        .stdin(Stdio::null())
+        .stdout(log.try_clone().unwrap())
+        .stderr(log)
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let r = Lammps.parse(d, &p, &path, &spec).unwrap();
+    let bad = fcc_failures(&r, &p, 1.0);
+    assert!(
+        bad.iter().any(|b| b.starts_with("stress")),
+        "not caught: {bad:?}"
+    );
+    assert!(bad.iter().any(|b| b.starts_with("affine K")), "{bad:?}");
+}
