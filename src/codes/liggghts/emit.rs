@@ -1,0 +1,451 @@
+//! Writing a LIGGGHTS run directory: the packing as a data file, the input script `in.moduli`
+//! that runs the reference state and the four signed tests in one loop, and a README.
+//!
+//! Everything written is a function of the packing and the spec only (no paths, no clock), so
+//! the same inputs give the same bytes.
+
+use super::{Case, CASES, DATA, INPUT, LOG};
+use crate::codes::TestSpec;
+use crate::io::Packing;
+use crate::material::Material;
+use crate::physics::Hertz;
+use crate::system::{Contacts, System};
+use anyhow::{bail, Context};
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// Fraction of critical damping of the viscous contact dampers, at the mean contact of the
+/// reference state. Viscous damping vanishes at rest, so it does not change the static state.
+/// The dampers are explicit, and a grain's rotation feels the tangential dampers of all its
+/// contacts against only 2/5 of its mass: on a jammed packing at 1 MPa (N = 500, dt half the
+/// stable limit) 0.3 relaxed in 1400 steps, 0.4 needed 155,000 and 0.5 never settled.
+pub(crate) const DAMPING_RATIO: f64 = 0.2;
+
+/// Relaxation steps between two checks of the force-imbalance ratio.
+pub(crate) const CHECK_EVERY: u64 = 100;
+
+/// What the input needs to know of the reference contacts (normal Hertz law, zero tangential
+/// force, as the codes see the packing before any test).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct ReferenceStats {
+    /// Touching pairs.
+    pub contacts: usize,
+    /// Mean |contact force|, N: the denominator of the script's stopping rule.
+    pub mean_force: f64,
+    /// Mean R* delta over contacts, m^2.
+    pub mean_rdelta: f64,
+    /// Mean m_i m_j / (m_i + m_j) over contacts, kg.
+    pub mean_meff: f64,
+    /// Mean grain radius, m.
+    pub mean_radius: f64,
+}
+
+/// The reference contacts of a packing, from the crossdem engine's own pair loop.
+pub(crate) fn reference_stats(p: &Packing, m: &Material, skin: f64) -> ReferenceStats {
+    let mut sys = System::from_packing(p, m, skin);
+    let mut c = Contacts::new(Hertz { e_star: m.e_star() });
+    sys.compute_forces(&mut c, 0.0, false);
+    let (mut n, mut f, mut rd, mut me) = (0usize, 0.0, 0.0, 0.0);
+    for (k, force) in c.pair_force.iter().enumerate() {
+        if force.norm_squared() == 0.0 {
+            continue;
+        }
+        let pr = sys.nl.pairs[k];
+        let (i, j) = (pr.i as usize, pr.j as usize);
+        let (ri, rj) = (sys.radius[i], sys.radius[j]);
+        let delta = ri + rj - sys.separation(k).norm();
+        n += 1;
+        f += force.norm();
+        rd += ri * rj / (ri + rj) * delta;
+        me += sys.mass[i] * sys.mass[j] / (sys.mass[i] + sys.mass[j]);
+    }
+    let nf = n.max(1) as f64;
+    ReferenceStats {
+        contacts: n,
+        mean_force: f / nf,
+        mean_rdelta: rd / nf,
+        mean_meff: me / nf,
+        mean_radius: p.radius.iter().sum::<f64>() / p.len() as f64,
+    }
+}
+
+/// True when the law has tangential forces (and torques) to balance.
+pub(crate) fn frictional(spec: &TestSpec) -> bool {
+    spec.alpha > 0.0 && spec.friction > 0.0
+}
+
+/// Write `in.moduli`, `packing.data` and `README.md` into `dir`.
+pub(crate) fn write_run_dir(
+    p: &Packing,
+    packing_path: &Path,
+    spec: &TestSpec,
+    dir: &Path,
+) -> anyhow::Result<()> {
+    if !p.cell.is_orthorhombic() {
+        bail!(
+            "LIGGGHTS-PUBLIC 3.8 cannot run this packing: its cell is triclinic, and this build \
+             silently loses periodic contacts in triclinic cells; give an orthorhombic cell (\"L\")"
+        );
+    }
+    spec.material.validate().map_err(anyhow::Error::msg)?;
+    let stats = reference_stats(p, &spec.material, spec.skin);
+    if stats.contacts == 0 {
+        bail!("the packing has no contacts: there is nothing to test");
+    }
+    let name = packing_path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "packing".into());
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let write = |file: &str, text: String| {
+        let path = dir.join(file);
+        std::fs::write(&path, text).with_context(|| format!("cannot write {}", path.display()))
+    };
+    write(DATA, data_file(p, &name, spec.material.density))?;
+    write(INPUT, input_script(p, &name, spec, &stats))?;
+    write("README.md", readme(p, &name, spec))?;
+    Ok(())
+}
+
+/// A number as LIGGGHTS reads it back bit for bit: Rust's shortest round-trip form.
+pub(crate) fn num(x: f64) -> String {
+    let a = x.abs();
+    if x == 0.0 || (1e-3..1e7).contains(&a) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
+}
+
+/// A coordinate wrapped into [0, l), unchanged when it already is.
+fn wrap(x: f64, l: f64) -> f64 {
+    if (0.0..l).contains(&x) {
+        return x;
+    }
+    let w = x - (x / l).floor() * l;
+    if (0.0..l).contains(&w) {
+        w
+    } else {
+        0.0
+    }
+}
+
+/// The packing as a `read_data` file for `atom_style granular`:
+/// `id type diameter density x y z`, one atom type, the cell's corner at the origin.
+fn data_file(p: &Packing, name: &str, density: f64) -> String {
+    let h = p.cell.matrix();
+    let l = [h[(0, 0)], h[(1, 1)], h[(2, 2)]];
+    let mut s = String::with_capacity(80 * p.len() + 256);
+    let _ = writeln!(s, "LIGGGHTS data file of {name} written by crossdem\n");
+    let _ = writeln!(s, "{} atoms", p.len());
+    let _ = writeln!(s, "1 atom types\n");
+    for (k, ax) in ["x", "y", "z"].iter().enumerate() {
+        let _ = writeln!(s, "0 {} {ax}lo {ax}hi", num(l[k]));
+    }
+    let _ = writeln!(s, "\nAtoms\n");
+    for i in 0..p.len() {
+        let x = &p.pos[i];
+        let _ = writeln!(
+            s,
+            "{} 1 {} {} {} {} {}",
+            p.ids[i],
+            num(2.0 * p.radius[i]),
+            num(density),
+            num(wrap(x.x, l[0])),
+            num(wrap(x.y, l[1])),
+            num(wrap(x.z, l[2]))
+        );
+    }
+    s
+}
+
+/// The 13 columns of `compute pair/gran/local pos id force delta`, always in this order:
+/// x_i (3), x_j (3, owner position of the partner, wrapped), id_i, id_j, periodic flag, force on
+/// i (3), overlap.
+const CONTACT_COLUMNS: usize = 13;
+
+fn contact_dump(id: &str, file: &str) -> String {
+    let cols: Vec<String> = (1..=CONTACT_COLUMNS)
+        .map(|k| format!("c_contacts[{k}]"))
+        .collect();
+    let fmt = vec!["%.17g"; CONTACT_COLUMNS].join(" ");
+    format!(
+        "dump            {id} all local 1 {file} {}\ndump_modify     {id} format \"{fmt}\"\n",
+        cols.join(" ")
+    )
+}
+
+fn input_script(p: &Packing, name: &str, spec: &TestSpec, st: &ReferenceStats) -> String {
+    let m = &spec.material;
+    let e_young = m.youngs();
+    let y_star = e_young / (2.0 * (1.0 - m.poisson * m.poisson));
+    let g_star = e_young / (4.0 * (2.0 - m.poisson) * (1.0 + m.poisson));
+    let fric = frictional(spec);
+    let mu = if spec.alpha > 0.0 { spec.friction } else { 0.0 };
+    let names: Vec<&str> = CASES.iter().map(|c| c.name).collect();
+    let comp = |k: usize| -> String {
+        CASES
+            .iter()
+            .map(|c: &Case| num(c.strain[k]))
+            .collect::<Vec<_>>()
+            .join(" ")
+    };
+    let affine: Vec<&str> = CASES
+        .iter()
+        .map(|c| if c.test.is_some() { "1" } else { "0" })
+        .collect();
+    let mut s = String::new();
+    let w = &mut s;
+    let _ = write!(
+        w,
+        r#"# crossdem moduli tests of {name} ({n} grains, orthorhombic periodic cell) for
+# LIGGGHTS-PUBLIC 3.8 (pair_style gran). Run: liggghts -in {INPUT} -log {LOG}
+# (or mpirun --allow-run-as-root -np N liggghts -in {INPUT} -log {LOG}); see README.md.
+#
+# The law of Makse, Gland, Johnson & Schwartz, PRL 83, 5070 (1999), in SI units:
+#   grains of shear modulus G and Poisson ratio nu (the paper's glass: G = 29 GPa, nu = 0.2);
+#   E = 2 G (1 + nu) = {e_young:.6e} Pa.
+#   normal: F_n = (4/3) Y* sqrt(R* delta) delta, Y* = E / (2 (1 - nu^2)) = G / (1 - nu)
+#     = {y_star:.6e} Pa (the paper's C_n = 4 G / (1 - nu) = 4 Y*), R* = R_i R_j / (R_i + R_j).
+#     model hertz/stiffness computes kn sqrt(R* delta) delta from the per-type-pair kn,
+#     so kn = (4/3) Y*.
+#   tangential: stiffness k_t = alpha 8 G* sqrt(R* delta), G* = G / (2 (2 - nu)) =
+#     E / (4 (2 - nu) (1 + nu)) = {g_star:.6e} Pa (the paper's C_t = 8 G / (2 - nu) = 16 G*).
+#     hertz/stiffness computes kt sqrt(R* delta) from the per-type-pair kt, so kt = alpha 8 G*
+#     realises any alpha (model hertz would fix alpha = 1; the Poisson ratio cannot move it
+#     beyond [0.75, 1.125] because 3.8 keeps nu in [0, 0.5]). alpha = 0: kt = 0, friction 0.
+#     tangential history keeps the TOTAL tangential displacement (shear += v_t dt, projected on
+#     the tangent plane) and F_t = -k_t(delta now) shear; the paper's spring is incremental
+#     (dF_t = -k_t dxi). From zero tangential force the two differ only at second order in the
+#     strain.
+#   Coulomb: |F_t| <= mu F_n, coefficientFriction mu (the cap uses F_n with its damping part).
+#   damping: viscous contact dampers gamman, gammat at {zeta} of critical for the mean reference
+#     contact (mean R* delta = {rd:.6e} m^2, mean m* = {me:.6e} kg). LIGGGHTS applies
+#     gamman m* sqrt(R* delta) v_n; critical for the tangent normal stiffness 2 Y* sqrt(R* delta)
+#     is 2 sqrt(2 Y* sqrt(R* delta) m*). Viscous forces vanish at rest: static states unchanged.
+#     (The dampers are explicit and a grain's spin feels the tangential dampers of all its
+#     contacts: 0.4-0.5 of critical does not settle at this time step.)
+#   time step dt = {dt:.6e} s = half the stable limit dt_crit = {dtc:.6e} s of the stiffest
+#     reference contact (normal, tangential and rolling modes); neighbour skin {skin:.6e} m.
+#
+# Protocol (the same as crossdem moduli): the reference state is the packing exactly as given,
+# at rest, tangential springs at zero force. Strain amplitude e = {e:e} (tensor strain,
+# compression positive). Each test (uniaxial eps = diag(e,0,0), biaxial eps = diag(-e,e,0))
+# and each sign s restarts from the data file (clear + read_data), maps the cell by
+# F = I - s eps over {na} steps with affine velocities (fix deform ... erate ... remap v, fix
+# nve/noforce: no forces integrated, no spin) so that the tangential springs are loaded, then
+# stops the grains and evaluates the forces once (run 0, no history update: the affine state),
+# then relaxes at fixed cell with fix nve/sphere and the contact dampers until the
+# force-imbalance ratio (mean |net force| / mean |contact force|, torques folded in with a
+# frictional law) is below tol = {tol:e}, checked every {chk} steps, or {maxs} steps have run.
+# The relaxed state is recorded as it stands (set cannot zero spins in 3.8; the dampers' part
+# of the forces is of the order of the residual). LIGGGHTS 3.8 has no FIRE (min_style cg only,
+# with a line search on an energy pair gran does not compute). Pure shear (xy) is not run:
+# triclinic cells lose periodic contacts in this build.
+#
+# Output per pass (crossdem reads these): NAME.affine.contacts, NAME.relaxed.contacts
+# (compute pair/gran/local pos id force delta, %.17g), NAME.relaxed.grains (net force and torque
+# per grain), NAME.status (relaxation steps, imbalance, lx ly lz), reference.contacts; the log
+# marks each pass with "crossdem case NAME begin/end".
+
+# ---- material and law (SI)
+variable        G equal {g}
+variable        nu equal {nu}
+variable        alpha equal {alpha}
+variable        mu equal {mu}
+variable        E equal 2.0*${{G}}*(1.0+${{nu}})
+variable        Ystar equal ${{E}}/(2.0*(1.0-${{nu}}*${{nu}}))
+variable        Gstar equal ${{E}}/(4.0*(2.0-${{nu}})*(1.0+${{nu}}))
+variable        kn equal 4.0/3.0*${{Ystar}}
+variable        kt equal ${{alpha}}*8.0*${{Gstar}}
+
+# ---- contact damping (viscous: zero at rest)
+variable        zeta equal {zeta}
+variable        meff_ref equal {me_s}
+variable        rdelta_ref equal {rd_s}
+variable        gamman equal 2.0*${{zeta}}*sqrt(2.0*${{Ystar}}/${{meff_ref}})/${{rdelta_ref}}^0.25
+variable        gammat equal 2.0*${{zeta}}*sqrt(${{kt}}/${{meff_ref}})/${{rdelta_ref}}^0.25
+
+# ---- protocol
+variable        e equal {e_s}
+variable        n_affine equal {na}
+variable        dt equal {dt_s}
+variable        skin equal {skin_s}
+variable        tol equal {tol_s}
+variable        max_steps equal {maxs}
+variable        check_every equal {chk}
+# mean |contact force| (N) and mean radius (m) of the reference state, for the stopping rule
+variable        fc_ref equal {fc_s}
+variable        r_mean equal {rm_s}
+
+# ---- the passes: name, diagonal of s eps / e (xx, yy), affine step or not
+variable        case index {names}
+variable        sx index {sx}
+variable        sy index {sy}
+variable        affine index {aff}
+
+label           case
+clear
+print           "crossdem case ${{case}} begin"
+atom_style      granular
+atom_modify     map array
+boundary        p p p
+newton          off
+communicate     single vel yes
+units           si
+hard_particles  yes
+read_data       {DATA}
+neighbor        ${{skin}} bin
+neigh_modify    delay 0
+
+fix             kn all property/global kn peratomtypepair 1 ${{kn}}
+fix             kt all property/global kt peratomtypepair 1 ${{kt}}
+fix             gamman all property/global gamman peratomtypepair 1 ${{gamman}}
+fix             gammat all property/global gammat peratomtypepair 1 ${{gammat}}
+fix             cof all property/global coefficientFriction peratomtypepair 1 ${{mu}}
+pair_style      gran model hertz/stiffness tangential history
+pair_coeff      * *
+timestep        ${{dt}}
+
+compute         contacts all pair/gran/local pos id force delta
+compute         torque all property/atom tqx tqy tqz
+variable        fnet atom sqrt(fx*fx+fy*fy+fz*fz)
+variable        tnet atom sqrt(c_torque[1]^2+c_torque[2]^2+c_torque[3]^2)
+compute         fnet all reduce sum v_fnet
+compute         tnet all reduce sum v_tnet
+variable        fimb equal c_fnet/(atoms*${{fc_ref}})
+variable        timb equal c_tnet/(atoms*${{fc_ref}}*${{r_mean}})
+"#,
+        n = p.len(),
+        zeta = DAMPING_RATIO,
+        rd = st.mean_rdelta,
+        me = st.mean_meff,
+        dt = spec.dt,
+        dtc = spec.dt_crit,
+        skin = spec.skin,
+        e = spec.strain,
+        na = spec.affine_steps,
+        tol = spec.tol,
+        chk = CHECK_EVERY,
+        maxs = spec.max_steps,
+        g = num(m.shear_modulus),
+        nu = num(m.poisson),
+        alpha = num(spec.alpha),
+        mu = num(mu),
+        me_s = num(st.mean_meff),
+        rd_s = num(st.mean_rdelta),
+        e_s = num(spec.strain),
+        dt_s = num(spec.dt),
+        skin_s = num(spec.skin),
+        tol_s = num(spec.tol),
+        fc_s = num(st.mean_force),
+        rm_s = num(st.mean_radius),
+        names = names.join(" "),
+        sx = comp(0),
+        sy = comp(1),
+        aff = affine.join(" "),
+    );
+    if fric {
+        let _ = writeln!(
+            w,
+            "variable        imbalance equal 0.5*(v_fimb+v_timb+abs(v_fimb-v_timb))"
+        );
+    } else {
+        let _ = writeln!(w, "variable        imbalance equal v_fimb");
+    }
+    let _ = write!(
+        w,
+        r#"variable        steps equal step
+variable        Lx equal lx
+variable        Ly equal ly
+variable        Lz equal lz
+thermo_style    custom step v_imbalance
+thermo          ${{check_every}}
+
+if              "${{affine}} == 0" then "jump SELF reference"
+
+# ---- affine step: F = I - s eps at constant rate, grains moving with the affine velocity field
+variable        rx equal -(${{sx}})*${{e}}/(${{n_affine}}*${{dt}})
+variable        ry equal -(${{sy}})*${{e}}/(${{n_affine}}*${{dt}})
+variable        xc equal 0.5*(xlo+xhi)
+variable        yc equal 0.5*(ylo+yhi)
+variable        vx atom ${{rx}}*(x-${{xc}})
+variable        vy atom ${{ry}}*(y-${{yc}})
+velocity        all set v_vx v_vy 0.0 units box
+fix             affine all deform 1 x erate ${{rx}} y erate ${{ry}} remap v
+fix             drift all nve/noforce
+run             ${{n_affine}}
+unfix           drift
+unfix           affine
+velocity        all set 0.0 0.0 0.0 units box
+reset_timestep  0
+# the integrator is defined before this run 0, which initialises it: the relaxation's
+# `run ... pre no` chunks skip the set-up and would not pick up a fix defined after it
+fix             integrate all nve/sphere
+{affine_dump}run             0
+undump          affine
+
+# ---- relaxation at fixed cell
+label           relax
+if              "${{imbalance}} < ${{tol}}" then "jump SELF relaxed"
+if              "${{steps}} >= ${{max_steps}}" then "jump SELF relaxed"
+run             ${{check_every}} pre no post no
+jump            SELF relax
+label           relaxed
+print           "${{steps}} ${{imbalance}} ${{Lx}} ${{Ly}} ${{Lz}}" file ${{case}}.status
+{relaxed_dump}dump            grains all custom 1 ${{case}}.relaxed.grains id fx fy fz tqx tqy tqz
+dump_modify     grains format "%d %.17g %.17g %.17g %.17g %.17g %.17g" sort id
+run             0
+jump            SELF next
+
+# ---- the reference state
+label           reference
+{reference_dump}run             0
+print           "0 ${{imbalance}} ${{Lx}} ${{Ly}} ${{Lz}}" file reference.status
+
+label           next
+print           "crossdem case ${{case}} end"
+next            case sx sy affine
+jump            SELF case
+print           "crossdem all cases done"
+"#,
+        affine_dump = contact_dump("affine", "${case}.affine.contacts"),
+        relaxed_dump = contact_dump("relaxed", "${case}.relaxed.contacts"),
+        reference_dump = contact_dump("reference", "reference.contacts"),
+    );
+    s
+}
+
+fn readme(p: &Packing, name: &str, spec: &TestSpec) -> String {
+    format!(
+        r#"# LIGGGHTS run directory: moduli tests of {name}
+
+Written by `crossdem emit --code liggghts` for {n} grains, alpha = {alpha}, friction = {mu},
+strain e = {e:e}. Everything needed is here: `{DATA}` (the packing, `atom_style granular`:
+id type diameter density x y z, SI units) and `{INPUT}` (the law, the protocol and the meaning
+of every parameter are in its header).
+
+Run it by hand with LIGGGHTS-PUBLIC 3.8 (Debian package `liggghts`):
+
+    liggghts -in {INPUT} -log {LOG}
+    mpirun --allow-run-as-root -np 2 liggghts -in {INPUT} -log {LOG}
+
+`-in` is required (the script loops with `jump SELF`, which cannot read from stdin). The script
+runs five passes: `reference`, `uniaxial_plus`, `uniaxial_minus`, `biaxial_plus`,
+`biaxial_minus`; each restarts from the data file. It writes, per pass, `NAME.affine.contacts`
+and `NAME.relaxed.contacts` (one row per contact: x_i, x_j (wrapped: apply the minimum image),
+id_i, id_j, periodic flag, force on i, overlap), `NAME.relaxed.grains` (net force and torque per
+grain) and `NAME.status` (relaxation steps, imbalance, cell lengths); `reference.contacts` holds
+the reference state.
+
+`crossdem run --code liggghts --packing {name} ...` emits this directory, runs it and reads
+these files into a crossdem.moduli.v1 result (`result.json`): the symmetric Love-Weber stress is
+summed from the contact rows, the moduli come from central differences of the two signs.
+Pure shear is not run: LIGGGHTS-PUBLIC 3.8 loses periodic contacts in triclinic cells.
+"#,
+        n = p.len(),
+        alpha = num(spec.alpha),
+        mu = num(spec.friction),
+        e = spec.strain,
+    )
+}

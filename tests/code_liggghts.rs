@@ -1,0 +1,262 @@
+//! LIGGGHTS-PUBLIC 3.8 itself on the moduli tests. These run the real program: when `liggghts`
+//! is not on PATH they fail (install it with `apt-get install -y liggghts`), they never skip.
+//!
+//! On the FCC crystal every answer is known: the stress and the affine stress changes follow from
+//! a lattice sum over the crystal's contacts (written here from the law, first order in the
+//! strain with the geometric terms of the Cauchy stress), and FCC is centro-symmetric, so the
+//! relaxed response equals the affine one.
+
+use crossdem::codes::liggghts::{Liggghts, INPUT};
+use crossdem::codes::{run_code, ReferenceCode, TestSpec};
+use crossdem::compare::ModuliResult;
+use crossdem::io::Packing;
+use crossdem::material::Material;
+use nalgebra::{Matrix3, Vector3};
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+fn fcc_path() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("reference_inputs/packings/fcc.csv")
+}
+
+fn fcc() -> Packing {
+    Packing::read(&fcc_path()).expect("the committed FCC packing")
+}
+
+fn run(p: &Packing, spec: &TestSpec, dir: &Path, np: usize) -> ModuliResult {
+    run_code(
+        &Liggghts,
+        p,
+        &fcc_path(),
+        spec,
+        dir,
+        Duration::from_secs(600),
+        np,
+    )
+    .unwrap_or_else(|e| panic!("LIGGGHTS run failed: {e:#}"))
+}
+
+/// Reference stress and affine stress change per unit strain of the crystal, from the law.
+struct Lattice {
+    contacts: usize,
+    stress: Matrix3<f64>,
+    uniaxial: Matrix3<f64>,
+    biaxial: Matrix3<f64>,
+}
+
+/// Sum over every touching pair (minimum image; the cell is wider than two diameters) of
+/// F_n = 4/3 E* sqrt(R*) delta^1.5 along n, and of the first-order change under F = I - e eps:
+/// dsigma/e = sigma tr(eps) + (1/V) sum |d| { k_n |d| (n.eps.n) n(x)n
+///            + F_n [(n.eps.n) n(x)n - (eps n)(x)n - n(x)(eps n)] + k_t |d| (eps n - (n.eps.n) n)(x)n }
+/// with k_n = 2 E* sqrt(R* delta), k_t = alpha 8 G* sqrt(R* delta).
+fn lattice(p: &Packing, m: &Material, alpha: f64) -> Lattice {
+    let h = p.cell.matrix();
+    let l = [h[(0, 0)], h[(1, 1)], h[(2, 2)]];
+    let vol = l[0] * l[1] * l[2];
+    let (es, gs) = (m.e_star(), m.g_star());
+    let uni = Matrix3::from_diagonal(&Vector3::new(1.0, 0.0, 0.0));
+    let bi = Matrix3::from_diagonal(&Vector3::new(-1.0, 1.0, 0.0));
+    let mut contacts = 0;
+    let mut s0 = Matrix3::zeros();
+    let mut ds = [Matrix3::zeros(), Matrix3::zeros()];
+    for i in 0..p.len() {
+        for j in i + 1..p.len() {
+            let mut d = p.pos[j] - p.pos[i];
+            for k in 0..3 {
+                d[k] -= l[k] * (d[k] / l[k]).round();
+            }
+            let dist = d.norm();
+            let (ri, rj) = (p.radius[i], p.radius[j]);
+            let delta = ri + rj - dist;
+            if delta <= 0.0 {
+                continue;
+            }
+            contacts += 1;
+            let n = d / dist;
+            let rs = ri * rj / (ri + rj);
+            let a = (rs * delta).sqrt();
+            let f_n = 4.0 / 3.0 * es * a * delta;
+            let (k_n, k_t) = (2.0 * es * a, alpha * 8.0 * gs * a);
+            let nn = n * n.transpose();
+            s0 += nn * (f_n * dist);
+            for (out, eps) in ds.iter_mut().zip([&uni, &bi]) {
+                let en = eps * n;
+                let nen = n.dot(&en);
+                *out += (nn * (k_n * dist * nen)
+                    + (nn * nen - en * n.transpose() - n * en.transpose()) * f_n
+                    + (en - n * nen) * n.transpose() * (k_t * dist))
+                    * dist;
+            }
+        }
+    }
+    let s0 = s0 / vol;
+    let [u, b] = ds.map(|x| x / vol);
+    Lattice {
+        contacts,
+        stress: s0,
+        uniaxial: s0 * uni.trace() + u,
+        biaxial: s0 * bi.trace() + b,
+    }
+}
+
+fn sym(m: &Matrix3<f64>) -> Matrix3<f64> {
+    (m + m.transpose()) * 0.5
+}
+
+fn mat(t: &[[f64; 3]; 3]) -> Matrix3<f64> {
+    Matrix3::from_fn(|i, j| t[i][j])
+}
+
+/// Every FCC check of the issue; the failures, empty when all pass.
+fn fcc_failures(r: &ModuliResult, p: &Packing, alpha: f64) -> Vec<String> {
+    let lat = lattice(p, &Material::default(), alpha);
+    let mut bad = Vec::new();
+    if r.contacts != 648 || lat.contacts != 648 {
+        bad.push(format!(
+            "contacts: LIGGGHTS {}, lattice {}, expected 648",
+            r.contacts, lat.contacts
+        ));
+    }
+    let p0 = lat.stress.trace() / 3.0;
+    let dev = (mat(&r.stress) - lat.stress).abs().max() / p0;
+    eprintln!("stress: p = {p0:e} Pa, largest deviation {dev:e} of p");
+    if dev > 1e-9 {
+        bad.push(format!(
+            "stress differs from the lattice value by {dev:e} of p"
+        ));
+    }
+    let (u, b) = (sym(&lat.uniaxial), sym(&lat.biaxial));
+    let want = [
+        ("M", u[(0, 0)], r.moduli.affine.m),
+        ("K", u.trace() / 3.0, r.moduli.affine.k),
+        (
+            "mu_biaxial",
+            (b[(1, 1)] - b[(0, 0)]) / 4.0,
+            r.moduli.affine.mu_biaxial,
+        ),
+    ];
+    for (name, exact, got) in want {
+        let got = got.unwrap_or(f64::NAN);
+        let rel = (got / exact - 1.0).abs();
+        eprintln!("affine {name}: LIGGGHTS {got:e} Pa, lattice {exact:e} Pa, rel {rel:e}");
+        if rel.is_nan() || rel >= 1e-3 {
+            bad.push(format!(
+                "affine {name} = {got:e} Pa, lattice sum {exact:e} Pa (rel {rel:e})"
+            ));
+        }
+    }
+    for (name, t) in [
+        ("uniaxial", &r.tests.uniaxial),
+        ("biaxial", &r.tests.biaxial),
+    ] {
+        let Some(t) = t else {
+            bad.push(format!("no {name} test"));
+            continue;
+        };
+        let (a, x) = (mat(&t.affine_dstress), mat(&t.relaxed_dstress));
+        let rel = (x - a).norm() / a.norm();
+        if rel.is_nan() || rel >= 1e-9 {
+            bad.push(format!("{name}: relaxed differs from affine by {rel:e}"));
+        }
+    }
+    bad
+}
+
+fn assert_common(r: &ModuliResult) {
+    assert!(
+        r.code_version.starts_with("LIGGGHTS-PUBLIC 3.8"),
+        "version {:?}",
+        r.code_version
+    );
+    assert!(r.tests.pure_shear.is_none());
+    assert!(r.moduli.affine.mu_pure_shear.is_none() && r.moduli.relaxed.mu_pure_shear.is_none());
+    let why = r.unavailable["pure_shear"].as_str().unwrap();
+    assert!(why.contains("triclinic"), "{why}");
+}
+
+#[test]
+fn fcc_frictional_matches_the_lattice_sum() {
+    let p = fcc();
+    let spec = TestSpec::for_packing(&p, Material::default(), 1.0, 0.3, None);
+    let dir = tempfile::tempdir().unwrap();
+    let r = run(&p, &spec, dir.path(), 1);
+    assert_common(&r);
+    let bad = fcc_failures(&r, &p, 1.0);
+    assert!(bad.is_empty(), "{bad:#?}");
+    let t = r.tests.uniaxial.as_ref().unwrap();
+    assert!(t.residual < spec.tol && t.relax_steps == 0, "{t:?}");
+}
+
+#[test]
+fn fcc_frictionless_matches_the_lattice_sum() {
+    let p = fcc();
+    let spec = TestSpec::for_packing(&p, Material::default(), 0.0, 0.3, None);
+    let dir = tempfile::tempdir().unwrap();
+    let r = run(&p, &spec, dir.path(), 1);
+    assert_common(&r);
+    let bad = fcc_failures(&r, &p, 0.0);
+    assert!(bad.is_empty(), "{bad:#?}");
+}
+
+#[test]
+fn two_mpi_processes_give_the_serial_answer() {
+    let p = fcc();
+    let spec = TestSpec::for_packing(&p, Material::default(), 1.0, 0.3, None);
+    let (d1, d2) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    let serial = run(&p, &spec, d1.path(), 1);
+    let mpi = run(&p, &spec, d2.path(), 2);
+    assert!(
+        std::fs::read_to_string(d2.path().join("log.liggghts"))
+            .unwrap()
+            .contains("on 2 procs"),
+        "the run did not use two processes"
+    );
+    assert_eq!(serial.contacts, mpi.contacts);
+    let close = |a: &[[f64; 3]; 3], b: &[[f64; 3]; 3], scale: f64| {
+        (mat(a) - mat(b)).abs().max() <= 1e-9 * scale
+    };
+    assert!(close(&serial.stress, &mpi.stress, serial.pressure));
+    for (s, m) in [
+        (&serial.tests.uniaxial, &mpi.tests.uniaxial),
+        (&serial.tests.biaxial, &mpi.tests.biaxial),
+    ] {
+        let (s, m) = (s.as_ref().unwrap(), m.as_ref().unwrap());
+        let scale = mat(&s.affine_dstress).abs().max();
+        assert!(close(&s.affine_dstress, &m.affine_dstress, scale));
+        assert!(close(&s.relaxed_dstress, &m.relaxed_dstress, scale));
+    }
+}
+
+#[test]
+fn a_wrong_poisson_ratio_in_the_input_fails_the_checks() {
+    let p = fcc();
+    let spec = TestSpec::for_packing(&p, Material::default(), 1.0, 0.3, None);
+    let dir = tempfile::tempdir().unwrap();
+    let code = Liggghts;
+    code.emit(&p, &fcc_path(), &spec, dir.path()).unwrap();
+    let input = dir.path().join(INPUT);
+    let text = std::fs::read_to_string(&input).unwrap();
+    let line = "variable        nu equal 0.2\n";
+    assert!(text.contains(line), "the input sets nu on one line");
+    std::fs::write(
+        &input,
+        text.replace(line, "variable        nu equal 0.25\n"),
+    )
+    .unwrap();
+    let log = std::fs::File::create(dir.path().join("log.txt")).unwrap();
+    let status = code
+        .command(dir.path(), 1)
+        .current_dir(dir.path())
+        .stdout(log.try_clone().unwrap())
+        .stderr(log)
+        .status()
+        .expect("liggghts must be installed (apt-get install -y liggghts)");
+    assert!(status.success());
+    let r = code.parse(dir.path(), &p, &fcc_path(), &spec).unwrap();
+    let bad = fcc_failures(&r, &p, 1.0);
+    assert!(
+        bad.iter().any(|b| b.starts_with("stress differs"))
+            && bad.iter().any(|b| b.starts_with("affine M")),
+        "a planted nu = 0.25 went unnoticed: {bad:#?}"
+    );
+}
