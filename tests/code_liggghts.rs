@@ -227,14 +227,10 @@ fn two_mpi_processes_give_the_serial_answer() {
     }
 }
 
-#[test]
-fn a_wrong_poisson_ratio_in_the_input_fails_the_checks() {
-    let p = fcc();
-    let spec = TestSpec::for_packing(&p, Material::default(), 1.0, 0.3, None);
-    let dir = tempfile::tempdir().unwrap();
-    let code = Liggghts;
-    code.emit(&p, &fcc_path(), &spec, dir.path()).unwrap();
-    let input = dir.path().join(INPUT);
+/// Emit a run directory, replace nu = 0.2 by 0.25 in its input and run LIGGGHTS on it.
+fn plant_poisson_and_run(p: &Packing, path: &Path, spec: &TestSpec, dir: &Path) {
+    Liggghts.emit(p, path, spec, dir).unwrap();
+    let input = dir.join(INPUT);
     let text = std::fs::read_to_string(&input).unwrap();
     let line = "variable        nu equal 0.2\n";
     assert!(text.contains(line), "the input sets nu on one line");
@@ -243,16 +239,24 @@ fn a_wrong_poisson_ratio_in_the_input_fails_the_checks() {
         text.replace(line, "variable        nu equal 0.25\n"),
     )
     .unwrap();
-    let log = std::fs::File::create(dir.path().join("log.txt")).unwrap();
-    let status = code
-        .command(dir.path(), 1)
-        .current_dir(dir.path())
+    let log = std::fs::File::create(dir.join("log.txt")).unwrap();
+    let status = Liggghts
+        .command(dir, 1)
+        .current_dir(dir)
         .stdout(log.try_clone().unwrap())
         .stderr(log)
         .status()
         .expect("liggghts must be installed (apt-get install -y liggghts)");
-    assert!(status.success());
-    let r = code.parse(dir.path(), &p, &fcc_path(), &spec).unwrap();
+    assert!(status.success(), "LIGGGHTS failed on the planted input");
+}
+
+#[test]
+fn a_wrong_poisson_ratio_in_the_input_fails_the_checks() {
+    let p = fcc();
+    let spec = TestSpec::for_packing(&p, Material::default(), 1.0, 0.3, None);
+    let dir = tempfile::tempdir().unwrap();
+    plant_poisson_and_run(&p, &fcc_path(), &spec, dir.path());
+    let r = Liggghts.parse(dir.path(), &p, &fcc_path(), &spec).unwrap();
     let bad = fcc_failures(&r, &p, 1.0);
     assert!(
         bad.iter().any(|b| b.starts_with("stress differs"))

@@ -24,10 +24,9 @@ pub const DATA: &str = "packing.data";
 pub const LOG: &str = "log.liggghts";
 
 /// Why the pure-shear test is not run (the text of `unavailable["pure_shear"]`).
-pub const PURE_SHEAR_UNAVAILABLE: &str = "LIGGGHTS-PUBLIC 3.8.0 silently loses periodic contacts \
-in triclinic cells (a data file with an xy xz yz line gives no ghost atoms across the tilted \
-boundaries: an FCC crystal keeps 1176 of its 1536 contacts), so the xy shear cannot be applied; \
-the shear modulus comes from the biaxial test (mu_biaxial)";
+pub const PURE_SHEAR_UNAVAILABLE: &str = "LIGGGHTS-PUBLIC 3.8.0 silently loses periodic \
+contacts in triclinic cells (FCC: 1176 of 1536 contacts), so the xy shear cannot be applied; \
+mu comes from the biaxial test";
 
 /// Which of the schema's tests a case belongs to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
