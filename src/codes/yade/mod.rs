@@ -1,0 +1,74 @@
+//! YADE (2023.02a): a Python input that runs the reference state and the three tests with
+//! `FrictMat` + `Ip2_FrictMat_FrictMat_MindlinPhys` + `Law2_ScGeom_MindlinPhys_Mindlin` in a
+//! periodic cell, and a parser of the raw numbers it writes.
+//!
+//! The emitted run directory holds `packing.csv` / `packing.json` (the packing as crossdem read
+//! it, which the input reads directly), `moduli.py` (a parameter block generated from the
+//! [`TestSpec`] followed by the fixed procedure in `moduli_body.py`) and `README.md`. The input
+//! writes `reference.txt`, `contacts.txt` and one `<test>_<plus|minus>.txt` per run.
+
+mod input;
+mod output;
+
+use super::{ReferenceCode, TestSpec};
+use crate::compare::ModuliResult;
+use crate::io::{write_atomic, Packing};
+use anyhow::Context;
+use std::path::Path;
+use std::process::Command;
+
+/// The input file name inside a run directory.
+pub const INPUT: &str = "moduli.py";
+
+/// YADE, run as `yade -j1 -n -x moduli.py`.
+pub struct Yade;
+
+impl ReferenceCode for Yade {
+    fn name(&self) -> &'static str {
+        "yade"
+    }
+    fn program(&self) -> &'static str {
+        "yade"
+    }
+    fn apt_package(&self) -> &'static str {
+        "yade"
+    }
+    fn emit(
+        &self,
+        packing: &Packing,
+        packing_path: &Path,
+        spec: &TestSpec,
+        dir: &Path,
+    ) -> anyhow::Result<()> {
+        std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+        packing
+            .write(&dir.join("packing.csv"))
+            .with_context(|| format!("cannot write the packing into {}", dir.display()))?;
+        let name = packing_path
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "packing.csv".into());
+        let script = input::script(packing, &name, spec)?;
+        write_atomic(&dir.join(INPUT), script.as_bytes())?;
+        write_atomic(
+            &dir.join("README.md"),
+            input::readme(packing, &name, spec).as_bytes(),
+        )?;
+        Ok(())
+    }
+    /// YADE has no MPI path here (`np` is ignored); one OpenMP thread keeps runs deterministic.
+    fn command(&self, _dir: &Path, _np: usize) -> Command {
+        let mut c = Command::new("yade");
+        c.args(["-j1", "-n", "-x", INPUT]);
+        c
+    }
+    fn parse(
+        &self,
+        dir: &Path,
+        packing: &Packing,
+        packing_path: &Path,
+        spec: &TestSpec,
+    ) -> anyhow::Result<ModuliResult> {
+        output::parse(dir, packing, packing_path, spec)
+    }
+}

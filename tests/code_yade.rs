@@ -1,0 +1,272 @@
+//! The real YADE on the FCC crystal, against the analytic lattice sums: contact count, reference
+//! stress, affine moduli (with the tangential springs loaded), relaxed = affine; a planted error
+//! (a wrong Poisson ratio in the emitted input) must be caught; YADE's default
+//! `avoidGranularRatcheting=True` must show the predicted change of the tangential stiffness.
+//!
+//! YADE must be installed (`apt-get install -y yade`): these tests fail, they do not skip.
+//! The runs are serialised: every `yade -x` opens the local ports 9000 and 21000.
+
+use crossdem::codes::{is_installed, run_code, yade::Yade, ReferenceCode, TestSpec};
+use crossdem::compare::{ModuliResult, ModuliSet};
+use crossdem::io::Packing;
+use crossdem::material::Material;
+use std::path::{Path, PathBuf};
+use std::process::Stdio;
+use std::sync::Mutex;
+use std::time::Duration;
+
+static ONE_YADE_AT_A_TIME: Mutex<()> = Mutex::new(());
+
+fn fcc_path() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("reference_inputs/packings/fcc.csv")
+}
+
+fn require_yade() {
+    assert!(
+        is_installed(&Yade),
+        "yade is not on PATH: install it with `apt-get install -y yade` (these tests need it)"
+    );
+}
+
+fn spec(p: &Packing) -> TestSpec {
+    TestSpec::for_packing(p, Material::default(), 1.0, 0.3, None)
+}
+
+fn run(p: &Packing, spec: &TestSpec, dir: &Path) -> ModuliResult {
+    let _one = ONE_YADE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    run_code(
+        &Yade,
+        p,
+        &fcc_path(),
+        spec,
+        dir,
+        Duration::from_secs(300),
+        1,
+    )
+    .expect("yade run")
+}
+
+/// The lattice sums of the FCC crystal of `crossdem fcc`: every grain has 12 contacts of overlap
+/// delta along the (110) directions.
+struct Lattice {
+    pressure: f64,
+    affine: ModuliSet,
+    normal_only_m: f64,
+    /// The tangential part of the uniaxial modulus.
+    tangential_m: f64,
+}
+
+fn lattice(p: &Packing, spec: &TestSpec) -> Lattice {
+    let m = &spec.material;
+    let n = p.len() as f64;
+    let cells = (n / 4.0).cbrt().round();
+    let big_l = p.cell.matrix()[(0, 0)];
+    let l = big_l / cells / 2f64.sqrt();
+    let r = p.radius[0];
+    let delta = 2.0 * r - l;
+    let rs = r / 2.0;
+    let fn_ = 4.0 / 3.0 * m.e_star() * rs.sqrt() * delta.powf(1.5);
+    let kn = 2.0 * m.e_star() * (rs * delta).sqrt();
+    let kt = spec.alpha * 8.0 * m.g_star() * (rs * delta).sqrt();
+    let v = big_l.powi(3);
+    let mut dirs = Vec::new();
+    for (a, b) in [(0, 1), (0, 2), (1, 2)] {
+        for (sa, sb) in [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)] {
+            let mut d = [0.0; 3];
+            d[a] = sa / 2f64.sqrt();
+            d[b] = sb / 2f64.sqrt();
+            dirs.push(d);
+        }
+    }
+    // Each contact is shared by two grains: n / 2 times the sum over the 12 directions.
+    let w = n / (2.0 * v);
+    let pressure = w * dirs.len() as f64 * fn_ * l / 3.0;
+    let dstress = |eps: [[f64; 3]; 3], kn: f64, kt: f64| {
+        let mut s = [[0.0; 3]; 3];
+        for d in &dirs {
+            let en: Vec<f64> = (0..3)
+                .map(|i| (0..3).map(|j| eps[i][j] * d[j]).sum())
+                .collect();
+            let nen: f64 = (0..3).map(|i| d[i] * en[i]).sum();
+            // Force change on j: normal spring along d, tangential spring on the rest of eps.d.
+            let f: Vec<f64> = (0..3)
+                .map(|i| kn * nen * d[i] + kt * (en[i] - nen * d[i]))
+                .collect();
+            for i in 0..3 {
+                for j in 0..3 {
+                    s[i][j] += w * l * l * 0.5 * (f[i] * d[j] + f[j] * d[i]);
+                }
+            }
+        }
+        s
+    };
+    let e = spec.strain;
+    let uni = [[e, 0.0, 0.0], [0.0; 3], [0.0; 3]];
+    let ps = [[0.0, e, 0.0], [e, 0.0, 0.0], [0.0; 3]];
+    let bi = [[-e, 0.0, 0.0], [0.0, e, 0.0], [0.0; 3]];
+    let affine = ModuliSet::from_dstress(
+        Some(&dstress(uni, kn, kt)),
+        Some(&dstress(ps, kn, kt)),
+        Some(&dstress(bi, kn, kt)),
+        e,
+    );
+    let normal_only_m = dstress(uni, kn, 0.0)[0][0] / e;
+    let tangential_m = dstress(uni, 0.0, kt)[0][0] / e;
+    Lattice {
+        pressure,
+        affine,
+        normal_only_m,
+        tangential_m,
+    }
+}
+
+fn rel(a: f64, b: f64) -> f64 {
+    (a - b).abs() / b.abs()
+}
+
+/// Every way a YADE result on the FCC crystal can disagree with the lattice sums (empty: none).
+fn fcc_failures(r: &ModuliResult, lat: &Lattice) -> Vec<String> {
+    let mut bad = Vec::new();
+    let mut check = |ok: bool, what: String| {
+        if !ok {
+            bad.push(what);
+        }
+    };
+    check(r.contacts == 648, format!("contacts {} != 648", r.contacts));
+    for i in 0..3 {
+        for j in 0..3 {
+            let want = if i == j { lat.pressure } else { 0.0 };
+            check(
+                (r.stress[i][j] - want).abs() <= 1e-9 * lat.pressure,
+                format!("stress[{i}][{j}] = {} != {want}", r.stress[i][j]),
+            );
+        }
+    }
+    let pairs = [
+        ("M", r.moduli.affine.m, lat.affine.m),
+        ("K", r.moduli.affine.k, lat.affine.k),
+        (
+            "mu_pure_shear",
+            r.moduli.affine.mu_pure_shear,
+            lat.affine.mu_pure_shear,
+        ),
+        (
+            "mu_biaxial",
+            r.moduli.affine.mu_biaxial,
+            lat.affine.mu_biaxial,
+        ),
+    ];
+    for (name, got, want) in pairs {
+        let (got, want) = (got.unwrap(), want.unwrap());
+        check(
+            rel(got, want) <= 1e-3,
+            format!("affine {name} = {got:e}, lattice sum {want:e}"),
+        );
+    }
+    let a = &r.moduli.affine;
+    let z = &r.moduli.relaxed;
+    for (name, x, y) in [
+        ("M", a.m, z.m),
+        ("K", a.k, z.k),
+        ("mu_pure_shear", a.mu_pure_shear, z.mu_pure_shear),
+        ("mu_biaxial", a.mu_biaxial, z.mu_biaxial),
+    ] {
+        let (x, y) = (x.unwrap(), y.unwrap());
+        check(
+            rel(y, x) <= 1e-9,
+            format!("relaxed {name} = {y:e} != affine {x:e}"),
+        );
+    }
+    // The tangential springs were loaded: far from the normal-springs-only value.
+    check(
+        rel(a.m.unwrap(), lat.normal_only_m) > 0.1,
+        format!(
+            "affine M = {:e} is the normal-springs-only value {:e}",
+            a.m.unwrap(),
+            lat.normal_only_m
+        ),
+    );
+    check(
+        r.extra["converged"] == true,
+        "a relaxation did not converge".into(),
+    );
+    bad
+}
+
+#[test]
+fn fcc_matches_the_lattice_sums() {
+    require_yade();
+    let p = Packing::read(&fcc_path()).unwrap();
+    let s = spec(&p);
+    let dir = tempfile::tempdir().unwrap();
+    let r = run(&p, &s, dir.path());
+    let lat = lattice(&p, &s);
+    let bad = fcc_failures(&r, &lat);
+    assert!(bad.is_empty(), "YADE on FCC: {bad:#?}");
+    assert_eq!(r.code_version, "2023.02a");
+    // Our Love-Weber sum is YADE's own -utils.getStress(), and the affine map was exact.
+    assert!(r.extra["getstress_mismatch"].as_f64().unwrap() < 1e-12);
+    assert!(r.extra["affine_map_error"].as_f64().unwrap() < 1e-14);
+    let t = r.tests.uniaxial.as_ref().unwrap();
+    assert_eq!(t.relax_steps, 0, "FCC needs no relaxation");
+    assert!(t.residual < s.tol);
+}
+
+#[test]
+fn a_wrong_poisson_ratio_in_the_input_is_caught() {
+    require_yade();
+    let p = Packing::read(&fcc_path()).unwrap();
+    let s = spec(&p);
+    let dir = tempfile::tempdir().unwrap();
+    Yade.emit(&p, &fcc_path(), &s, dir.path()).unwrap();
+    let input = dir.path().join("moduli.py");
+    let text = std::fs::read_to_string(&input).unwrap();
+    let planted = text.replacen("POISSON = 0.2 ", "POISSON = 0.25 ", 1);
+    assert_ne!(planted, text, "the Poisson ratio line was not found");
+    std::fs::write(&input, planted).unwrap();
+    let r = {
+        let _one = ONE_YADE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+        let log = std::fs::File::create(dir.path().join("log.txt")).unwrap();
+        let status = Yade
+            .command(dir.path(), 1)
+            .current_dir(dir.path())
+            .stdin(Stdio::null())
+            .stdout(log.try_clone().unwrap())
+            .stderr(log)
+            .status()
+            .expect("start yade");
+        assert!(status.success(), "yade failed on the planted input");
+        Yade.parse(dir.path(), &p, &fcc_path(), &s).unwrap()
+    };
+    let bad = fcc_failures(&r, &lattice(&p, &s));
+    assert!(
+        bad.iter().any(|b| b.starts_with("stress[0][0]")),
+        "nu = 0.25 went unnoticed: {bad:#?}"
+    );
+    assert!(bad.iter().any(|b| b.starts_with("affine M")), "{bad:#?}");
+}
+
+#[test]
+fn yade_default_ratcheting_scales_the_tangential_increment() {
+    require_yade();
+    let p = Packing::read(&fcc_path()).unwrap();
+    let s = spec(&p);
+    let mut sr = s;
+    sr.yade_ratcheting = true;
+    let (d1, d2) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    let textbook = run(&p, &s, d1.path());
+    let ratchet = run(&p, &sr, d2.path());
+    assert_eq!(ratchet.extra["yade_avoid_granular_ratcheting"], true);
+    // avoidGranularRatcheting=True multiplies each tangential increment by (R1+R2)/(R1+R2-delta):
+    // only the tangential part of M changes, by delta/(2r - delta).
+    let lat = lattice(&p, &s);
+    let r = p.radius[0];
+    let l = p.cell.matrix()[(0, 0)] / 3.0 / 2f64.sqrt();
+    let want = lat.tangential_m * (2.0 * r / l - 1.0);
+    let got = ratchet.moduli.affine.m.unwrap() - textbook.moduli.affine.m.unwrap();
+    assert!(
+        rel(got, want) < 0.02,
+        "ratcheting changed M by {got:e}, expected {want:e}"
+    );
+    assert_eq!(ratchet.stress, textbook.stress);
+}
