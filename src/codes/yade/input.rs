@@ -136,3 +136,36 @@ It writes, with full precision (%.17g):
         e = spec.strain,
     )
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::material::Material;
+
+    #[test]
+    fn parameters_are_exact_python_literals_and_refuse_non_finite() {
+        for x in [29e9, 0.2, 1e-7, 6.220093624635758e-8, 0.1 + 0.2] {
+            let s = py("x", x).unwrap();
+            assert_eq!(s.parse::<f64>().unwrap().to_bits(), x.to_bits());
+        }
+        assert!(py("DT", f64::INFINITY).is_err());
+        assert!(py("DT", f64::NAN).is_err());
+    }
+
+    #[test]
+    fn the_script_carries_the_spec_and_no_paths() {
+        let p = crate::protocol::lattice::fcc(3, 1e-4, 1e-4);
+        let mut spec = TestSpec::for_packing(&p, Material::default(), 0.5, 0.3, Some(1e-7));
+        let s = script(&p, "fcc.csv", &spec).unwrap();
+        assert!(s.contains("\nALPHA = 0.5  #"));
+        assert!(s.contains("\nSTRAIN = 1e-7  #"));
+        assert!(s.contains("\nAVOID_GRANULAR_RATCHETING = False  #"));
+        assert!(!s.contains("/work") && !s.contains("/tmp"));
+        spec.yade_ratcheting = true;
+        assert!(script(&p, "fcc.csv", &spec)
+            .unwrap()
+            .contains("\nAVOID_GRANULAR_RATCHETING = True  #"));
+        spec.affine_steps = 0;
+        assert!(script(&p, "fcc.csv", &spec).is_err());
+    }
+}

@@ -341,3 +341,55 @@ pub fn parse(
         extra,
     ))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn key_files_name_the_file_and_key_at_fault() {
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("uniaxial_plus.txt");
+        std::fs::write(
+            &p,
+            "# comment\nrelax_steps 12\nresidual 9.5e-09\nstress 1 2 3 4 5 6 7 8 x\n",
+        )
+        .unwrap();
+        let f = KeyFile::read(&p).unwrap();
+        assert_eq!(f.int("relax_steps").unwrap(), 12);
+        assert_eq!(f.num("residual").unwrap(), 9.5e-9);
+        let e = f.tensor("stress").unwrap_err().to_string();
+        assert!(e.contains("uniaxial_plus.txt") && e.contains("`stress`: not a number"));
+        let e = f.num("wall_s").unwrap_err().to_string();
+        assert!(e.contains("no `wall_s` line"));
+        let e = KeyFile::read(&d.path().join("absent.txt")).err().unwrap();
+        assert!(e.to_string().contains("did YADE finish?"));
+    }
+
+    #[test]
+    fn tensors_are_read_row_major_and_symmetrised_from_both_halves() {
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("t.txt");
+        std::fs::write(&p, "s 1 2 3 4 5 6 7 8 9\n").unwrap();
+        let t = KeyFile::read(&p).unwrap().tensor("s").unwrap();
+        assert_eq!(t[0], [1.0, 2.0, 3.0]);
+        assert_eq!(t[1][0], 4.0);
+        let s = symmetric(&t);
+        assert_eq!(s[0][1], 3.0);
+        assert_eq!(s[1][0], 3.0);
+        assert_eq!(antisymmetric_max(&t), 2.0);
+    }
+
+    #[test]
+    fn version_comes_from_the_start_up_banner() {
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("log.txt");
+        std::fs::write(
+            &p,
+            "Welcome to Yade 2023.02a \nUsing python version: 3.11\n",
+        )
+        .unwrap();
+        assert_eq!(version_from_log(&p).as_deref(), Some("2023.02a"));
+        assert_eq!(version_from_log(&d.path().join("none.txt")), None);
+    }
+}
