@@ -49,6 +49,7 @@ class Run:
     """Book-keeping of the scene being run (reset by build_scene)."""
 
     relaxing = False
+    relax_start = 0
     n_real = -1
     scaled = set()
     scaled_new = 0
@@ -170,6 +171,9 @@ def each_step():
         Run.residual = imbalance()
         if Run.residual < TOL:
             O.pause()
+        elif (O.iter - Run.relax_start) % 50000 == 0:
+            print("  relaxing: %d steps, imbalance %.3g" % (O.iter - Run.relax_start, Run.residual),
+                  flush=True)
 
 
 def stress():
@@ -264,7 +268,7 @@ with open("reference.txt", "w") as f:
     f.write("branch_error %s\n" % fmt([branch_error()]))
     f.write("wall_s %s\n" % fmt([time.time() - t0]))
 print("reference: %d grains, %d contacts, pressure %.6g Pa"
-      % (len(O.bodies), len(ref_pairs), numpy.trace(ref_stress) / 3))
+      % (len(O.bodies), len(ref_pairs), numpy.trace(ref_stress) / 3), flush=True)
 
 # ---- 2. the tests ----------------------------------------------------------------------------
 h0 = numpy.array([[CELL[a, b] for b in range(3)] for a in range(3)])
@@ -296,6 +300,7 @@ for test, eps in TESTS.items():
         for b in O.bodies:
             b.state.blockedDOFs = ""
         it0 = O.iter
+        Run.relax_start = it0
         Run.relaxing = True
         Run.residual = imbalance()
         if not Run.residual < TOL:
@@ -335,5 +340,6 @@ for test, eps in TESTS.items():
             f.write("alpha_missed %d\n" % Run.missed)
         print("%s %s: affine dsigma_xx %.6g Pa, relaxed in %d steps (%s), residual %.3g, %.2f s"
               % (test, sign_name, aff_stress[0, 0] - ref_stress[0, 0], steps,
-                 "converged" if converged else "NOT converged", Run.residual, time.time() - t0))
-print("done")
+                 "converged" if converged else "NOT converged", Run.residual, time.time() - t0),
+              flush=True)
+print("done", flush=True)
