@@ -1,7 +1,8 @@
-//! The real YADE on the FCC crystal, against the analytic lattice sums: contact count, reference
-//! stress, affine moduli (with the tangential springs loaded), relaxed = affine; a planted error
-//! (a wrong Poisson ratio in the emitted input) must be caught; YADE's default
-//! `avoidGranularRatcheting=True` must show the predicted change of the tangential stiffness.
+//! The real YADE on the FCC crystal, against the analytic lattice sums (contact count, reference
+//! stress, affine moduli with the tangential springs loaded, relaxed = affine) and against the
+//! crossdem engine. A planted error (a wrong Poisson ratio in the emitted input) must be caught;
+//! YADE's default `avoidGranularRatcheting=True` must show the predicted change of the tangential
+//! stiffness.
 //!
 //! YADE must be installed (`apt-get install -y yade`): these tests fail, they do not skip.
 //! The runs are serialised: every `yade -x` opens the local ports 9000 and 21000.
@@ -10,6 +11,7 @@ use crossdem::codes::{is_installed, run_code, yade::Yade, ReferenceCode, TestSpe
 use crossdem::compare::{ModuliResult, ModuliSet};
 use crossdem::io::Packing;
 use crossdem::material::Material;
+use crossdem::protocol::moduli::{run_moduli, ModuliSettings, RelaxChoice};
 use std::path::{Path, PathBuf};
 use std::process::Stdio;
 use std::sync::Mutex;
@@ -17,8 +19,12 @@ use std::time::Duration;
 
 static ONE_YADE_AT_A_TIME: Mutex<()> = Mutex::new(());
 
+fn packing_path(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("reference_inputs/packings/{name}.csv"))
+}
+
 fn fcc_path() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("reference_inputs/packings/fcc.csv")
+    packing_path("fcc")
 }
 
 fn require_yade() {
@@ -32,18 +38,52 @@ fn spec(p: &Packing) -> TestSpec {
     TestSpec::for_packing(p, Material::default(), 1.0, 0.3, None)
 }
 
-fn run(p: &Packing, spec: &TestSpec, dir: &Path) -> ModuliResult {
+fn run(p: &Packing, path: &Path, spec: &TestSpec, dir: &Path) -> ModuliResult {
     let _one = ONE_YADE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
-    run_code(
-        &Yade,
-        p,
-        &fcc_path(),
-        spec,
-        dir,
-        Duration::from_secs(300),
-        1,
-    )
-    .expect("yade run")
+    run_code(&Yade, p, path, spec, dir, Duration::from_secs(600), 1).expect("yade run")
+}
+
+/// Emit, plant `nu = 0.25` in the input (and `max_steps` relaxation steps), run and parse.
+fn run_planted(p: &Packing, path: &Path, spec: &TestSpec, max_steps: u64) -> ModuliResult {
+    let dir = tempfile::tempdir().unwrap();
+    Yade.emit(p, path, spec, dir.path()).unwrap();
+    let input = dir.path().join("moduli.py");
+    let text = std::fs::read_to_string(&input).unwrap();
+    let budget = format!("\nMAX_STEPS = {max_steps} ");
+    let planted = text
+        .replacen("\nPOISSON = 0.2 ", "\nPOISSON = 0.25 ", 1)
+        .replacen(&format!("\nMAX_STEPS = {} ", spec.max_steps), &budget, 1);
+    assert!(
+        planted.contains("\nPOISSON = 0.25 ") && planted.contains(&budget),
+        "the Poisson ratio or step budget line was not found"
+    );
+    std::fs::write(&input, planted).unwrap();
+    let _one = ONE_YADE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let log = std::fs::File::create(dir.path().join("log.txt")).unwrap();
+    let status = Yade
+        .command(dir.path(), 1)
+        .current_dir(dir.path())
+        .stdin(Stdio::null())
+        .stdout(log.try_clone().unwrap())
+        .stderr(log)
+        .status()
+        .expect("start yade");
+    assert!(status.success(), "yade failed on the planted input");
+    Yade.parse(dir.path(), p, path, spec).unwrap()
+}
+
+/// crossdem's own tests on the same packing with the same spec (FIRE relaxation).
+fn crossdem(p: &Packing, path: &Path, spec: &TestSpec) -> ModuliResult {
+    let settings = ModuliSettings {
+        spec: *spec,
+        relax: RelaxChoice::Auto,
+        linearity: false,
+        record: None,
+        progress: false,
+    };
+    run_moduli(p, path, &settings)
+        .expect("crossdem moduli")
+        .result
 }
 
 /// The lattice sums of the FCC crystal of `crossdem fcc`: every grain has 12 contacts of overlap
@@ -199,10 +239,14 @@ fn fcc_matches_the_lattice_sums() {
     let p = Packing::read(&fcc_path()).unwrap();
     let s = spec(&p);
     let dir = tempfile::tempdir().unwrap();
-    let r = run(&p, &s, dir.path());
+    let r = run(&p, &fcc_path(), &s, dir.path());
     let lat = lattice(&p, &s);
     let bad = fcc_failures(&r, &lat);
     assert!(bad.is_empty(), "YADE on FCC: {bad:#?}");
+    // The lattice sums leave out the p x strain terms (1e-4); crossdem has them, as YADE does.
+    let c = crossdem(&p, &fcc_path(), &s);
+    let bad = crossdem_failures(&r, &c, 1e-6, false);
+    assert!(bad.is_empty(), "YADE against crossdem on FCC: {bad:#?}");
     assert_eq!(r.code_version, "2023.02a");
     // Our Love-Weber sum is YADE's own -utils.getStress(), and the affine map was exact.
     assert!(r.extra["getstress_mismatch"].as_f64().unwrap() < 1e-12);
@@ -217,27 +261,7 @@ fn a_wrong_poisson_ratio_in_the_input_is_caught() {
     require_yade();
     let p = Packing::read(&fcc_path()).unwrap();
     let s = spec(&p);
-    let dir = tempfile::tempdir().unwrap();
-    Yade.emit(&p, &fcc_path(), &s, dir.path()).unwrap();
-    let input = dir.path().join("moduli.py");
-    let text = std::fs::read_to_string(&input).unwrap();
-    let planted = text.replacen("POISSON = 0.2 ", "POISSON = 0.25 ", 1);
-    assert_ne!(planted, text, "the Poisson ratio line was not found");
-    std::fs::write(&input, planted).unwrap();
-    let r = {
-        let _one = ONE_YADE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
-        let log = std::fs::File::create(dir.path().join("log.txt")).unwrap();
-        let status = Yade
-            .command(dir.path(), 1)
-            .current_dir(dir.path())
-            .stdin(Stdio::null())
-            .stdout(log.try_clone().unwrap())
-            .stderr(log)
-            .status()
-            .expect("start yade");
-        assert!(status.success(), "yade failed on the planted input");
-        Yade.parse(dir.path(), &p, &fcc_path(), &s).unwrap()
-    };
+    let r = run_planted(&p, &fcc_path(), &s, s.max_steps);
     let bad = fcc_failures(&r, &lattice(&p, &s));
     assert!(
         bad.iter().any(|b| b.starts_with("stress[0][0]")),
@@ -254,8 +278,8 @@ fn yade_default_ratcheting_scales_the_tangential_increment() {
     let mut sr = s;
     sr.yade_ratcheting = true;
     let (d1, d2) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
-    let textbook = run(&p, &s, d1.path());
-    let ratchet = run(&p, &sr, d2.path());
+    let textbook = run(&p, &fcc_path(), &s, d1.path());
+    let ratchet = run(&p, &fcc_path(), &sr, d2.path());
     assert_eq!(ratchet.extra["yade_avoid_granular_ratcheting"], true);
     // avoidGranularRatcheting=True multiplies each tangential increment by (R1+R2)/(R1+R2-delta):
     // only the tangential part of M changes, by delta/(2r - delta).
@@ -269,4 +293,70 @@ fn yade_default_ratcheting_scales_the_tangential_increment() {
         "ratcheting changed M by {got:e}, expected {want:e}"
     );
     assert_eq!(ratchet.stress, textbook.stress);
+}
+
+/// Every way a YADE result disagrees with crossdem's (empty: none): contacts, pressure to 1e-9,
+/// every affine stress change to `affine_tol` of the largest component of crossdem's, and with
+/// `relaxed` the relaxed K and both mu to 1 %.
+fn crossdem_failures(
+    y: &ModuliResult,
+    c: &ModuliResult,
+    affine_tol: f64,
+    relaxed: bool,
+) -> Vec<String> {
+    let mut bad = Vec::new();
+    if y.contacts != c.contacts {
+        bad.push(format!(
+            "contacts {} != crossdem {}",
+            y.contacts, c.contacts
+        ));
+    }
+    if rel(y.pressure, c.pressure) > 1e-9 {
+        bad.push(format!(
+            "pressure {} != crossdem {} ({:.1e})",
+            y.pressure,
+            c.pressure,
+            rel(y.pressure, c.pressure)
+        ));
+    }
+    let pick = |r: &ModuliResult| {
+        [
+            ("uniaxial", r.tests.uniaxial.clone().unwrap()),
+            ("pure_shear", r.tests.pure_shear.clone().unwrap()),
+            ("biaxial", r.tests.biaxial.clone().unwrap()),
+        ]
+    };
+    for ((name, ty), (_, tc)) in pick(y).into_iter().zip(pick(c)) {
+        let scale = tc
+            .affine_dstress
+            .iter()
+            .flatten()
+            .fold(0.0f64, |m, x| m.max(x.abs()));
+        let diff = ty
+            .affine_dstress
+            .iter()
+            .flatten()
+            .zip(tc.affine_dstress.iter().flatten())
+            .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+        if diff > affine_tol * scale {
+            bad.push(format!(
+                "{name}: affine dstress differs by {:.2e} of crossdem's",
+                diff / scale
+            ));
+        }
+    }
+    if relaxed {
+        let (a, b) = (&y.moduli.relaxed, &c.moduli.relaxed);
+        for (name, x, z) in [
+            ("K", a.k, b.k),
+            ("mu_pure_shear", a.mu_pure_shear, b.mu_pure_shear),
+            ("mu_biaxial", a.mu_biaxial, b.mu_biaxial),
+        ] {
+            let (x, z) = (x.unwrap(), z.unwrap());
+            if rel(x, z) > 0.01 {
+                bad.push(format!("relaxed {name} = {x:e}, crossdem {z:e}"));
+            }
+        }
+    }
+    bad
 }
