@@ -9,6 +9,7 @@
 
 use crossdem::codes::{is_installed, run_code, yade::Yade, ReferenceCode, TestSpec};
 use crossdem::compare::{ModuliResult, ModuliSet};
+use crossdem::dynamics::Damping;
 use crossdem::io::Packing;
 use crossdem::material::Material;
 use crossdem::protocol::moduli::{run_moduli, ModuliSettings, RelaxChoice};
@@ -72,11 +73,14 @@ fn run_planted(p: &Packing, path: &Path, spec: &TestSpec, max_steps: u64) -> Mod
     Yade.parse(dir.path(), p, path, spec).unwrap()
 }
 
-/// crossdem's own tests on the same packing with the same spec (FIRE relaxation).
+/// crossdem's own tests on the same packing with the same spec and the same relaxation as YADE's
+/// (local damping 0.7). With friction the relaxed state depends on the path: crossdem's default
+/// FIRE can end elsewhere (on one jammed packing it opened 5 contacts in pure shear and gave a
+/// relaxed mu 10 % above both damped runs, which agree to 1e-6).
 fn crossdem(p: &Packing, path: &Path, spec: &TestSpec) -> ModuliResult {
     let settings = ModuliSettings {
         spec: *spec,
-        relax: RelaxChoice::Auto,
+        relax: RelaxChoice::Damped(Damping::Local { coefficient: 0.7 }),
         linearity: false,
         record: None,
         progress: false,
