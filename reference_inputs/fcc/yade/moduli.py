@@ -218,7 +218,7 @@ def each_step():
         Run.residual = imbalance()
         if Run.residual < TOL:
             O.pause()
-        elif (O.iter - Run.relax_start) % 50000 == 0:
+        elif O.iter > Run.relax_start and (O.iter - Run.relax_start) % 50000 == 0:
             print("  relaxing: %d steps, imbalance %.3g" % (O.iter - Run.relax_start, Run.residual),
                   flush=True)
 
