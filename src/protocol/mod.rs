@@ -3,4 +3,6 @@
 pub mod jam;
 pub mod lattice;
 pub mod moduli;
+pub mod prepare;
+pub mod scene;
 pub mod survey;

@@ -1,0 +1,90 @@
+//! `crossdem prepare`: a static frictionless packing at a target pressure, by the paper's servo or
+//! by FIRE scaling steps, written as DIR/packing.csv + packing.json (stages in DIR/stages/).
+
+use super::common::check_range;
+use crate::material::Material;
+use crate::protocol::jam::PAPER_RADII;
+use crate::protocol::prepare::{prepare, Method, PrepareJob, PrepareSettings};
+use crate::protocol::scene::Scene;
+use clap::Args;
+use std::path::PathBuf;
+
+/// `crossdem prepare` flags.
+#[derive(Args, Debug)]
+pub struct PrepareArgs {
+    /// Number of grains (half r = 0.105 mm, half 0.095 mm).
+    #[arg(long)]
+    pub n: usize,
+    /// Target pressure, Pa.
+    #[arg(long)]
+    pub pressure: f64,
+    /// Seed of the random gas.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// How the last stage reaches the pressure.
+    #[arg(long, value_enum, default_value_t = Method::Servo)]
+    pub method: Method,
+    /// Output folder (resumes a killed run found there).
+    #[arg(long, default_value = "prepared")]
+    pub out: PathBuf,
+    /// Scene TOML whose [material] and [prepare] tables are used (defaults otherwise).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+}
+
+/// Run the preparation and print a one-line summary per stage.
+pub fn run(a: PrepareArgs) -> anyhow::Result<()> {
+    check_range("--n", a.n as f64, 20.0, 1e8, "need at least 20 grains")?;
+    check_range(
+        "--pressure",
+        a.pressure,
+        1e-3,
+        1e11,
+        "pressure must be > 0 Pa",
+    )?;
+    let (material, settings, radii) = match &a.config {
+        Some(p) => {
+            let s = Scene::read(p)?;
+            (s.material, s.prepare, s.grains.radii)
+        }
+        None => (Material::default(), PrepareSettings::default(), PAPER_RADII),
+    };
+    let job = PrepareJob {
+        n: a.n,
+        pressure: a.pressure,
+        seed: a.seed,
+        method: a.method,
+        material,
+        radii,
+        settings,
+        dir: a.out.clone(),
+        progress: true,
+        stop_after: None,
+    };
+    let done = prepare(&job)
+        .map_err(anyhow::Error::msg)?
+        .expect("no stop_after");
+    for s in &done.stages {
+        println!(
+            "{:<18} {:>9} steps {:>8.1} s  phi {:.4}  p {:.4e} Pa  Z {:.3}{}",
+            s.name,
+            s.steps,
+            s.wall_s,
+            s.phi,
+            s.pressure,
+            s.z,
+            if s.resumed { "  (resumed)" } else { "" }
+        );
+    }
+    let m = &done.packing.meta;
+    println!(
+        "wrote {}: phi {} Z {} Z_nr {} p {} Pa imbalance {}",
+        done.path.display(),
+        m["phi"],
+        m["z"],
+        m["z_no_rattlers"],
+        m["pressure"],
+        m["imbalance"]
+    );
+    Ok(())
+}

@@ -1,0 +1,213 @@
+//! The study's scene: every parameter of `crossdem paper` (material, grains, pressures, the alpha
+//! scan, the preparation's rates, damping and tolerances, the moduli tests) in one TOML file.
+//! Unknown keys are refused by serde; out-of-range values by [`Scene::validate`], naming the key.
+
+use crate::io::InputError;
+use crate::material::Material;
+use crate::protocol::jam::PAPER_RADII;
+use crate::protocol::prepare::{Method, PrepareSettings};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// The grains.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Grains {
+    /// Number of grains.
+    pub n: usize,
+    /// The two radii, m (half the grains each).
+    pub radii: [f64; 2],
+}
+
+/// What the study runs.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Study {
+    /// Target pressures, Pa.
+    pub pressures: Vec<f64>,
+    /// The tangential multipliers of the alpha scan.
+    pub alpha: Vec<f64>,
+    /// The pressure of the alpha scan, Pa (must be one of `pressures`).
+    pub alpha_pressure: f64,
+    /// Seed of the random gas.
+    pub seed: u64,
+    /// Preparation method.
+    pub method: Method,
+}
+
+/// The moduli tests.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModuliScene {
+    /// Coulomb friction coefficient of the tests.
+    pub friction: f64,
+    /// Relaxation stops when the force-imbalance ratio is below this.
+    pub tol: f64,
+    /// Relaxation step budget per run.
+    pub max_steps: u64,
+    /// Also run +-2e for the linearity error (doubles the work).
+    pub linearity: bool,
+}
+
+/// A whole scene.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scene {
+    /// Grain material.
+    pub material: Material,
+    /// Grains.
+    pub grains: Grains,
+    /// The study.
+    pub study: Study,
+    /// The preparation.
+    pub prepare: PrepareSettings,
+    /// The moduli tests.
+    pub moduli: ModuliScene,
+}
+
+impl Scene {
+    /// `paper --quick`: N = 1000, 0.1, 1, 10 MPa, alpha in {0, 0.25, 0.5, 1} at 0.1 MPa.
+    pub fn quick() -> Scene {
+        Scene {
+            material: Material::default(),
+            grains: Grains {
+                n: 1000,
+                radii: PAPER_RADII,
+            },
+            study: Study {
+                pressures: vec![1e5, 1e6, 1e7],
+                alpha: vec![0.0, 0.25, 0.5, 1.0],
+                alpha_pressure: 1e5,
+                seed: 1,
+                method: Method::Fire,
+            },
+            prepare: PrepareSettings::default(),
+            moduli: ModuliScene {
+                friction: 0.3,
+                tol: 1e-8,
+                max_steps: 2_000_000,
+                linearity: false,
+            },
+        }
+    }
+
+    /// `paper --full`: N = 10^4, seven pressures 0.1 to 100 MPa, six alphas at 0.1 MPa.
+    pub fn full() -> Scene {
+        let mut s = Scene::quick();
+        s.grains.n = 10_000;
+        s.study.pressures = vec![1e5, 3e5, 1e6, 3e6, 1e7, 3e7, 1e8];
+        s.study.alpha = vec![0.0, 0.1, 0.25, 0.5, 0.75, 1.0];
+        s
+    }
+
+    /// Read a scene from TOML; unknown keys and bad values are errors naming the key.
+    pub fn read(path: &Path) -> Result<Scene, InputError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| InputError::file(path, format!("cannot read: {e}")))?;
+        let s: Scene = toml::from_str(&text).map_err(|e| {
+            let line = e
+                .span()
+                .map(|sp| text[..sp.start].matches('\n').count() + 1);
+            InputError {
+                file: path.to_path_buf(),
+                line,
+                field: None,
+                message: e.message().to_string(),
+            }
+        })?;
+        s.validate()
+            .map_err(|(key, msg)| InputError::field(path, &key, msg))?;
+        Ok(s)
+    }
+
+    /// The scene as TOML (what `--print-config` prints).
+    pub fn to_toml(&self) -> String {
+        toml::to_string_pretty(self).expect("a scene is plain data")
+    }
+
+    /// Check every value's range; the error is (key, message).
+    pub fn validate(&self) -> Result<(), (String, String)> {
+        let bad = |k: &str, m: String| Err((k.to_string(), m));
+        self.material
+            .validate()
+            .map_err(|m| ("material".to_string(), m))?;
+        if self.grains.n < 20 {
+            return bad("grains.n", format!("must be >= 20, got {}", self.grains.n));
+        }
+        if self
+            .grains
+            .radii
+            .iter()
+            .any(|r| !(r.is_finite() && *r > 0.0))
+        {
+            return bad(
+                "grains.radii",
+                format!("must be positive, got {:?}", self.grains.radii),
+            );
+        }
+        let st = &self.study;
+        if st.pressures.is_empty() {
+            return bad("study.pressures", "must list at least one pressure".into());
+        }
+        if let Some(p) = st.pressures.iter().find(|p| !(p.is_finite() && **p > 0.0)) {
+            return bad("study.pressures", format!("must be > 0 Pa, got {p}"));
+        }
+        if let Some(a) = st.alpha.iter().find(|a| !(a.is_finite() && **a >= 0.0)) {
+            return bad("study.alpha", format!("must be >= 0, got {a}"));
+        }
+        if !st.pressures.contains(&st.alpha_pressure) {
+            return bad(
+                "study.alpha_pressure",
+                format!(
+                    "must be one of study.pressures {:?}, got {}",
+                    st.pressures, st.alpha_pressure
+                ),
+            );
+        }
+        self.prepare
+            .validate()
+            .map_err(|(k, m)| (format!("prepare.{k}"), m))?;
+        let m = &self.moduli;
+        if !(m.friction.is_finite() && m.friction >= 0.0) {
+            return bad(
+                "moduli.friction",
+                format!("must be >= 0, got {}", m.friction),
+            );
+        }
+        if !(m.tol > 0.0 && m.tol < 1.0) {
+            return bad("moduli.tol", format!("must be in (0, 1), got {}", m.tol));
+        }
+        if m.max_steps == 0 {
+            return bad("moduli.max_steps", "must be > 0".into());
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_round_trip_and_validate() {
+        for s in [Scene::quick(), Scene::full()] {
+            s.validate().unwrap();
+            let back: Scene = toml::from_str(&s.to_toml()).unwrap();
+            assert_eq!(back, s);
+        }
+    }
+
+    #[test]
+    fn unknown_and_out_of_range_keys_are_named() {
+        let mut text = Scene::quick().to_toml();
+        text = text.replace("[grains]", "[grains]\ncolour = 3");
+        let e = toml::from_str::<Scene>(&text).unwrap_err();
+        assert!(e.message().contains("colour"), "{}", e.message());
+        let mut s = Scene::quick();
+        s.prepare.phi_stop = 0.7;
+        assert_eq!(s.validate().unwrap_err().0, "prepare.phi_stop");
+        let mut s = Scene::quick();
+        s.study.alpha_pressure = 5.0;
+        assert_eq!(s.validate().unwrap_err().0, "study.alpha_pressure");
+    }
+}
