@@ -68,14 +68,15 @@ pub fn font_available() -> bool {
     })
 }
 
-type Res = Result<(), String>;
+/// What a drawing returns: an error as text.
+pub type Res = Result<(), String>;
 
 fn err<E: std::fmt::Display>(e: E) -> String {
     e.to_string()
 }
 
 /// Draw `s` at pixel `at` when text is on.
-fn label<DB: DrawingBackend>(
+pub fn label<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     text: bool,
     s: &str,
@@ -392,7 +393,7 @@ fn write_png(path: &Path, buf: &[u8], (w, h): (u32, u32)) -> std::io::Result<()>
 }
 
 /// Draw one plot to `dir/name.png` (with `png`) and `dir/name.svg` (with `svg`).
-fn render(
+pub fn render(
     dir: &Path,
     name: &str,
     size: (u32, u32),

@@ -5,6 +5,7 @@ pub mod common;
 pub mod compare_cmd;
 pub mod lattice_cmd;
 pub mod moduli_cmd;
+pub mod paper_cmd;
 pub mod prepare_cmd;
 
 use clap::{Parser, Subcommand};
@@ -33,6 +34,8 @@ pub enum Command {
     Compare(compare_cmd::CompareArgs),
     /// Prepare a static frictionless packing at a target pressure (the paper's protocol).
     Prepare(prepare_cmd::PrepareArgs),
+    /// The paper's whole study: packings, moduli, alpha scan, EMT, tables, figures, report.
+    Paper(paper_cmd::PaperArgs),
 }
 
 /// Run a parsed command line; the error's exit code is chosen by [`common::exit_code`].
@@ -44,5 +47,6 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
         Command::Fcc(a) => lattice_cmd::fcc(a),
         Command::Compare(a) => compare_cmd::compare(a),
         Command::Prepare(a) => prepare_cmd::run(a),
+        Command::Paper(a) => paper_cmd::run(a),
     }
 }

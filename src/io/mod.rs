@@ -1,6 +1,7 @@
 //! Files at the edges: the packing format, atomic writes and input errors that name their place.
 
 pub mod atomic;
+pub mod dump;
 pub mod error;
 pub mod packing;
 

@@ -2,7 +2,10 @@
 
 pub mod jam;
 pub mod lattice;
+pub mod emt;
 pub mod moduli;
+pub mod paper;
+pub mod paper_report;
 pub mod prepare;
 pub mod scene;
 pub mod survey;

@@ -1,0 +1,318 @@
+//! `crossdem paper`: the whole study of the paper from a scene. For each pressure: prepare a
+//! static frictionless packing, then the moduli at alpha = 1 (affine and relaxed) with the stress
+//! recorded after the pure-shear affine step; the alpha scan at one pressure; EMT and the modified
+//! EMT; tables, dumps, figures and a report. Every packing and moduli run is kept in the output
+//! folder and reused when the study is run again there (a killed study resumes).
+
+use crate::codes::TestSpec;
+use crate::compare::ModuliResult;
+use crate::io::dump::{write_contacts, write_grains, DumpContact};
+use crate::io::{write_atomic, Packing};
+use crate::physics::Hertz;
+use crate::protocol::emt::{emt, emt_paper};
+use crate::protocol::moduli::{run_moduli, ModuliSettings, RelaxChoice, SeriesPoint, TestKind};
+use crate::protocol::prepare::{
+    prepare, stage_names, stage_path, PrepareJob, StageRecord, SHARED_STAGES,
+};
+use crate::protocol::scene::Scene;
+use crate::system::{Contacts, System};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// One pressure of the study.
+#[derive(Debug, Clone)]
+pub struct PressureRow {
+    /// Target pressure, Pa.
+    pub target: f64,
+    /// The prepared packing's stages.
+    pub stages: Vec<StageRecord>,
+    /// Moduli at alpha = 1.
+    pub moduli: ModuliResult,
+    /// Wall time of this pressure (preparation and moduli, as run or as recorded), s.
+    pub wall_s: f64,
+}
+
+/// One alpha of the scan.
+#[derive(Debug, Clone)]
+pub struct AlphaRow {
+    /// alpha.
+    pub alpha: f64,
+    /// Moduli at this alpha.
+    pub moduli: ModuliResult,
+}
+
+/// A finished study.
+#[derive(Debug, Clone)]
+pub struct PaperResult {
+    /// Per pressure, in the scene's order.
+    pub pressures: Vec<PressureRow>,
+    /// The alpha scan, in the scene's order.
+    pub alpha: Vec<AlphaRow>,
+    /// Wall time of this invocation, s.
+    pub wall_s: f64,
+}
+
+/// A short label of a pressure for file names: `1e5`, `3e6`.
+pub fn label(p: f64) -> String {
+    format!("{p:e}").replace('.', "p")
+}
+
+/// The isotropic shear modulus from the two tests: mu_ps probes the three off-diagonal shear
+/// modes, mu_b the two deviatoric diagonal ones, so the five-mode average is (3 mu_ps + 2 mu_b)/5.
+pub fn mu_iso(mu_ps: f64, mu_b: f64) -> f64 {
+    (3.0 * mu_ps + 2.0 * mu_b) / 5.0
+}
+
+/// Run the study into `out`.
+pub fn run_paper(scene: &Scene, out: &Path, progress: bool) -> Result<PaperResult, String> {
+    let t0 = Instant::now();
+    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
+    let mut pressures = Vec::new();
+    let mut first_dir: Option<PathBuf> = None;
+    for &p in &scene.study.pressures {
+        let tp = Instant::now();
+        let dir = out.join("packings").join(format!("p{}", label(p)));
+        if let Some(src) = &first_dir {
+            share_stages(scene, src, &dir)?;
+        }
+        first_dir.get_or_insert(dir.clone());
+        let job = PrepareJob {
+            n: scene.grains.n,
+            pressure: p,
+            seed: scene.study.seed,
+            method: scene.study.method,
+            material: scene.material,
+            radii: scene.grains.radii,
+            settings: scene.prepare.clone(),
+            dir: dir.clone(),
+            progress,
+            stop_after: None,
+        };
+        let prep = prepare(&job)?.ok_or("preparation stopped early")?;
+        write_dumps(scene, &prep.packing, &dir)?;
+        let json = out.join("moduli").join(format!("p{}_alpha1.json", label(p)));
+        let series = out.join(format!("relaxation_p{}.csv", label(p)));
+        let moduli = moduli_cached(scene, &prep.path, 1.0, &json, Some(&series), progress)?;
+        let wall = if prep.stages.iter().all(|s| !s.resumed) {
+            tp.elapsed().as_secs_f64()
+        } else {
+            prep.stages.iter().map(|s| s.wall_s).sum::<f64>() + moduli.wall_s
+        };
+        pressures.push(PressureRow {
+            target: p,
+            stages: prep.stages,
+            moduli,
+            wall_s: wall,
+        });
+    }
+    let ap = scene.study.alpha_pressure;
+    let apath = out
+        .join("packings")
+        .join(format!("p{}", label(ap)))
+        .join("packing.csv");
+    let mut alpha = Vec::new();
+    for &a in &scene.study.alpha {
+        let moduli = if a == 1.0 {
+            let row = pressures
+                .iter()
+                .find(|r| r.target == ap)
+                .ok_or("alpha_pressure is one of the pressures")?;
+            row.moduli.clone()
+        } else {
+            let json = out
+                .join("moduli")
+                .join(format!("p{}_alpha{a}.json", label(ap)));
+            moduli_cached(scene, &apath, a, &json, None, progress)?
+        };
+        alpha.push(AlphaRow { alpha: a, moduli });
+    }
+    let result = PaperResult {
+        pressures,
+        alpha,
+        wall_s: t0.elapsed().as_secs_f64(),
+    };
+    write_results_csv(scene, &result, &out.join("results.csv"))?;
+    write_alpha_csv(scene, &result, &out.join("alpha.csv"))?;
+    Ok(result)
+}
+
+/// Copy the pressure-independent stage files of the first preparation into `dir` (if missing).
+fn share_stages(scene: &Scene, src: &Path, dir: &Path) -> Result<(), String> {
+    let names = stage_names(scene.study.method);
+    for (k, name) in names.iter().enumerate().take(SHARED_STAGES + 1) {
+        let from = stage_path(src, k, name);
+        let to = stage_path(dir, k, name);
+        if !to.exists() && from.exists() {
+            let p = Packing::read(&from).map_err(|e| e.to_string())?;
+            p.write(&to).map_err(|e| format!("{}: {e}", to.display()))?;
+        }
+    }
+    Ok(())
+}
+
+/// The moduli of a packing at one alpha, read from `json` when a previous run left it there.
+fn moduli_cached(
+    scene: &Scene,
+    packing_path: &Path,
+    alpha: f64,
+    json: &Path,
+    series: Option<&Path>,
+    progress: bool,
+) -> Result<ModuliResult, String> {
+    let done = json.exists() && series.is_none_or(|s| s.exists());
+    if done {
+        let text = std::fs::read_to_string(json).map_err(|e| format!("{}: {e}", json.display()))?;
+        return serde_json::from_str(&text).map_err(|e| format!("{}: {e}", json.display()));
+    }
+    let packing = Packing::read(packing_path).map_err(|e| e.to_string())?;
+    let mut spec = TestSpec::for_packing(
+        &packing,
+        scene.material,
+        alpha,
+        scene.moduli.friction,
+        None,
+    );
+    spec.tol = scene.moduli.tol;
+    spec.max_steps = scene.moduli.max_steps;
+    let settings = ModuliSettings {
+        spec,
+        relax: RelaxChoice::Auto,
+        linearity: scene.moduli.linearity,
+        record: series.map(|_| TestKind::PureShear),
+        progress,
+    };
+    let run = run_moduli(&packing, packing_path, &settings)?;
+    if let Some(path) = series {
+        write_series(path, &run.series)?;
+    }
+    let text = serde_json::to_string_pretty(&run.result).map_err(|e| e.to_string())?;
+    if let Some(d) = json.parent() {
+        std::fs::create_dir_all(d).map_err(|e| format!("{}: {e}", d.display()))?;
+    }
+    write_atomic(json, text.as_bytes()).map_err(|e| format!("{}: {e}", json.display()))?;
+    Ok(run.result)
+}
+
+fn write_series(path: &Path, series: &[SeriesPoint]) -> Result<(), String> {
+    let mut s = String::from("step,time,s_xx,s_yy,s_zz,s_xy,s_xz,s_yz\n");
+    for pt in series {
+        let t = &pt.stress;
+        let _ = writeln!(
+            s,
+            "{},{:e},{:e},{:e},{:e},{:e},{:e},{:e}",
+            pt.step, pt.time, t[0][0], t[1][1], t[2][2], t[0][1], t[0][2], t[1][2]
+        );
+    }
+    write_atomic(path, s.as_bytes()).map_err(|e| format!("{}: {e}", path.display()))
+}
+
+/// `grains.dump` and `contacts.dump` of a packing in `dir`.
+fn write_dumps(scene: &Scene, p: &Packing, dir: &Path) -> Result<(), String> {
+    let mut sys = System::from_packing(p, &scene.material, 0.1 * p.max_radius());
+    let mut c = Contacts::new(Hertz {
+        e_star: scene.material.e_star(),
+    });
+    sys.compute_forces(&mut c, 0.0, false);
+    let mut contacts = Vec::new();
+    for (k, f) in c.pair_force.iter().enumerate() {
+        if f.norm_squared() > 0.0 {
+            let pr = sys.nl.pairs[k];
+            let d = sys.separation(k);
+            let (i, j) = (pr.i as usize, pr.j as usize);
+            contacts.push(DumpContact {
+                id1: sys.ids[i],
+                id2: sys.ids[j],
+                force: *f,
+                f_n: -f.dot(&d) / d.norm(),
+                overlap: sys.radius[i] + sys.radius[j] - d.norm(),
+            });
+        }
+    }
+    let err = |e: std::io::Error| format!("{}: {e}", dir.display());
+    write_grains(
+        &dir.join("grains.dump"),
+        &sys.cell,
+        &sys.ids,
+        &sys.radius,
+        &sys.pos,
+        &sys.force,
+    )
+    .map_err(err)?;
+    write_contacts(&dir.join("contacts.dump"), &sys.cell, &contacts).map_err(err)?;
+    Ok(())
+}
+
+/// The four moduli (K, mu_ps, mu_b; affine then relaxed) of a result; NaN where missing.
+pub fn moduli_of(r: &ModuliResult) -> [[f64; 3]; 2] {
+    let get = |v: Option<f64>| v.unwrap_or(f64::NAN);
+    let set = |s: &crate::compare::ModuliSet| [get(s.k), get(s.mu_pure_shear), get(s.mu_biaxial)];
+    [set(&r.moduli.affine), set(&r.moduli.relaxed)]
+}
+
+/// The columns of `results.csv`.
+pub const RESULTS_COLUMNS: [&str; 17] = [
+    "p",
+    "phi",
+    "z",
+    "z_nr",
+    "k_aff",
+    "k_rel",
+    "mu_ps_aff",
+    "mu_ps_rel",
+    "mu_b_aff",
+    "mu_b_rel",
+    "k_over_mu_aff",
+    "k_over_mu_rel",
+    "emt_k",
+    "emt_mu",
+    "memt_k",
+    "memt_mu",
+    "wall_s",
+];
+
+fn write_results_csv(scene: &Scene, r: &PaperResult, path: &Path) -> Result<(), String> {
+    let mut s = RESULTS_COLUMNS.join(",") + "\n";
+    for row in &r.pressures {
+        let m = &row.moduli;
+        let [a, l] = moduli_of(m);
+        let (ek, emu) = emt_paper(&scene.material, 1.0, m.pressure);
+        let (mk, mmu) = emt(&scene.material, 1.0, m.phi, m.z, m.pressure);
+        let vals = [
+            m.pressure,
+            m.phi,
+            m.z,
+            m.z_no_rattlers,
+            a[0],
+            l[0],
+            a[1],
+            l[1],
+            a[2],
+            l[2],
+            a[0] / mu_iso(a[1], a[2]),
+            l[0] / mu_iso(l[1], l[2]),
+            ek,
+            emu,
+            mk,
+            mmu,
+            row.wall_s,
+        ];
+        let line: Vec<String> = vals.iter().map(|v| format!("{v:e}")).collect();
+        s += &(line.join(",") + "\n");
+    }
+    write_atomic(path, s.as_bytes()).map_err(|e| format!("{}: {e}", path.display()))
+}
+
+fn write_alpha_csv(scene: &Scene, r: &PaperResult, path: &Path) -> Result<(), String> {
+    let mut s = String::from("alpha,k_aff,k_rel,mu_b_aff,mu_b_rel,emt_k,emt_mu\n");
+    for row in &r.alpha {
+        let [a, l] = moduli_of(&row.moduli);
+        let (ek, emu) = emt_paper(&scene.material, row.alpha, row.moduli.pressure);
+        let _ = writeln!(
+            s,
+            "{},{:e},{:e},{:e},{:e},{:e},{:e}",
+            row.alpha, a[0], l[0], a[2], l[2], ek, emu
+        );
+    }
+    write_atomic(path, s.as_bytes()).map_err(|e| format!("{}: {e}", path.display()))
+}
