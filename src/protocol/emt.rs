@@ -107,7 +107,10 @@ mod tests {
         let p = [1e5, 3e5, 1e6, 3e6, 1e7];
         let z: Vec<f64> = p.iter().map(|v| 6.1 + (v / 2e6_f64).powf(0.4)).collect();
         let f = fit_z(&p, &z).unwrap();
-        assert!((f.z0 - 6.1).abs() < 2e-3 && (f.beta - 0.4).abs() < 0.01, "{f:?}");
+        assert!(
+            (f.z0 - 6.1).abs() < 2e-3 && (f.beta - 0.4).abs() < 0.01,
+            "{f:?}"
+        );
         assert!((f.p0 / 2e6 - 1.0).abs() < 0.05, "{f:?}");
     }
 }

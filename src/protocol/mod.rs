@@ -1,8 +1,8 @@
 //! Protocols composed from the engine: surveying a packing's contacts, the moduli tests.
 
+pub mod emt;
 pub mod jam;
 pub mod lattice;
-pub mod emt;
 pub mod moduli;
 pub mod paper;
 pub mod paper_report;

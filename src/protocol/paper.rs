@@ -6,6 +6,7 @@
 
 use crate::codes::TestSpec;
 use crate::compare::ModuliResult;
+use crate::dynamics::Damping;
 use crate::io::dump::{write_contacts, write_grains, DumpContact};
 use crate::io::{write_atomic, Packing};
 use crate::physics::Hertz;
@@ -91,7 +92,9 @@ pub fn run_paper(scene: &Scene, out: &Path, progress: bool) -> Result<PaperResul
         };
         let prep = prepare(&job)?.ok_or("preparation stopped early")?;
         write_dumps(scene, &prep.packing, &dir)?;
-        let json = out.join("moduli").join(format!("p{}_alpha1.json", label(p)));
+        let json = out
+            .join("moduli")
+            .join(format!("p{}_alpha1.json", label(p)));
         let series = out.join(format!("relaxation_p{}.csv", label(p)));
         let moduli = moduli_cached(scene, &prep.path, 1.0, &json, Some(&series), progress)?;
         let wall = if prep.stages.iter().all(|s| !s.resumed) {
@@ -166,18 +169,19 @@ fn moduli_cached(
         return serde_json::from_str(&text).map_err(|e| format!("{}: {e}", json.display()));
     }
     let packing = Packing::read(packing_path).map_err(|e| e.to_string())?;
-    let mut spec = TestSpec::for_packing(
-        &packing,
-        scene.material,
-        alpha,
-        scene.moduli.friction,
-        None,
-    );
+    let mut spec =
+        TestSpec::for_packing(&packing, scene.material, alpha, scene.moduli.friction, None);
     spec.tol = scene.moduli.tol;
     spec.max_steps = scene.moduli.max_steps;
     let settings = ModuliSettings {
         spec,
-        relax: RelaxChoice::Auto,
+        relax: if alpha > 0.0 {
+            RelaxChoice::Damped(Damping::Local {
+                coefficient: scene.moduli.local_damping,
+            })
+        } else {
+            RelaxChoice::Fire
+        },
         linearity: scene.moduli.linearity,
         record: series.map(|_| TestKind::PureShear),
         progress,

@@ -68,8 +68,22 @@ fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, f: &Figure, text: bool
     let (x0, x1) = range(xs, f.log_x);
     let (y0, y1) = range(ys, f.log_y);
     let (w, h) = root.dim_in_pixel();
-    label(&root, text, &f.title, (w as i32 / 2, 18), HPos::Center, 18.0)?;
-    label(&root, text, &f.x, (w as i32 / 2, h as i32 - 12), HPos::Center, 15.0)?;
+    label(
+        &root,
+        text,
+        &f.title,
+        (w as i32 / 2, 18),
+        HPos::Center,
+        18.0,
+    )?;
+    label(
+        &root,
+        text,
+        &f.x,
+        (w as i32 / 2, h as i32 - 12),
+        HPos::Center,
+        15.0,
+    )?;
     label(&root, text, &f.y, (8, 40), HPos::Left, 15.0)?;
     let mut b = ChartBuilder::on(&root);
     b.margin_top(50)
@@ -92,7 +106,10 @@ fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, f: &Figure, text: bool
                 .map_err(e)?;
             for s in &f.series {
                 let pts = s.points.iter().copied().filter(|(x, y)| {
-                    x.is_finite() && y.is_finite() && (!f.log_x || *x > 0.0) && (!f.log_y || *y > 0.0)
+                    x.is_finite()
+                        && y.is_finite()
+                        && (!f.log_x || *x > 0.0)
+                        && (!f.log_y || *y > 0.0)
                 });
                 match s.mark {
                     Mark::Line => {
@@ -249,11 +266,24 @@ pub fn write_figures(scene: &Scene, r: &PaperResult, out: &Path) -> anyhow::Resu
             log_x: true,
             log_y: false,
             series: vec![
-                series("relaxed", pts(&|k| mu(k, 1) / p[k].cbrt()), Mark::Filled, BLUE_),
-                series("affine", pts(&|k| mu(k, 0) / p[k].cbrt()), Mark::Open, ORANGE),
+                series(
+                    "relaxed",
+                    pts(&|k| mu(k, 1) / p[k].cbrt()),
+                    Mark::Filled,
+                    BLUE_,
+                ),
+                series(
+                    "affine",
+                    pts(&|k| mu(k, 0) / p[k].cbrt()),
+                    Mark::Open,
+                    ORANGE,
+                ),
                 series(
                     "EMT",
-                    emt_line(1).iter().map(|(q, v)| (*q, v / q.cbrt())).collect(),
+                    emt_line(1)
+                        .iter()
+                        .map(|(q, v)| (*q, v / q.cbrt()))
+                        .collect(),
                     Mark::Dashed,
                     GREY,
                 ),
@@ -327,8 +357,8 @@ pub fn write_figures(scene: &Scene, r: &PaperResult, out: &Path) -> anyhow::Resu
 }
 
 fn read_series(path: &Path) -> anyhow::Result<Vec<(f64, f64)>> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    let text =
+        std::fs::read_to_string(path).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
     let mut v = Vec::new();
     for line in text.lines().skip(1) {
         let c: Vec<&str> = line.split(',').collect();
@@ -369,7 +399,7 @@ pub fn write_report(
         s,
         "# crossdem paper: Makse, Gland, Johnson & Schwartz, PRL 83, 5070 (1999)\n\n\
          N = {}, radii {:?} m, G = {:e} Pa, nu = {}, preparation `{}`, seed {}, friction {} in \
-         the moduli tests, strain 1e-3 x mean overlap ratio, relaxation by FIRE to imbalance {:e}. \
+         the moduli tests, strain 1e-3 x mean overlap ratio, relaxation by local damping (alpha > 0) or FIRE (alpha = 0) to imbalance {:e}. \
          Wall time of this run: {:.1} s (work reused from an earlier run is not counted).\n\n\
          Units: Pa; compression positive. mu is the five-mode isotropic average \
          (3 mu_pure_shear + 2 mu_biaxial)/5; both tests are listed in `results.csv`.\n",
@@ -452,10 +482,7 @@ pub fn write_report(
         }
     );
     let a0 = r.alpha.iter().find(|a| a.alpha == 0.0);
-    let amin = r
-        .alpha
-        .iter()
-        .min_by(|x, y| x.alpha.total_cmp(&y.alpha));
+    let amin = r.alpha.iter().min_by(|x, y| x.alpha.total_cmp(&y.alpha));
     let a1 = r.alpha.iter().find(|a| a.alpha == 1.0);
     if let (Some(lo), Some(one)) = (amin, a1) {
         let [_, l0] = moduli_of(&lo.moduli);

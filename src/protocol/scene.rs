@@ -47,6 +47,10 @@ pub struct ModuliScene {
     pub max_steps: u64,
     /// Also run +-2e for the linearity error (doubles the work).
     pub linearity: bool,
+    /// Cundall local damping coefficient of the frictional relaxations (alpha > 0); alpha = 0
+    /// relaxes by FIRE. (FIRE with friction did not converge on these packings: residual 1e-3 to
+    /// 5e-2 after 20,000 steps, where local damping 0.7 reaches 1e-8 in ~500.)
+    pub local_damping: f64,
 }
 
 /// A whole scene.
@@ -87,6 +91,7 @@ impl Scene {
                 tol: 1e-8,
                 max_steps: 2_000_000,
                 linearity: false,
+                local_damping: 0.7,
             },
         }
     }
@@ -176,6 +181,12 @@ impl Scene {
         }
         if !(m.tol > 0.0 && m.tol < 1.0) {
             return bad("moduli.tol", format!("must be in (0, 1), got {}", m.tol));
+        }
+        if !(m.local_damping > 0.0 && m.local_damping < 1.0) {
+            return bad(
+                "moduli.local_damping",
+                format!("must be in (0, 1), got {}", m.local_damping),
+            );
         }
         if m.max_steps == 0 {
             return bad("moduli.max_steps", "must be > 0".into());
