@@ -6,6 +6,8 @@ pub mod common;
 pub mod compare_cmd;
 pub mod lattice_cmd;
 pub mod moduli_cmd;
+pub mod paper_cmd;
+pub mod prepare_cmd;
 pub mod validate_cmd;
 
 use clap::{Parser, Subcommand};
@@ -36,6 +38,10 @@ pub enum Command {
     Fcc(lattice_cmd::FccArgs),
     /// Check crossdem.moduli.v1 results against a reference result; write reports and plots.
     Compare(compare_cmd::CompareArgs),
+    /// Prepare a static frictionless packing at a target pressure (the paper's protocol).
+    Prepare(prepare_cmd::PrepareArgs),
+    /// The paper's whole study: packings, moduli, alpha scan, EMT, tables, figures, report.
+    Paper(paper_cmd::PaperArgs),
 }
 
 /// Run a parsed command line; the error's exit code is chosen by [`common::exit_code`].
@@ -48,5 +54,7 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
         Command::Run(a) => codes_cmd::run(a),
         Command::Fcc(a) => lattice_cmd::fcc(a),
         Command::Compare(a) => compare_cmd::compare(a),
+        Command::Prepare(a) => prepare_cmd::run(a),
+        Command::Paper(a) => paper_cmd::run(a),
     }
 }
