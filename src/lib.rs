@@ -8,6 +8,7 @@ pub mod cli;
 pub mod codes;
 pub mod dynamics;
 pub mod io;
+pub mod linear;
 pub mod material;
 pub mod measure;
 pub mod physics;

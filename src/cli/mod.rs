@@ -5,6 +5,7 @@ pub mod common;
 pub mod compare_cmd;
 pub mod lattice_cmd;
 pub mod moduli_cmd;
+pub mod speed_cmd;
 
 use clap::{Parser, Subcommand};
 
@@ -30,6 +31,8 @@ pub enum Command {
     Fcc(lattice_cmd::FccArgs),
     /// Check crossdem.moduli.v1 results against a reference result; write reports and plots.
     Compare(compare_cmd::CompareArgs),
+    /// Wall time against the error of K and mu for crossdem (damped, FIRE, exact) and each code.
+    SpeedVsError(speed_cmd::SpeedArgs),
 }
 
 /// Run a parsed command line; the error's exit code is chosen by [`common::exit_code`].
@@ -40,5 +43,6 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
         Command::Run(a) => codes_cmd::run(a),
         Command::Fcc(a) => lattice_cmd::fcc(a),
         Command::Compare(a) => compare_cmd::compare(a),
+        Command::SpeedVsError(a) => speed_cmd::speed_vs_error(a),
     }
 }

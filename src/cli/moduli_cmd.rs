@@ -24,7 +24,7 @@ pub struct ModuliArgs {
     /// Strain amplitude (tensor strain, compression positive) or `auto` (1e-3 x mean overlap ratio).
     #[arg(long, default_value = "auto")]
     pub strain: String,
-    /// Relaxation: auto, damped or fire.
+    /// Relaxation: auto, damped, fire, or exact (linear response from the stiffness matrix).
     #[arg(long, default_value = "auto")]
     pub relax: String,
     /// Damping for `--relax damped`: `local:C` (Cundall, C in [0,1)) or `viscous:GAMMA` (1/s).
@@ -73,9 +73,10 @@ pub fn parse_relax(s: &str, damping: Damping) -> Result<RelaxChoice, InputError>
         "auto" => Ok(RelaxChoice::Auto),
         "fire" => Ok(RelaxChoice::Fire),
         "damped" => Ok(RelaxChoice::Damped(damping)),
+        "exact" => Ok(RelaxChoice::Exact),
         _ => Err(InputError::flag(
             "--relax",
-            format!("expected auto, damped or fire, got {s:?}"),
+            format!("expected auto, damped, fire or exact, got {s:?}"),
         )),
     }
 }

@@ -85,14 +85,17 @@ pub enum RelaxChoice {
     Damped(Damping),
     /// FIRE.
     Fire,
+    /// No dynamics: the exact linear response from the stiffness matrix (`crate::linear`).
+    Exact,
 }
 
 impl RelaxChoice {
-    /// The method actually used.
-    pub fn resolve(&self) -> RelaxMethod {
+    /// The dynamical method actually used; `None` for the exact linear solve.
+    pub fn resolve(&self) -> Option<RelaxMethod> {
         match self {
-            RelaxChoice::Auto | RelaxChoice::Fire => RelaxMethod::Fire,
-            RelaxChoice::Damped(d) => RelaxMethod::Damped(*d),
+            RelaxChoice::Auto | RelaxChoice::Fire => Some(RelaxMethod::Fire),
+            RelaxChoice::Damped(d) => Some(RelaxMethod::Damped(*d)),
+            RelaxChoice::Exact => None,
         }
     }
 }
@@ -182,6 +185,9 @@ fn run_with_law<L: ContactLaw + Copy>(
     packing_path: &Path,
     s: &ModuliSettings,
 ) -> Result<ModuliRun, String> {
+    let Some(method) = s.relax.resolve() else {
+        return crate::linear::run_exact(law, packing, packing_path, s);
+    };
     let start = Instant::now();
     let spec = &s.spec;
     let mut base = System::from_packing(packing, &spec.material, spec.skin);
@@ -212,7 +218,6 @@ fn run_with_law<L: ContactLaw + Copy>(
         ProgressStyle::with_template("moduli {bar:30} {pos}/{len} runs {elapsed} {msg}")
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
-    let method = s.relax.resolve();
     let probes: Vec<Result<Probe, String>> = jobs
         .par_iter()
         .map(|&(t, a, sign)| {

@@ -1,0 +1,118 @@
+//! `crossdem speed-vs-error`: wall time against the error of K and mu for every route to the
+//! relaxed moduli, with the exact linear response as the reference.
+
+use super::common::{check_law, parse_strain};
+use crate::codes::{all, by_name, TestSpec};
+use crate::io::{InputError, Packing};
+use crate::material::Material;
+use crate::protocol::jam::{random_packing, relax_frictionless, PAPER_RADII};
+use crate::protocol::speed::{run_ladder, to_csv, to_markdown, SpeedSettings};
+use crate::protocol::speed_plot::write_plot;
+use clap::Args;
+use std::path::PathBuf;
+use std::time::Duration;
+
+/// `crossdem speed-vs-error` flags.
+#[derive(Args, Debug)]
+pub struct SpeedArgs {
+    /// Packing CSV; without it, a jammed packing of 500 grains at about 1 MPa is made and written
+    /// to the output directory.
+    #[arg(long)]
+    pub packing: Option<PathBuf>,
+    /// Reference codes, comma-separated (default: all; those not installed are skipped).
+    #[arg(long, value_delimiter = ',')]
+    pub codes: Option<Vec<String>>,
+    /// Tangential stiffness multiplier alpha (0: frictionless).
+    #[arg(long, default_value_t = 1.0)]
+    pub alpha: f64,
+    /// Coulomb friction coefficient.
+    #[arg(long, default_value_t = 0.3)]
+    pub friction: f64,
+    /// Strain amplitude or `auto`.
+    #[arg(long, default_value = "auto")]
+    pub strain: String,
+    /// Stopping tolerances, comma-separated.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "1e-3,1e-4,1e-5,1e-6,1e-7,1e-8,1e-9,1e-10"
+    )]
+    pub tols: Vec<f64>,
+    /// Time steps as fractions of the stable limit, comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "0.5,0.25")]
+    pub dt_factors: Vec<f64>,
+    /// Relaxation step budget per run.
+    #[arg(long, default_value_t = 1_000_000)]
+    pub max_steps: u64,
+    /// Wall-clock limit of one reference-code run, s.
+    #[arg(long, default_value_t = 1800.0)]
+    pub timeout: f64,
+    /// MPI processes for the reference codes.
+    #[arg(long, default_value_t = 1)]
+    pub np: usize,
+    /// Output directory.
+    #[arg(long, default_value = "out/speed")]
+    pub out: PathBuf,
+}
+
+/// Run the ladders and write `speed_vs_error.{png,svg,csv,md}`.
+pub fn speed_vs_error(a: SpeedArgs) -> anyhow::Result<()> {
+    check_law(a.alpha, a.friction)?;
+    let strain = parse_strain(&a.strain)?;
+    if a.tols.iter().any(|t| !(*t > 0.0 && *t < 1.0)) {
+        return Err(InputError::flag("--tols", "every tolerance must be in (0, 1)").into());
+    }
+    if a.dt_factors.iter().any(|f| !(*f > 0.0 && *f <= 1.0)) {
+        return Err(InputError::flag("--dt-factors", "every factor must be in (0, 1]").into());
+    }
+    let codes = match &a.codes {
+        None => all(),
+        Some(names) => names
+            .iter()
+            .filter(|n| !n.is_empty())
+            .map(|n| by_name(n))
+            .collect::<Result<_, _>>()?,
+    };
+    std::fs::create_dir_all(&a.out)?;
+    let (packing, path) = match &a.packing {
+        Some(p) => (Packing::read(p)?, p.clone()),
+        None => {
+            let path = a.out.join("packing.csv");
+            eprintln!("making a jammed packing of 500 grains ({})", path.display());
+            let p = random_packing(500, 0.634, 1, PAPER_RADII);
+            let (q, _) = relax_frictionless(&p, &Material::default(), 1e-12, 2_000_000)
+                .map_err(anyhow::Error::msg)?;
+            q.write(&path)?;
+            (q, path)
+        }
+    };
+    let mut spec = TestSpec::for_packing(&packing, Material::default(), a.alpha, a.friction, strain);
+    spec.max_steps = a.max_steps;
+    if !spec.dt_crit.is_finite() {
+        return Err(InputError::file(&path, "no grain touches another: not a static packing").into());
+    }
+    let settings = SpeedSettings {
+        spec,
+        tols: a.tols.clone(),
+        dt_factors: a.dt_factors.clone(),
+        codes,
+        work_dir: a.out.join("runs"),
+        timeout: Duration::from_secs_f64(a.timeout),
+        np: a.np,
+    };
+    let rep = run_ladder(&packing, &path, &settings, |line| eprintln!("{line}"))
+        .map_err(anyhow::Error::msg)?;
+    let (_, note) = write_plot(&rep, &a.out)?;
+    std::fs::write(a.out.join("speed_vs_error.csv"), to_csv(&rep))?;
+    let title = format!(
+        "{} ({} grains, alpha {}, strain {:e})",
+        path.display(),
+        packing.len(),
+        a.alpha,
+        spec.strain
+    );
+    let md = to_markdown(&rep, &title, &note);
+    std::fs::write(a.out.join("speed_vs_error.md"), &md)?;
+    println!("{md}");
+    Ok(())
+}

@@ -1,0 +1,251 @@
+//! Exact linear-response moduli of a static packing: the full 6x6 affine and relaxed stiffness
+//! from the Hessian over grain translations and rotations (see [`assemble`]) and one sparse
+//! Cholesky solve for the non-affine field of each unit strain (see [`solve`]).
+//!
+//! Voigt order xx, yy, zz, yz, xz, xy with tensor shear strain: dsigma_V = C eps_V where
+//! eps_V = (e_xx, e_yy, e_zz, e_yz, e_xz, e_xy), so C_66 = 2 mu. Compression positive; the stress is
+//! the symmetric Love-Weber stress of `crossdem moduli`, with its geometric terms (branch vectors
+//! and volume change with the strain, pre-stress), so these are the limits e -> 0, tol -> 0 of the
+//! dynamical tests.
+
+pub mod assemble;
+pub mod solve;
+
+use crate::compare::{Moduli, ModuliResult, ModuliSet, TestResult, Tests, SCHEMA};
+use crate::io::Packing;
+use crate::measure::{self, rows, symmetric};
+use crate::physics::ContactLaw;
+use crate::protocol::moduli::{ModuliRun, ModuliSettings, TestKind};
+use crate::system::{Contacts, System};
+use assemble::{active, contacts, number_dofs, stress_change, voigt_strain, voigt_stress};
+use nalgebra::Matrix3;
+use serde_json::{json, Map, Value};
+use std::path::Path;
+use std::time::Instant;
+
+/// A 6x6 stiffness in Voigt order (xx, yy, zz, yz, xz, xy), tensor shear strain, Pa.
+pub type Voigt6 = [[f64; 6]; 6];
+
+/// The exact stiffness of a packing and how it was obtained.
+#[derive(Debug, Clone)]
+pub struct Stiffness {
+    /// Affine (grains follow the strain, no spin) stiffness, Pa.
+    pub affine: Voigt6,
+    /// Relaxed (force and torque balance restored at fixed cell) stiffness, Pa.
+    pub relaxed: Voigt6,
+    /// Largest relative residual of the solve.
+    pub residual: f64,
+    /// Unknowns in the solve.
+    pub unknowns: usize,
+    /// Nonzeros of the lower triangle of the Hessian.
+    pub nnz: usize,
+    /// Contacts in the reference state.
+    pub contacts: usize,
+    /// Rattlers (left out of the solve).
+    pub rattlers: usize,
+    /// Contacts touching a rattler.
+    pub rattler_contacts: usize,
+    /// Grains whose translation was pinned (one per rigid cluster).
+    pub pinned: usize,
+    /// Rotation directions no contact resists (held at zero).
+    pub free_rotations: usize,
+    /// Refinement steps of the solve.
+    pub refinements: usize,
+    /// Seconds to assemble and factorize.
+    pub factor_s: f64,
+    /// Seconds for everything.
+    pub wall_s: f64,
+}
+
+/// The symmetric stress change (Pa) of a 6x6 stiffness for a strain tensor (tensor strain).
+pub fn apply(c: &Voigt6, eps: &Matrix3<f64>) -> Matrix3<f64> {
+    let e = [
+        eps[(0, 0)],
+        eps[(1, 1)],
+        eps[(2, 2)],
+        0.5 * (eps[(1, 2)] + eps[(2, 1)]),
+        0.5 * (eps[(0, 2)] + eps[(2, 0)]),
+        0.5 * (eps[(0, 1)] + eps[(1, 0)]),
+    ];
+    let s: [f64; 6] = std::array::from_fn(|a| (0..6).map(|b| c[a][b] * e[b]).sum());
+    Matrix3::new(s[0], s[5], s[4], s[5], s[1], s[3], s[4], s[3], s[2])
+}
+
+/// Isotropic bulk modulus K = sum_ab C_aabb / 9, Pa.
+pub fn bulk(c: &Voigt6) -> f64 {
+    (0..3).flat_map(|a| (0..3).map(move |b| c[a][b])).sum::<f64>() / 9.0
+}
+
+/// Isotropic (orientation-averaged) shear modulus G = (C_ijij - 3 K) / 10, Pa; with tensor shear
+/// strain C_ijij = C_11 + C_22 + C_33 + C_44 + C_55 + C_66.
+pub fn shear(c: &Voigt6) -> f64 {
+    ((0..6).map(|a| c[a][a]).sum::<f64>() - 3.0 * bulk(c)) / 10.0
+}
+
+/// The paper's four moduli of a stiffness (its tests at unit strain).
+pub fn paper_moduli(c: &Voigt6) -> ModuliSet {
+    let d = |t: TestKind| rows(&apply(c, &t.strain(1.0)));
+    ModuliSet::from_dstress(
+        Some(&d(TestKind::Uniaxial)),
+        Some(&d(TestKind::PureShear)),
+        Some(&d(TestKind::Biaxial)),
+        1.0,
+    )
+}
+
+/// The exact stiffness of a state whose forces are current (tangential springs taken at zero
+/// force, no sliding).
+pub fn stiffness<L: ContactLaw>(sys: &System, c: &Contacts<L>) -> Result<Stiffness, String> {
+    let t0 = Instant::now();
+    let cs = contacts(sys, c);
+    let dofs = number_dofs(sys.len(), &cs, L::FRICTIONAL);
+    let sol = solve::solve(&cs, &dofs)?;
+    let sigma = measure::stress_tensor(sys, c);
+    let volume = sys.cell.volume();
+    let zero = vec![0.0; dofs.len];
+    let column = |k: usize, relaxed: bool| {
+        let q = if relaxed { &sol.q[k] } else { &zero };
+        voigt_stress(&stress_change(
+            &cs,
+            &dofs,
+            q,
+            &voigt_strain(k),
+            &sigma,
+            volume,
+            relaxed,
+        ))
+    };
+    let mut affine = [[0.0; 6]; 6];
+    let mut relaxed = [[0.0; 6]; 6];
+    for k in 0..6 {
+        let (a, r) = (column(k, false), column(k, true));
+        for row in 0..6 {
+            affine[row][k] = a[row];
+            relaxed[row][k] = r[row];
+        }
+    }
+    Ok(Stiffness {
+        affine,
+        relaxed,
+        residual: sol.residual,
+        unknowns: dofs.len,
+        nnz: sol.nnz,
+        contacts: cs.len(),
+        rattlers: dofs.rattler.iter().filter(|r| **r).count(),
+        rattler_contacts: cs.iter().filter(|c| !active(c, &dofs)).count(),
+        pinned: dofs.pinned.len(),
+        free_rotations: dofs.free_rotations,
+        refinements: sol.refinements,
+        factor_s: sol.factor_s,
+        wall_s: t0.elapsed().as_secs_f64(),
+    })
+}
+
+impl Stiffness {
+    /// The `"stiffness"` block of the result JSON.
+    pub fn to_json(&self) -> Value {
+        let set = |c: &Voigt6| {
+            json!({
+                "C": c,
+                "moduli": paper_moduli(c),
+                "K": bulk(c),
+                "G": shear(c),
+            })
+        };
+        json!({
+            "voigt_order": ["xx", "yy", "zz", "yz", "xz", "xy"],
+            "convention": "dsigma_V = C eps_V, eps_V = (e_xx, e_yy, e_zz, e_yz, e_xz, e_xy) tensor \
+                strain, compression positive, Pa; K = sum_ab C_aabb / 9, G = (C_ijij - 3K) / 10",
+            "affine": set(&self.affine),
+            "relaxed": set(&self.relaxed),
+            "residual": self.residual,
+            "unknowns": self.unknowns,
+            "nnz": self.nnz,
+            "contacts": self.contacts,
+            "rattlers": self.rattlers,
+            "rattler_contacts": self.rattler_contacts,
+            "pinned_grains": self.pinned,
+            "free_rotations": self.free_rotations,
+            "refinements": self.refinements,
+            "factor_s": self.factor_s,
+            "wall_s": self.wall_s,
+        })
+    }
+}
+
+/// `crossdem moduli --relax exact` with a given law: the schema result of the three tests at the
+/// run's strain from the exact stiffness, with a `"stiffness"` block.
+pub fn run_exact<L: ContactLaw>(
+    law: L,
+    packing: &Packing,
+    packing_path: &Path,
+    s: &ModuliSettings,
+) -> Result<ModuliRun, String> {
+    let start = Instant::now();
+    let spec = &s.spec;
+    let mut base = System::from_packing(packing, &spec.material, spec.skin);
+    let mut c0 = Contacts::new(law);
+    base.compute_forces(&mut c0, spec.dt, false);
+    let snap = measure::snapshot(&base, &c0);
+    let st = stiffness(&base, &c0)?;
+    let e = spec.strain;
+    let test = |t: TestKind| {
+        let eps = t.strain(e);
+        Some(TestResult {
+            affine_dstress: rows(&apply(&st.affine, &eps)),
+            relaxed_dstress: rows(&apply(&st.relaxed, &eps)),
+            relax_steps: 0,
+            residual: st.residual,
+            extra: Map::new(),
+        })
+    };
+    let tests = Tests {
+        uniaxial: test(TestKind::Uniaxial),
+        pure_shear: test(TestKind::PureShear),
+        biaxial: test(TestKind::Biaxial),
+    };
+    let moduli = Moduli::from_tests(&tests, e);
+    let mut extra = Map::new();
+    extra.insert("relax_method".into(), json!("exact"));
+    extra.insert(
+        "law".into(),
+        json!(if L::FRICTIONAL {
+            "hertz-mindlin"
+        } else {
+            "hertz (alpha = 0: frictionless)"
+        }),
+    );
+    extra.insert(
+        "stress_antisymmetric".into(),
+        json!(measure::antisymmetric_max(&snap.stress)),
+    );
+    extra.insert("imbalance".into(), json!(snap.imbalance));
+    extra.insert("threads".into(), json!(rayon::current_num_threads()));
+    extra.insert("stiffness".into(), st.to_json());
+    Ok(ModuliRun {
+        result: ModuliResult {
+            schema: SCHEMA.into(),
+            code: "crossdem".into(),
+            code_version: env!("CARGO_PKG_VERSION").into(),
+            packing: packing_path.display().to_string(),
+            n: packing.len(),
+            contacts: snap.contacts,
+            z: snap.z,
+            z_no_rattlers: snap.z_no_rattlers,
+            rattlers: snap.rattlers,
+            phi: snap.phi,
+            pressure: snap.pressure,
+            stress: rows(&symmetric(&snap.stress)),
+            alpha: spec.alpha,
+            friction: spec.friction,
+            strain: e,
+            tests,
+            moduli,
+            wall_s: start.elapsed().as_secs_f64(),
+            unavailable: Map::new(),
+            extra,
+        },
+        series: Vec::new(),
+        unconverged: Vec::new(),
+    })
+}

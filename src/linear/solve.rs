@@ -1,0 +1,117 @@
+//! The constrained solve H q = f(eps) for the six unit strains: sparse Cholesky (faer, AMD
+//! ordering) of the Hessian over the unknowns left after removing the null space, followed by
+//! iterative refinement against the matrix-free generalized force.
+
+use super::assemble::{generalized_force, hessian_lower, voigt_strain, Contact, Dofs};
+use faer::linalg::solvers::Solve;
+use faer::sparse::SparseColMat;
+use faer::{Mat, Side};
+use nalgebra::Matrix3;
+
+/// The non-affine fields of the six unit strains and how well they solve the equations.
+#[derive(Debug, Clone)]
+pub struct Solution {
+    /// Unknowns per Voigt strain component (xx, yy, zz, yz, xz, xy).
+    pub q: [Vec<f64>; 6],
+    /// Largest relative residual over the six: |f(eps) - H q| / |f(eps)|, with |f(eps)| no smaller
+    /// than the root sum square of the per-contact affine force changes (so a strain that loads no
+    /// grain, as in a crystal, is measured on the contact scale).
+    pub residual: f64,
+    /// Refinement steps taken.
+    pub refinements: usize,
+    /// Nonzeros of the assembled lower triangle.
+    pub nnz: usize,
+    /// Seconds to assemble and factorize.
+    pub factor_s: f64,
+}
+
+/// The scale of the affine load of strain `eps`: root sum square of the per-contact force changes.
+fn load_scale(cs: &[Contact], eps: &Matrix3<f64>) -> f64 {
+    cs.iter()
+        .map(|c| {
+            let a = -(eps * c.d);
+            (c.k_normal * a + c.tangent_projector() * a * c.k_t).norm_squared()
+        })
+        .sum::<f64>()
+        .sqrt()
+}
+
+fn norm(v: &[f64]) -> f64 {
+    v.iter().map(|x| x * x).sum::<f64>().sqrt()
+}
+
+/// Solve for the non-affine response to the six unit strains.
+pub fn solve(cs: &[Contact], dofs: &Dofs) -> Result<Solution, String> {
+    let t0 = std::time::Instant::now();
+    let n = dofs.len;
+    let eps: [Matrix3<f64>; 6] = std::array::from_fn(voigt_strain);
+    let zero = vec![0.0; n];
+    let rhs: Vec<Vec<f64>> = eps
+        .iter()
+        .map(|e| generalized_force(cs, dofs, &zero, e))
+        .collect();
+    let scale: Vec<f64> = eps
+        .iter()
+        .zip(&rhs)
+        .map(|(e, r)| norm(r).max(load_scale(cs, e)))
+        .collect();
+    if n == 0 {
+        return Ok(Solution {
+            q: std::array::from_fn(|_| Vec::new()),
+            residual: 0.0,
+            refinements: 0,
+            nnz: 0,
+            factor_s: t0.elapsed().as_secs_f64(),
+        });
+    }
+    let trip = hessian_lower(cs, dofs);
+    let h = SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &trip)
+        .map_err(|e| format!("cannot assemble the stiffness matrix: {e:?}"))?;
+    let nnz = h.compute_nnz();
+    drop(trip);
+    let llt = h.sp_cholesky(Side::Lower).map_err(|e| {
+        format!(
+            "the stiffness matrix is not positive definite after removing rattlers, free \
+             rotations and global translation ({e:?}): the packing has a floppy mode or is not \
+             in equilibrium"
+        )
+    })?;
+    let factor_s = t0.elapsed().as_secs_f64();
+    let mut b = Mat::<f64>::from_fn(n, 6, |i, k| rhs[k][i]);
+    llt.solve_in_place(b.as_mut());
+    let mut q: [Vec<f64>; 6] = std::array::from_fn(|k| (0..n).map(|i| b[(i, k)]).collect());
+    let residuals = |q: &[Vec<f64>; 6]| -> (Vec<Vec<f64>>, f64) {
+        let r: Vec<Vec<f64>> = (0..6)
+            .map(|k| generalized_force(cs, dofs, &q[k], &eps[k]))
+            .collect();
+        let worst = r
+            .iter()
+            .zip(&scale)
+            .map(|(r, s)| if *s > 0.0 { norm(r) / s } else { 0.0 })
+            .fold(0.0, f64::max);
+        (r, worst)
+    };
+    let (mut r, mut residual) = residuals(&q);
+    let mut refinements = 0;
+    while residual > 1e-14 && refinements < 3 {
+        let mut db = Mat::<f64>::from_fn(n, 6, |i, k| r[k][i]);
+        llt.solve_in_place(db.as_mut());
+        let trial: [Vec<f64>; 6] =
+            std::array::from_fn(|k| (0..n).map(|i| q[k][i] + db[(i, k)]).collect());
+        let (r2, res2) = residuals(&trial);
+        refinements += 1;
+        if res2 >= residual {
+            break;
+        }
+        q = trial;
+        r = r2;
+        residual = res2;
+    }
+    Ok(Solution {
+        q,
+        residual,
+        refinements,
+        nnz,
+        factor_s,
+    })
+}
