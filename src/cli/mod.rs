@@ -9,6 +9,7 @@ pub mod moduli_cmd;
 pub mod paper_cmd;
 pub mod prepare_cmd;
 pub mod validate_cmd;
+pub mod speed_cmd;
 
 use clap::{Parser, Subcommand};
 
@@ -42,6 +43,8 @@ pub enum Command {
     Prepare(prepare_cmd::PrepareArgs),
     /// The paper's whole study: packings, moduli, alpha scan, EMT, tables, figures, report.
     Paper(paper_cmd::PaperArgs),
+    /// Wall time against the error of K and mu for crossdem (damped, FIRE, exact) and each code.
+    SpeedVsError(speed_cmd::SpeedArgs),
 }
 
 /// Run a parsed command line; the error's exit code is chosen by [`common::exit_code`].
@@ -56,5 +59,6 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
         Command::Compare(a) => compare_cmd::compare(a),
         Command::Prepare(a) => prepare_cmd::run(a),
         Command::Paper(a) => paper_cmd::run(a),
+        Command::SpeedVsError(a) => speed_cmd::speed_vs_error(a),
     }
 }

@@ -1,4 +1,5 @@
-//! Protocols composed from the engine: surveying a packing's contacts, the moduli tests.
+//! Protocols composed from the engine: surveying a packing's contacts, the moduli tests, speed
+//! against error.
 
 pub mod bench;
 pub mod emt;
@@ -9,4 +10,6 @@ pub mod paper;
 pub mod paper_report;
 pub mod prepare;
 pub mod scene;
+pub mod speed;
+pub mod speed_plot;
 pub mod survey;
