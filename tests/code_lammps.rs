@@ -1,3 +1,4 @@
+#![allow(clippy::neg_cmp_op_on_partial_ord)] // `!(x <= tol)` also fails on NaN, which is the point
 //! The real LAMMPS (`lmp`) on the crossdem protocol: the FCC crystal against its lattice sum (serial,
 //! two MPI processes, frictionless), and a planted wrong Poisson ratio that the checks must catch.
 //! LAMMPS must be installed (apt-get install -y lammps): these tests fail, not skip, without it.

@@ -79,7 +79,9 @@ impl TestKind {
 /// How to relax after the affine step.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum RelaxChoice {
-    /// The fastest that converges for the scene: FIRE (see `docs/relaxation.md`).
+    /// The fastest that converges for the scene: FIRE for a frictionless law (damped dynamics
+    /// needs 10^5 steps near jamming), Cundall local damping 0.7 with friction (FIRE stalls on
+    /// some frictional packings: its restarts fight the path-dependent tangential springs).
     Auto,
     /// Damped velocity Verlet with the given damping.
     Damped(Damping),
@@ -90,9 +92,11 @@ pub enum RelaxChoice {
 }
 
 impl RelaxChoice {
-    /// The dynamical method actually used; `None` for the exact linear solve.
-    pub fn resolve(&self) -> Option<RelaxMethod> {
+    /// The dynamical method used for a law with (`frictional`) or without friction; `None` for
+    /// the exact linear solve.
+    pub fn resolve(&self, frictional: bool) -> Option<RelaxMethod> {
         match self {
+            RelaxChoice::Auto if frictional => Some(RelaxMethod::Damped(Damping::Local { coefficient: 0.7 })),
             RelaxChoice::Auto | RelaxChoice::Fire => Some(RelaxMethod::Fire),
             RelaxChoice::Damped(d) => Some(RelaxMethod::Damped(*d)),
             RelaxChoice::Exact => None,
@@ -185,7 +189,7 @@ fn run_with_law<L: ContactLaw + Copy>(
     packing_path: &Path,
     s: &ModuliSettings,
 ) -> Result<ModuliRun, String> {
-    let Some(method) = s.relax.resolve() else {
+    let Some(method) = s.relax.resolve(L::FRICTIONAL) else {
         return crate::linear::run_exact(law, packing, packing_path, s);
     };
     let start = Instant::now();
