@@ -14,12 +14,16 @@ use anyhow::{bail, Context};
 use std::fmt::Write as _;
 use std::path::Path;
 
-/// Fraction of critical damping of the viscous contact dampers, at the mean contact of the
-/// reference state. Viscous damping vanishes at rest, so it does not change the static state.
-/// The dampers are explicit, and a grain's rotation feels the tangential dampers of all its
-/// contacts against only 2/5 of its mass: on a jammed packing at 1 MPa (N = 500, dt half the
-/// stable limit) 0.3 relaxed in 1400 steps, 0.4 needed 155,000 and 0.5 never settled.
-pub(crate) const DAMPING_RATIO: f64 = 0.2;
+/// Fractions of critical damping of the viscous normal and tangential contact dampers, at the
+/// mean contact of the reference state. Viscous damping vanishes at rest, so it does not change
+/// the static state. The dampers are explicit; a grain's spin feels the tangential dampers of
+/// all its contacts against only 2/5 of its mass, which bounds the tangential ratio. Measured on
+/// a jammed packing at 0.93 MPa (N = 500, dt half the stable limit), steps to relax uniaxial +e:
+/// frictional, both ratios equal: 0.1: 3600, 0.2: 1900, 0.3: 1400, 0.4: 155,500, 0.5: never;
+/// normal 0.5 / 1.0 with tangential 0.2: 1200 / 700. Frictionless, normal ratio 0.2: 86,000,
+/// 0.5: 32,000, 1.0: 18,200, 1.5: 12,100, 2.0: blew up. Each choice keeps a factor 2 below the
+/// first unstable value.
+pub(crate) const DAMPING_RATIOS: [f64; 2] = [1.0, 0.2];
 
 /// Relaxation steps between two checks of the force-imbalance ratio.
 pub(crate) const CHECK_EVERY: u64 = 100;
@@ -219,12 +223,13 @@ fn input_script(p: &Packing, name: &str, spec: &TestSpec, st: &ReferenceStats) -
 #     (dF_t = -k_t dxi). From zero tangential force the two differ only at second order in the
 #     strain.
 #   Coulomb: |F_t| <= mu F_n, coefficientFriction mu (the cap uses F_n with its damping part).
-#   damping: viscous contact dampers gamman, gammat at {zeta} of critical for the mean reference
-#     contact (mean R* delta = {rd:.6e} m^2, mean m* = {me:.6e} kg). LIGGGHTS applies
-#     gamman m* sqrt(R* delta) v_n; critical for the tangent normal stiffness 2 Y* sqrt(R* delta)
-#     is 2 sqrt(2 Y* sqrt(R* delta) m*). Viscous forces vanish at rest: static states unchanged.
-#     (The dampers are explicit and a grain's spin feels the tangential dampers of all its
-#     contacts: 0.4-0.5 of critical does not settle at this time step.)
+#   damping: viscous contact dampers gamman, gammat at zeta_n = {zn}, zeta_t = {zt} of critical
+#     for the mean reference contact (mean R* delta = {rd:.6e} m^2, mean m* = {me:.6e} kg).
+#     LIGGGHTS applies gamman m* sqrt(R* delta) v_n; critical for the tangent normal stiffness
+#     2 Y* sqrt(R* delta) is 2 sqrt(2 Y* sqrt(R* delta) m*) (tangential: kt sqrt(R* delta)).
+#     Viscous forces vanish at rest: static states unchanged. The dampers are explicit and a
+#     grain's spin feels the tangential dampers of all its contacts: zeta_t = 0.4 of critical
+#     hardly settles at this time step, 0.5 not at all (normal: 2.0 blows up).
 #   time step dt = {dt:.6e} s = half the stable limit dt_crit = {dtc:.6e} s of the stiffest
 #     reference contact (normal, tangential and rolling modes); neighbour skin {skin:.6e} m.
 #
@@ -260,11 +265,12 @@ variable        kn equal 4.0/3.0*${{Ystar}}
 variable        kt equal ${{alpha}}*8.0*${{Gstar}}
 
 # ---- contact damping (viscous: zero at rest)
-variable        zeta equal {zeta}
+variable        zeta_n equal {zn}
+variable        zeta_t equal {zt}
 variable        meff_ref equal {me_s}
 variable        rdelta_ref equal {rd_s}
-variable        gamman equal 2.0*${{zeta}}*sqrt(2.0*${{Ystar}}/${{meff_ref}})/${{rdelta_ref}}^0.25
-variable        gammat equal 2.0*${{zeta}}*sqrt(${{kt}}/${{meff_ref}})/${{rdelta_ref}}^0.25
+variable        gamman equal 2.0*${{zeta_n}}*sqrt(2.0*${{Ystar}}/${{meff_ref}})/${{rdelta_ref}}^0.25
+variable        gammat equal 2.0*${{zeta_t}}*sqrt(${{kt}}/${{meff_ref}})/${{rdelta_ref}}^0.25
 
 # ---- protocol
 variable        e equal {e_s}
@@ -317,7 +323,8 @@ variable        fimb equal c_fnet/(atoms*${{fc_ref}})
 variable        timb equal c_tnet/(atoms*${{fc_ref}}*${{r_mean}})
 "#,
         n = p.len(),
-        zeta = DAMPING_RATIO,
+        zn = num(DAMPING_RATIOS[0]),
+        zt = num(DAMPING_RATIOS[1]),
         rd = st.mean_rdelta,
         me = st.mean_meff,
         dt = spec.dt,

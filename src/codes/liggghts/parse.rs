@@ -379,9 +379,11 @@ pub(crate) fn read_run(
     extra.insert(
         "relax_method".into(),
         json!(format!(
-            "damped dynamics: fix nve/sphere with viscous contact damping at {} of critical \
-             (gamman, gammat of model hertz/stiffness), checked every {} steps",
-            super::emit::DAMPING_RATIO,
+            "damped dynamics: fix nve/sphere with viscous contact dampers at {} (normal) and \
+             {} (tangential) of critical (gamman, gammat of model hertz/stiffness), checked \
+             every {} steps",
+            super::emit::DAMPING_RATIOS[0],
+            super::emit::DAMPING_RATIOS[1],
             super::emit::CHECK_EVERY
         )),
     );
