@@ -1,10 +1,14 @@
 //! The `crossdem` command line: one module per command.
 
+pub mod bench_cmd;
 pub mod codes_cmd;
 pub mod common;
 pub mod compare_cmd;
 pub mod lattice_cmd;
 pub mod moduli_cmd;
+pub mod paper_cmd;
+pub mod prepare_cmd;
+pub mod validate_cmd;
 
 use clap::{Parser, Subcommand};
 
@@ -20,6 +24,10 @@ pub struct Cli {
 /// The commands.
 #[derive(Subcommand, Debug)]
 pub enum Command {
+    /// Run crossdem and the installed reference codes on one packing and compare every quantity.
+    Validate(validate_cmd::ValidateArgs),
+    /// Particle-steps per second of the engine's frictional and frictionless stages.
+    Bench(bench_cmd::BenchArgs),
     /// The paper's three small-strain tests (affine and relaxed) on a static packing: JSON on stdout.
     Moduli(moduli_cmd::ModuliArgs),
     /// Write a run directory for a reference code (LAMMPS, LIGGGHTS, YADE) for a packing's tests.
@@ -30,15 +38,23 @@ pub enum Command {
     Fcc(lattice_cmd::FccArgs),
     /// Check crossdem.moduli.v1 results against a reference result; write reports and plots.
     Compare(compare_cmd::CompareArgs),
+    /// Prepare a static frictionless packing at a target pressure (the paper's protocol).
+    Prepare(prepare_cmd::PrepareArgs),
+    /// The paper's whole study: packings, moduli, alpha scan, EMT, tables, figures, report.
+    Paper(paper_cmd::PaperArgs),
 }
 
 /// Run a parsed command line; the error's exit code is chosen by [`common::exit_code`].
 pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
+        Command::Validate(a) => validate_cmd::validate(a),
+        Command::Bench(a) => bench_cmd::bench(a),
         Command::Moduli(a) => moduli_cmd::moduli(a),
         Command::Emit(a) => codes_cmd::emit(a),
         Command::Run(a) => codes_cmd::run(a),
         Command::Fcc(a) => lattice_cmd::fcc(a),
         Command::Compare(a) => compare_cmd::compare(a),
+        Command::Prepare(a) => prepare_cmd::run(a),
+        Command::Paper(a) => paper_cmd::run(a),
     }
 }
