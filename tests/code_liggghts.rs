@@ -11,8 +11,10 @@ use crossdem::codes::{run_code, ReferenceCode, TestSpec};
 use crossdem::compare::ModuliResult;
 use crossdem::io::Packing;
 use crossdem::material::Material;
+use crossdem::protocol::moduli::{run_moduli, ModuliSettings, RelaxChoice};
 use nalgebra::{Matrix3, Vector3};
 use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
 use std::time::Duration;
 
 fn fcc_path() -> PathBuf {
@@ -261,6 +263,134 @@ fn a_wrong_poisson_ratio_in_the_input_fails_the_checks() {
     assert!(
         bad.iter().any(|b| b.starts_with("stress differs"))
             && bad.iter().any(|b| b.starts_with("affine M")),
+        "a planted nu = 0.25 went unnoticed: {bad:#?}"
+    );
+}
+// ---- the canonical random packing against the crossdem engine
+
+fn random_path() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("reference_inputs/packings/random500.csv")
+}
+
+fn random_spec(p: &Packing) -> TestSpec {
+    TestSpec::for_packing(p, Material::default(), 1.0, 0.3, None)
+}
+
+/// crossdem's own moduli on the random packing, computed once for all tests of this file.
+fn crossdem_random() -> &'static ModuliResult {
+    static RESULT: OnceLock<ModuliResult> = OnceLock::new();
+    RESULT.get_or_init(|| {
+        let p = Packing::read(&random_path()).expect("the committed random packing");
+        let settings = ModuliSettings {
+            spec: random_spec(&p),
+            relax: RelaxChoice::Auto,
+            linearity: false,
+            record: None,
+            progress: false,
+        };
+        run_moduli(&p, &random_path(), &settings)
+            .expect("crossdem moduli")
+            .result
+    })
+}
+
+/// The checks of a LIGGGHTS result against crossdem's on the same packing.
+fn random_failures(lig: &ModuliResult, cd: &ModuliResult) -> Vec<String> {
+    let mut bad = Vec::new();
+    if (lig.contacts, lig.rattlers) != (cd.contacts, cd.rattlers)
+        || lig.z_no_rattlers != cd.z_no_rattlers
+    {
+        bad.push(format!(
+            "contacts/rattlers/Z: LIGGGHTS {} {} {}, crossdem {} {} {}",
+            lig.contacts,
+            lig.rattlers,
+            lig.z_no_rattlers,
+            cd.contacts,
+            cd.rattlers,
+            cd.z_no_rattlers
+        ));
+    }
+    let dp = (lig.pressure / cd.pressure - 1.0).abs();
+    eprintln!(
+        "pressure: LIGGGHTS {:e} Pa, crossdem {:e} Pa, rel {dp:e}",
+        lig.pressure, cd.pressure
+    );
+    if dp.is_nan() || dp >= 1e-9 {
+        bad.push(format!("pressure differs by {dp:e}"));
+    }
+    for (name, l, c) in [
+        ("uniaxial", &lig.tests.uniaxial, &cd.tests.uniaxial),
+        ("biaxial", &lig.tests.biaxial, &cd.tests.biaxial),
+    ] {
+        let (Some(l), Some(c)) = (l, c) else {
+            bad.push(format!("{name}: a test is missing"));
+            continue;
+        };
+        let (a, b) = (mat(&l.affine_dstress), mat(&c.affine_dstress));
+        let rel = (a - b).abs().max() / b.abs().max();
+        eprintln!(
+            "{name}: affine stress change differs by {rel:e} of crossdem's largest component"
+        );
+        if rel.is_nan() || rel >= 2e-3 {
+            bad.push(format!("{name}: affine stress change differs by {rel:e}"));
+        }
+        if l.residual >= 1e-8 {
+            bad.push(format!("{name}: not relaxed, residual {:e}", l.residual));
+        }
+    }
+    for (name, l, c) in [
+        ("K", lig.moduli.relaxed.k, cd.moduli.relaxed.k),
+        (
+            "mu_biaxial",
+            lig.moduli.relaxed.mu_biaxial,
+            cd.moduli.relaxed.mu_biaxial,
+        ),
+    ] {
+        let (l, c) = (l.unwrap_or(f64::NAN), c.unwrap_or(f64::NAN));
+        let rel = (l / c - 1.0).abs();
+        eprintln!("relaxed {name}: LIGGGHTS {l:e} Pa, crossdem {c:e} Pa, rel {rel:e}");
+        if rel.is_nan() || rel >= 1e-2 {
+            bad.push(format!(
+                "relaxed {name} = {l:e} Pa, crossdem {c:e} Pa (rel {rel:e})"
+            ));
+        }
+    }
+    bad
+}
+
+#[test]
+fn random_packing_matches_crossdem() {
+    let p = Packing::read(&random_path()).expect("the committed random packing");
+    let spec = random_spec(&p);
+    let dir = tempfile::tempdir().unwrap();
+    let r = run_code(
+        &Liggghts,
+        &p,
+        &random_path(),
+        &spec,
+        dir.path(),
+        Duration::from_secs(600),
+        1,
+    )
+    .unwrap_or_else(|e| panic!("LIGGGHTS run failed: {e:#}"));
+    assert_common(&r);
+    let bad = random_failures(&r, crossdem_random());
+    assert!(bad.is_empty(), "{bad:#?}");
+}
+
+#[test]
+fn a_wrong_poisson_ratio_fails_the_random_packing_checks() {
+    let p = Packing::read(&random_path()).expect("the committed random packing");
+    let spec = random_spec(&p);
+    let dir = tempfile::tempdir().unwrap();
+    plant_poisson_and_run(&p, &random_path(), &spec, dir.path());
+    let r = Liggghts
+        .parse(dir.path(), &p, &random_path(), &spec)
+        .unwrap();
+    let bad = random_failures(&r, crossdem_random());
+    assert!(
+        bad.iter().any(|b| b.starts_with("pressure"))
+            && bad.iter().any(|b| b.contains("affine stress change")),
         "a planted nu = 0.25 went unnoticed: {bad:#?}"
     );
 }

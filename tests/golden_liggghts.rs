@@ -46,3 +46,8 @@ fn check(canonical: &str) {
 fn fcc_run_directory_is_unchanged() {
     check("fcc");
 }
+
+#[test]
+fn random500_run_directory_is_unchanged() {
+    check("random500");
+}
