@@ -436,7 +436,8 @@ fn one_and_two_threads_give_the_same_bits() {
 #[test]
 fn a_time_step_far_above_the_stable_limit_stops_with_step_and_grain() {
     use crossdem::dynamics::{relax, RelaxMethod, RelaxSettings};
-    let p = crossdem::protocol::jam::random_packing(200, 0.70, 3, crossdem::protocol::jam::PAPER_RADII);
+    let p =
+        crossdem::protocol::jam::random_packing(200, 0.70, 3, crossdem::protocol::jam::PAPER_RADII);
     let m = Material::default();
     let mut sys = System::from_packing(&p, &m, 1e-5);
     let mut c = Contacts::new(hertz());

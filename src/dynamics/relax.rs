@@ -100,7 +100,11 @@ pub fn energy_blowup(sys: &System, energy0: f64, step: u64) -> Option<Blowup> {
     if ke <= 10.0 * energy0 {
         return None;
     }
-    let fastest = (0..sys.len()).max_by(|&a, &b| sys.vel[a].norm_squared().total_cmp(&sys.vel[b].norm_squared()))?;
+    let fastest = (0..sys.len()).max_by(|&a, &b| {
+        sys.vel[a]
+            .norm_squared()
+            .total_cmp(&sys.vel[b].norm_squared())
+    })?;
     Some(Blowup {
         step,
         id: sys.ids[fastest],

@@ -289,35 +289,43 @@ pub fn case_file(case: &Case, p: &Packing, spec: &TestSpec, overlap: f64) -> Str
     s
 }
 
+/// FIRE's largest step as a multiple of the time step (`min_modify tmax`): twice the stable limit,
+/// as crossdem's FIRE; LAMMPS' default 10 makes FIRE oscillate and reset (20x more iterations).
+pub const FIRE_TMAX: u32 = 4;
+
 /// The relaxation block of `in.moduli`.
 fn relax_block(p: &Packing, spec: &TestSpec) -> String {
-    let (start, step, stop) = if frictionless(spec) {
-        (
-            "min_style       fire".to_string(),
-            "minimize        0 0 ${check} ${check}".to_string(),
-            String::new(),
-        )
-    } else {
-        (
-            format!(
-                "fix             integrate all nve/sphere\nfix             drag all viscous {}",
-                num(drag(p, spec))
-            ),
-            "run             ${check}".to_string(),
-            "unfix           drag\nunfix           integrate\n".to_string(),
-        )
-    };
+    if frictionless(spec) {
+        // One minimization stopped by fix halt: a loop of short minimizations would restart FIRE
+        // (velocities zeroed, step reset) at every check and take an order of magnitude longer.
+        return format!(
+            "\
+variable        relax_start equal $(step)
+if              \"${{imbalance}} < ${{tol}}\" then \"jump SELF relax_done\"
+min_style       fire
+min_modify      tmax {FIRE_TMAX}
+fix             converged all halt 10 v_imbalance < ${{tol}} error continue message no
+minimize        0 0 ${{max_steps}} ${{max_steps}}
+unfix           converged
+label           relax_done
+"
+        );
+    }
     format!(
         "\
 variable        relax_start equal $(step)
-{start}
+fix             integrate all nve/sphere
+fix             drag all viscous {}
 label           relax_loop
 if              \"${{imbalance}} < ${{tol}}\" then \"jump SELF relax_done\"
 if              \"$(step-v_relax_start) >= ${{max_steps}}\" then \"jump SELF relax_done\"
-{step}
+run             ${{check}}
 jump            SELF relax_loop
 label           relax_done
-{stop}"
+unfix           drag
+unfix           integrate
+",
+        num(drag(p, spec))
     )
 }
 
@@ -326,19 +334,24 @@ pub fn driver_file(p: &Packing, source: &str, spec: &TestSpec) -> String {
     let m = &spec.material;
     let names: Vec<String> = Case::all().iter().map(Case::name).collect();
     let relax_doc = if frictionless(spec) {
-        "\
-# Relaxation: FIRE (min_style fire, etol = ftol = 0, stopped by the imbalance rule): valid here
-# since the law has no tangential force (alpha = 0 or friction = 0), so grains carry no torque."
-            .to_string()
+        format!(
+            "\
+# Relaxation: FIRE (min_style fire, valid here since the law has no tangential force: alpha = 0
+# or friction = 0, so grains carry no torque), largest step tmax = {FIRE_TMAX} time steps (twice the
+# stable limit), etol = ftol = 0: stopped by fix halt on the imbalance rule, checked every 10
+# iterations, or after max_steps iterations."
+        )
     } else {
         format!(
             "\
 # Relaxation: damped dynamics, fix nve/sphere (translations and rotations) with fix viscous
 #   gamma = {} kg/s = {} x mean grain mass / dt_crit.
 # The drag acts on velocities only, so it leaves the static state unchanged; fix store/force
-# records the contact forces before it is added.",
+# records the contact forces before it is added. The stopping rule is checked every {} steps
+# by the loop below (label relax_loop / jump SELF).",
             num(drag(p, spec)),
-            num(DRAG_PER_DT_CRIT)
+            num(DRAG_PER_DT_CRIT),
+            CHECK_EVERY
         )
     };
     let tangential_doc = if frictionless(spec) {
@@ -380,7 +393,7 @@ pub fn driver_file(p: &Packing, source: &str, spec: &TestSpec) -> String {
 # cell follows with fix deform ... remap v), so that the tangential springs load from v_t dt as
 # in any run; zero the velocities and evaluate the forces once without advancing the history
 # (run 0): the affine state. Then relax at fixed cell until the force-imbalance ratio is below
-# {tol} (checked every {check} steps) or {max} steps have passed: the relaxed state.
+# {tol} or {max} steps have passed: the relaxed state.
 # Each state's contacts go to contacts_RUN_STAGE.txt and its step, volume, imbalance and virial
 # to results.txt; crossdem forms the symmetric Love-Weber stress from the contacts.
 {relax_doc}
