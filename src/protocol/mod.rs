@@ -1,7 +1,12 @@
 //! Protocols composed from the engine: surveying a packing's contacts, the moduli tests.
 
 pub mod bench;
+pub mod emt;
 pub mod jam;
 pub mod lattice;
 pub mod moduli;
+pub mod paper;
+pub mod paper_report;
+pub mod prepare;
+pub mod scene;
 pub mod survey;
