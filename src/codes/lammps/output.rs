@@ -176,7 +176,7 @@ mod tests {
             "ITEM: TIMESTEP\n0\nITEM: NUMBER OF ENTRIES\n2\nITEM: BOX BOUNDS xy xz yz pp pp pp\n\
              0 1 0\n0 1 0\n0 1 0\nITEM: ENTRIES c_ids[1] c_ids[2] c_pair[1] c_pair[2] c_pair[3] \
              c_pair[4] c_pair[5] c_pair[6] c_pair[7]\n\
-             1 2 2 0 0.5 0 -1 0 0\n3 1 1 0 0 0 0 2 0\n",
+             1 2 2 0 0 0.5 -1 0 0\n3 1 1 0 0 0 0 2 0\n",
         )
         .unwrap();
         let c = read_contacts(&p).unwrap();
