@@ -101,7 +101,7 @@ impl Default for PrepareSettings {
             handoff: 0.5,
             gamma: 2e5,
             servo_rate_max: 20.0,
-            servo_tau: 2000.0,
+            servo_tau: 100.0,
             tol_pressure: 1e-3,
             tol_imbalance: 1e-6,
             ke_fraction: 1e-6,
