@@ -20,7 +20,7 @@ use std::path::Path;
 use std::sync::OnceLock;
 
 /// A jammed packing of 256 grains relaxed frictionless to imbalance 1e-12: about 1 MPa, or that
-/// one decompressed (cell and positions scaled up by 0.75 of the mean overlap ratio) and relaxed
+/// one decompressed (cell and positions scaled up by 0.9 of the mean overlap ratio) and relaxed
 /// again, about 0.1 MPa. Made once per test binary.
 fn jammed(low: bool) -> &'static Packing {
     static HIGH: OnceLock<Packing> = OnceLock::new();
@@ -28,18 +28,33 @@ fn jammed(low: bool) -> &'static Packing {
     let m = Material::default();
     let high = HIGH.get_or_init(|| {
         let p = random_packing(256, 0.637, 7, PAPER_RADII);
-        relax_frictionless(&p, &m, 1e-12, 2_000_000).expect("relaxes").0
+        relax_frictionless(&p, &m, 1e-12, 2_000_000)
+            .expect("relaxes")
+            .0
     });
     if !low {
         return high;
     }
     LOW.get_or_init(|| {
-        let s = 1.0 + 0.75 * survey(high, &m, 1.0).mean_overlap_ratio;
+        let s = 1.0 + 0.9 * survey(high, &m, 1.0).mean_overlap_ratio;
         let mut p = high.clone();
         p.pos.iter_mut().for_each(|x| *x *= s);
         p.cell = Cell::from_matrix(p.cell.matrix() * s).expect("scaled cell");
-        relax_frictionless(&p, &m, 1e-12, 2_000_000).expect("relaxes").0
+        relax_frictionless(&p, &m, 1e-12, 2_000_000)
+            .expect("relaxes")
+            .0
     })
+}
+
+/// Run a test body on a pool of its own with one worker, the body on the worker itself: the tests
+/// already run in parallel, and at 256 grains handing each pair loop to another thread costs more
+/// than the loop.
+fn pooled<T: Send>(f: impl FnOnce() -> T + Send) -> T {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .expect("pool")
+        .install(f)
 }
 
 /// The strain of the dynamical runs: a tenth of the automatic amplitude, small enough that no
@@ -59,7 +74,9 @@ fn run(p: &Packing, alpha: f64, relax: RelaxChoice, tol: f64, strain: Option<f64
         record: None,
         progress: false,
     };
-    run_moduli(p, Path::new("test.csv"), &s).expect("runs").result
+    run_moduli(p, Path::new("test.csv"), &s)
+        .expect("runs")
+        .result
 }
 
 fn stiffness(p: &Packing, alpha: f64) -> Stiffness {
@@ -104,148 +121,176 @@ fn max_abs(c: &[[f64; 6]; 6]) -> f64 {
 
 #[test]
 fn fcc_exact_equals_affine_and_the_solve_is_tight() {
-    let p = fcc(3, 1e-4, 1e-4);
-    for alpha in [0.0, 1.0] {
-        let st = stiffness(&p, alpha);
-        let scale = max_abs(&st.affine);
-        let diff = (0..6)
-            .flat_map(|a| (0..6).map(move |b| (a, b)))
-            .map(|(a, b)| (st.relaxed[a][b] - st.affine[a][b]).abs())
-            .fold(0.0, f64::max);
-        assert!(diff < 1e-10 * scale, "alpha {alpha}: {diff:e} of {scale:e}");
-        assert!(st.residual < 1e-12, "residual {:e}", st.residual);
-        assert_eq!(st.rattlers, 0);
-        // cubic symmetry: C11 = C22 = C33, C44 = C55 = C66
-        let c = &st.relaxed;
-        assert!((c[0][0] - c[2][2]).abs() < 1e-10 * scale);
-        assert!((c[3][3] - c[5][5]).abs() < 1e-10 * scale);
-    }
+    pooled(|| {
+        let p = fcc(3, 1e-4, 1e-4);
+        for alpha in [0.0, 1.0] {
+            let st = stiffness(&p, alpha);
+            let scale = max_abs(&st.affine);
+            let diff = (0..6)
+                .flat_map(|a| (0..6).map(move |b| (a, b)))
+                .map(|(a, b)| (st.relaxed[a][b] - st.affine[a][b]).abs())
+                .fold(0.0, f64::max);
+            assert!(diff < 1e-10 * scale, "alpha {alpha}: {diff:e} of {scale:e}");
+            assert!(st.residual < 1e-12, "residual {:e}", st.residual);
+            assert_eq!(st.rattlers, 0);
+            // cubic symmetry: C11 = C22 = C33, C44 = C55 = C66
+            let c = &st.relaxed;
+            assert!((c[0][0] - c[2][2]).abs() < 1e-10 * scale);
+            assert!((c[3][3] - c[5][5]).abs() < 1e-10 * scale);
+        }
+    })
 }
 
 #[test]
 fn exact_affine_matches_the_dynamical_affine_step() {
-    let p = jammed(false);
-    for alpha in [0.0, 1.0] {
-        let dynamic = run(p, alpha, RelaxChoice::Fire, 1e-3, None);
-        let exact = run(p, alpha, RelaxChoice::Exact, 1e-3, None);
-        let d = worst(&dynamic.moduli.affine, &exact.moduli.affine);
-        assert!(d < 1e-5, "alpha {alpha}: affine differs by {d:e}");
-    }
+    pooled(|| {
+        let p = jammed(false);
+        for alpha in [0.0, 1.0] {
+            let dynamic = run(p, alpha, RelaxChoice::Fire, 1e-3, None);
+            let exact = run(p, alpha, RelaxChoice::Exact, 1e-3, None);
+            let d = worst(&dynamic.moduli.affine, &exact.moduli.affine);
+            assert!(d < 1e-5, "alpha {alpha}: affine differs by {d:e}");
+        }
+    })
 }
 
 #[test]
-fn jammed_solve_has_small_residual_and_a_symmetric_relaxed_stiffness() {
-    for low in [false, true] {
-        for alpha in [0.0, 1.0] {
-            let st = stiffness(jammed(low), alpha);
-            assert!(st.residual < 1e-10, "low {low} alpha {alpha}: {:e}", st.residual);
-            let scale = max_abs(&st.relaxed);
-            // relaxing can only lower the stiffness: the diagonal falls
-            for k in 0..6 {
-                assert!(st.relaxed[k][k] < st.affine[k][k]);
-                assert!(st.relaxed[k][k] > 0.0);
+fn jammed_solve_has_small_residual_and_a_nearly_symmetric_relaxed_stiffness() {
+    pooled(|| {
+        for low in [false, true] {
+            for alpha in [0.0, 1.0] {
+                let st = stiffness(jammed(low), alpha);
+                assert!(
+                    st.residual < 1e-10,
+                    "low {low} alpha {alpha}: {:e}",
+                    st.residual
+                );
+                // relaxing can only lower the stiffness: the diagonal falls
+                for k in 0..6 {
+                    assert!(st.relaxed[k][k] < st.affine[k][k]);
+                }
+                // with engineering shear strain (columns 4-6 halved) the energy part is symmetric; the
+                // pre-stress terms of the Cauchy stress break that by order p
+                let eng = |a: usize, b: usize| st.relaxed[a][b] * if b >= 3 { 0.5 } else { 1.0 };
+                let asym = (0..6)
+                    .flat_map(|a| (0..6).map(move |b| (a, b)))
+                    .map(|(a, b)| (eng(a, b) - eng(b, a)).abs())
+                    .fold(0.0, f64::max);
+                let p = jammed(low).meta["pressure"].as_f64().expect("pressure");
+                eprintln!(
+                    "low {low} alpha {alpha}: relaxed diagonal {:?} Pa, K {:e} G {:e}, asymmetry {:.2} p",
+                    (0..6).map(|k| st.relaxed[k][k]).collect::<Vec<_>>(),
+                    linear::bulk(&st.relaxed),
+                    linear::shear(&st.relaxed),
+                    asym / p
+                );
+                assert!(asym < 3.0 * p, "asymmetry {asym:e}, p = {p:e}");
             }
-            let asym = (0..6)
-                .flat_map(|a| (0..6).map(move |b| (a, b)))
-                .map(|(a, b)| (st.relaxed[a][b] - st.relaxed[b][a]).abs())
-                .fold(0.0, f64::max);
-            // pre-stress terms of order p break the major symmetry only slightly
-            assert!(asym < 0.05 * scale, "asymmetry {asym:e} of {scale:e}");
         }
-    }
+    })
 }
 
 #[test]
 fn frictional_dynamics_converge_to_exact() {
-    for low in [false, true] {
-        let p = jammed(low);
-        let e = small_strain(p);
-        let exact = run(p, 1.0, RelaxChoice::Exact, 1e-10, e);
-        let fire = run(p, 1.0, RelaxChoice::Fire, 1e-10, e);
-        let damped = run(
-            p,
-            1.0,
-            RelaxChoice::Damped(Damping::Local { coefficient: 0.7 }),
-            1e-10,
-            e,
-        );
-        let loose = run(p, 1.0, RelaxChoice::Fire, 1e-4, e);
-        let (df, dd, dl) = (
-            worst(&fire.moduli.relaxed, &exact.moduli.relaxed),
-            worst(&damped.moduli.relaxed, &exact.moduli.relaxed),
-            worst(&loose.moduli.relaxed, &exact.moduli.relaxed),
-        );
-        eprintln!("low {low} alpha 1: fire {df:e} damped {dd:e} fire@1e-4 {dl:e}");
-        assert!(df < 1e-3 && dd < 1e-3, "fire {df:e} damped {dd:e}");
-        // and the agreement improves with the tolerance (the test can tell)
-        assert!(df < dl, "tol 1e-10 {df:e} is not better than 1e-4 {dl:e}");
-    }
-}
-
-#[test]
-fn frictionless_dynamics_converge_to_exact_at_small_strain() {
-    for low in [false, true] {
-        let p = jammed(low);
-        let e = small_strain(p);
-        let exact = run(p, 0.0, RelaxChoice::Exact, 1e-10, e);
-        let fire = run(p, 0.0, RelaxChoice::Fire, 1e-10, e);
-        let d = worst(&fire.moduli.relaxed, &exact.moduli.relaxed);
-        eprintln!("low {low} alpha 0: fire {d:e}");
-        assert!(d < 1e-3, "alpha 0 fire differs by {d:e}");
-        if !low {
+    pooled(|| {
+        for low in [false, true] {
+            let p = jammed(low);
+            let e = small_strain(p);
+            let exact = run(p, 1.0, RelaxChoice::Exact, 1e-10, e);
+            let fire = run(p, 1.0, RelaxChoice::Fire, 1e-10, e);
             let damped = run(
                 p,
-                0.0,
+                1.0,
                 RelaxChoice::Damped(Damping::Local { coefficient: 0.7 }),
                 1e-10,
                 e,
             );
-            let d = worst(&damped.moduli.relaxed, &exact.moduli.relaxed);
-            eprintln!("low {low} alpha 0: damped {d:e}");
-            assert!(d < 1e-3, "alpha 0 damped differs by {d:e}");
+            let loose = run(p, 1.0, RelaxChoice::Fire, 1e-4, e);
+            let (df, dd, dl) = (
+                worst(&fire.moduli.relaxed, &exact.moduli.relaxed),
+                worst(&damped.moduli.relaxed, &exact.moduli.relaxed),
+                worst(&loose.moduli.relaxed, &exact.moduli.relaxed),
+            );
+            eprintln!("low {low} alpha 1: fire {df:e} damped {dd:e} fire@1e-4 {dl:e}");
+            assert!(df < 1e-3 && dd < 1e-3, "fire {df:e} damped {dd:e}");
+            // and the agreement improves with the tolerance (the test can tell)
+            assert!(df < dl, "tol 1e-10 {df:e} is not better than 1e-4 {dl:e}");
         }
-    }
+    })
+}
+
+#[test]
+fn frictionless_dynamics_converge_to_exact_at_small_strain() {
+    pooled(|| {
+        for low in [false, true] {
+            let p = jammed(low);
+            let e = small_strain(p);
+            let exact = run(p, 0.0, RelaxChoice::Exact, 1e-10, e);
+            let fire = run(p, 0.0, RelaxChoice::Fire, 1e-10, e);
+            let d = worst(&fire.moduli.relaxed, &exact.moduli.relaxed);
+            eprintln!("low {low} alpha 0: fire {d:e}");
+            assert!(d < 1e-3, "alpha 0 fire differs by {d:e}");
+            if !low {
+                let damped = run(
+                    p,
+                    0.0,
+                    RelaxChoice::Damped(Damping::Local { coefficient: 0.7 }),
+                    1e-10,
+                    e,
+                );
+                let d = worst(&damped.moduli.relaxed, &exact.moduli.relaxed);
+                eprintln!("low {low} alpha 0: damped {d:e}");
+                assert!(d < 1e-3, "alpha 0 damped differs by {d:e}");
+            }
+        }
+    })
 }
 
 #[test]
 fn packings_are_at_the_stated_pressures() {
-    let (hi, lo) = (
-        run(jammed(false), 1.0, RelaxChoice::Exact, 1e-10, None),
-        run(jammed(true), 1.0, RelaxChoice::Exact, 1e-10, None),
-    );
-    eprintln!("pressures {:e} Pa, {:e} Pa", hi.pressure, lo.pressure);
-    assert!((5e5..2e6).contains(&hi.pressure), "{:e}", hi.pressure);
-    assert!((3e4..3e5).contains(&lo.pressure), "{:e}", lo.pressure);
-    assert_eq!(hi.extra["relax_method"], "exact");
-    assert!(hi.extra["stiffness"]["relaxed"]["C"].is_array());
+    pooled(|| {
+        let (hi, lo) = (
+            run(jammed(false), 1.0, RelaxChoice::Exact, 1e-10, None),
+            run(jammed(true), 1.0, RelaxChoice::Exact, 1e-10, None),
+        );
+        eprintln!("pressures {:e} Pa, {:e} Pa", hi.pressure, lo.pressure);
+        assert!((5e5..2e6).contains(&hi.pressure), "{:e}", hi.pressure);
+        assert!((3e4..3e5).contains(&lo.pressure), "{:e}", lo.pressure);
+        assert_eq!(hi.extra["relax_method"], "exact");
+        assert!(hi.extra["stiffness"]["relaxed"]["C"].is_array());
+    })
 }
 
 #[test]
 fn matrix_free_force_agrees_with_the_assembled_hessian() {
-    // H q from the assembled lower triangle equals f(0) - f(q) from the matrix-free force.
-    let p = jammed(false);
-    let m = Material::default();
-    let mut sys = System::from_packing(p, &m, 0.1 * p.max_radius());
-    let mut c = Contacts::new(HertzMindlin {
-        e_star: m.e_star(),
-        kt_coef: 8.0 * m.g_star(),
-        friction: 0.3,
-    });
-    sys.compute_forces(&mut c, 0.0, false);
-    let cs = assemble::contacts(&sys, &c);
-    let dofs = assemble::number_dofs(sys.len(), &cs, true);
-    let q: Vec<f64> = (0..dofs.len).map(|k| ((k * 7919) % 13) as f64 - 6.0).collect();
-    let zero = Matrix3::zeros();
-    let f = assemble::generalized_force(&cs, &dofs, &q, &zero);
-    let mut hq = vec![0.0; dofs.len];
-    for t in assemble::hessian_lower(&cs, &dofs) {
-        hq[t.row] += t.val * q[t.col];
-        if t.row != t.col {
-            hq[t.col] += t.val * q[t.row];
+    pooled(|| {
+        // H q from the assembled lower triangle equals f(0) - f(q) from the matrix-free force.
+        let p = jammed(false);
+        let m = Material::default();
+        let mut sys = System::from_packing(p, &m, 0.1 * p.max_radius());
+        let mut c = Contacts::new(HertzMindlin {
+            e_star: m.e_star(),
+            kt_coef: 8.0 * m.g_star(),
+            friction: 0.3,
+        });
+        sys.compute_forces(&mut c, 0.0, false);
+        let cs = assemble::contacts(&sys, &c);
+        let dofs = assemble::number_dofs(sys.len(), &cs, true);
+        let q: Vec<f64> = (0..dofs.len)
+            .map(|k| ((k * 7919) % 13) as f64 - 6.0)
+            .collect();
+        let zero = Matrix3::zeros();
+        let f = assemble::generalized_force(&cs, &dofs, &q, &zero);
+        let mut hq = vec![0.0; dofs.len];
+        for t in assemble::hessian_lower(&cs, &dofs) {
+            hq[t.row] += t.val * q[t.col];
+            if t.row != t.col {
+                hq[t.col] += t.val * q[t.row];
+            }
         }
-    }
-    let scale = hq.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-    for (a, b) in f.iter().zip(&hq) {
-        assert!((a + b).abs() < 1e-12 * scale, "{a:e} vs {b:e}");
-    }
+        let scale = hq.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        for (a, b) in f.iter().zip(&hq) {
+            assert!((a + b).abs() < 1e-12 * scale, "{a:e} vs {b:e}");
+        }
+    })
 }

@@ -86,10 +86,13 @@ pub fn speed_vs_error(a: SpeedArgs) -> anyhow::Result<()> {
             (q, path)
         }
     };
-    let mut spec = TestSpec::for_packing(&packing, Material::default(), a.alpha, a.friction, strain);
+    let mut spec =
+        TestSpec::for_packing(&packing, Material::default(), a.alpha, a.friction, strain);
     spec.max_steps = a.max_steps;
     if !spec.dt_crit.is_finite() {
-        return Err(InputError::file(&path, "no grain touches another: not a static packing").into());
+        return Err(
+            InputError::file(&path, "no grain touches another: not a static packing").into(),
+        );
     }
     let settings = SpeedSettings {
         spec,

@@ -299,7 +299,12 @@ pub fn hessian_lower(cs: &[Contact], dofs: &Dofs) -> Vec<Triplet<usize, usize, f
 
 /// The first-order changes of one contact for unknowns `q` (unknowns per `dofs`) and strain
 /// `eps`: (Dd, Dc).
-fn changes(c: &Contact, dofs: &Dofs, q: &[f64], eps: &Matrix3<f64>) -> (Vector3<f64>, Vector3<f64>) {
+fn changes(
+    c: &Contact,
+    dofs: &Dofs,
+    q: &[f64],
+    eps: &Matrix3<f64>,
+) -> (Vector3<f64>, Vector3<f64>) {
     let mut dd = -(eps * c.d);
     let mut dc = dd;
     for sl in &slots(c, dofs) {

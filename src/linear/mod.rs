@@ -73,7 +73,10 @@ pub fn apply(c: &Voigt6, eps: &Matrix3<f64>) -> Matrix3<f64> {
 
 /// Isotropic bulk modulus K = sum_ab C_aabb / 9, Pa.
 pub fn bulk(c: &Voigt6) -> f64 {
-    (0..3).flat_map(|a| (0..3).map(move |b| c[a][b])).sum::<f64>() / 9.0
+    (0..3)
+        .flat_map(|a| (0..3).map(move |b| c[a][b]))
+        .sum::<f64>()
+        / 9.0
 }
 
 /// Isotropic (orientation-averaged) shear modulus G = (C_ijij - 3 K) / 10, Pa; with tensor shear

@@ -108,7 +108,13 @@ fn converged(r: &ModuliResult) -> bool {
     [&r.tests.uniaxial, &r.tests.pure_shear, &r.tests.biaxial]
         .iter()
         .filter_map(|t| t.as_ref())
-        .all(|t| t.residual < r.extra.get("tol").and_then(|v| v.as_f64()).unwrap_or(f64::INFINITY))
+        .all(|t| {
+            t.residual
+                < r.extra
+                    .get("tol")
+                    .and_then(|v| v.as_f64())
+                    .unwrap_or(f64::INFINITY)
+        })
 }
 
 /// Run the ladders. `progress` gets one line per finished run.
@@ -147,7 +153,10 @@ pub fn run_ladder(
         })
     };
     let methods = [
-        ("damped", RelaxChoice::Damped(Damping::Local { coefficient: 0.7 })),
+        (
+            "damped",
+            RelaxChoice::Damped(Damping::Local { coefficient: 0.7 }),
+        ),
         ("fire", RelaxChoice::Fire),
     ];
     for &f in &s.dt_factors {
@@ -178,9 +187,7 @@ pub fn run_ladder(
                 if rep.skipped.iter().any(|(w, _)| w == code.name()) {
                     continue;
                 }
-                let dir = s
-                    .work_dir
-                    .join(format!("{}-dt{f}-tol{tol:e}", code.name()));
+                let dir = s.work_dir.join(format!("{}-dt{f}-tol{tol:e}", code.name()));
                 match run_code(*code, packing, path, &spec, &dir, s.timeout, s.np) {
                     Ok(r) => {
                         let conv = [&r.tests.uniaxial, &r.tests.pure_shear, &r.tests.biaxial]
@@ -234,13 +241,21 @@ fn fastest_method<'a>(points: &'a [Point], method: &str, threshold: f64) -> Opti
 
 /// The points as CSV.
 pub fn to_csv(r: &SpeedReport) -> String {
-    let mut s =
-        String::from("code,method,tol,dt_factor,wall_s,K,mu,err_K,err_mu,converged\n");
+    let mut s = String::from("code,method,tol,dt_factor,wall_s,K,mu,err_K,err_mu,converged\n");
     for p in &r.points {
         let _ = writeln!(
             s,
             "{},{},{:e},{},{:.6},{:.9e},{:.9e},{:.3e},{:.3e},{}",
-            p.code, p.method, p.tol, p.dt_factor, p.wall_s, p.k, p.mu, p.err_k, p.err_mu, p.converged
+            p.code,
+            p.method,
+            p.tol,
+            p.dt_factor,
+            p.wall_s,
+            p.k,
+            p.mu,
+            p.err_k,
+            p.err_mu,
+            p.converged
         );
     }
     s

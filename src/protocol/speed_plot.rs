@@ -99,7 +99,10 @@ fn panel<DB: DrawingBackend>(
     for d in elo..=ehi {
         let x = 10f64.powi(d);
         chart
-            .draw_series(std::iter::once(PathElement::new(vec![(x, y0), (x, y1)], grid)))
+            .draw_series(std::iter::once(PathElement::new(
+                vec![(x, y0), (x, y1)],
+                grid,
+            )))
             .map_err(err)?;
         let (px, py) = chart.backend_coord(&(x, y0));
         text(area, on, &format!("1e{d}"), (px, py + 14), HPos::Center)?;
@@ -107,7 +110,10 @@ fn panel<DB: DrawingBackend>(
     for d in tlo..=thi {
         let y = 10f64.powi(d);
         chart
-            .draw_series(std::iter::once(PathElement::new(vec![(x0, y), (x1, y)], grid)))
+            .draw_series(std::iter::once(PathElement::new(
+                vec![(x0, y), (x1, y)],
+                grid,
+            )))
             .map_err(err)?;
         let (px, py) = chart.backend_coord(&(x0, y));
         text(area, on, &format!("1e{d} s"), (px - 6, py), HPos::Right)?;
@@ -214,8 +220,12 @@ pub fn write_plot(r: &SpeedReport, dir: &Path) -> std::io::Result<(Vec<PathBuf>,
     let png_path = dir.join("speed_vs_error.png");
     write_png(&png_path, &buf, size)?;
     let mut svg = String::new();
-    draw(SVGBackend::with_string(&mut svg, size).into_drawing_area(), r, true)
-        .map_err(std::io::Error::other)?;
+    draw(
+        SVGBackend::with_string(&mut svg, size).into_drawing_area(),
+        r,
+        true,
+    )
+    .map_err(std::io::Error::other)?;
     let svg_path = dir.join("speed_vs_error.svg");
     std::fs::write(&svg_path, svg)?;
     let note = if on {
