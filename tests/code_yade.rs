@@ -1,8 +1,9 @@
 //! The real YADE on the FCC crystal, against the analytic lattice sums (contact count, reference
 //! stress, affine moduli with the tangential springs loaded, relaxed = affine) and against the
-//! crossdem engine. A planted error (a wrong Poisson ratio in the emitted input) must be caught;
-//! YADE's default `avoidGranularRatcheting=True` must show the predicted change of the tangential
-//! stiffness.
+//! crossdem engine; on the random packing against the crossdem engine (contacts, pressure, affine
+//! stress changes, relaxed moduli). A planted error (a wrong Poisson ratio in the emitted input)
+//! must be caught on both; YADE's default `avoidGranularRatcheting=True` must show the predicted
+//! change of the tangential stiffness.
 //!
 //! YADE must be installed (`apt-get install -y yade`): these tests fail, they do not skip.
 //! The runs are serialised: every `yade -x` opens the local ports 9000 and 21000.
@@ -12,7 +13,10 @@ use crossdem::compare::{ModuliResult, ModuliSet};
 use crossdem::dynamics::Damping;
 use crossdem::io::Packing;
 use crossdem::material::Material;
+use crossdem::measure::contact_pairs;
+use crossdem::physics::Hertz;
 use crossdem::protocol::moduli::{run_moduli, ModuliSettings, RelaxChoice};
+use crossdem::system::{Contacts, System};
 use std::path::{Path, PathBuf};
 use std::process::Stdio;
 use std::sync::Mutex;
@@ -363,4 +367,69 @@ fn crossdem_failures(
         }
     }
     bad
+}
+/// The touching pairs of a packing by crossdem's engine, as (i, j) with i < j, sorted.
+fn crossdem_pairs(p: &Packing, spec: &TestSpec) -> Vec<(usize, usize)> {
+    let mut sys = System::from_packing(p, &spec.material, spec.skin);
+    let mut c = Contacts::new(Hertz {
+        e_star: spec.material.e_star(),
+    });
+    sys.compute_forces(&mut c, 0.0, false);
+    let mut pairs: Vec<(usize, usize)> = contact_pairs(&sys, &c)
+        .into_iter()
+        .map(|(i, j)| (i.min(j), i.max(j)))
+        .collect();
+    pairs.sort_unstable();
+    pairs
+}
+
+fn random500() -> (PathBuf, Packing, TestSpec) {
+    let path = packing_path("random500");
+    let p = Packing::read(&path).expect("reference_inputs/packings/random500.csv");
+    let s = spec(&p);
+    (path, p, s)
+}
+
+#[test]
+fn random_packing_matches_crossdem() {
+    require_yade();
+    let (path, p, s) = random500();
+    let dir = tempfile::tempdir().unwrap();
+    let y = run(&p, &path, &s, dir.path());
+    let c = crossdem(&p, &path, &s);
+    let bad = crossdem_failures(&y, &c, 2e-3, true);
+    assert!(
+        bad.is_empty(),
+        "YADE against crossdem on random500: {bad:#?}"
+    );
+    // The same pairs, not only as many.
+    let text = std::fs::read_to_string(dir.path().join("contacts.txt")).unwrap();
+    let yade_pairs: Vec<(usize, usize)> = text
+        .lines()
+        .filter(|l| !l.starts_with('#'))
+        .map(|l| {
+            let mut it = l.split_whitespace().map(|x| x.parse::<usize>().unwrap());
+            (it.next().unwrap(), it.next().unwrap())
+        })
+        .collect();
+    assert_eq!(yade_pairs, crossdem_pairs(&p, &s));
+    assert_eq!(
+        y.extra["converged"], true,
+        "a YADE relaxation did not converge"
+    );
+}
+
+#[test]
+fn a_wrong_poisson_ratio_on_the_random_packing_is_caught() {
+    require_yade();
+    let (path, p, s) = random500();
+    // The pressure and the affine stresses show it; one relaxation step is enough to run.
+    let y = run_planted(&p, &path, &s, 1);
+    let c = crossdem(&p, &path, &s);
+    let bad = crossdem_failures(&y, &c, 2e-3, false);
+    assert!(
+        bad.iter().any(|b| b.starts_with("pressure")),
+        "nu = 0.25 went unnoticed: {bad:#?}"
+    );
+    assert!(bad.iter().any(|b| b.contains("affine dstress")), "{bad:#?}");
 }

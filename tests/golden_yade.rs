@@ -49,3 +49,8 @@ fn check(name: &str) {
 fn fcc_run_directory_is_unchanged() {
     check("fcc");
 }
+
+#[test]
+fn random500_run_directory_is_unchanged() {
+    check("random500");
+}
