@@ -34,6 +34,11 @@ fn fcc_matches_its_golden_result() {
 }
 
 #[test]
+fn random500_matches_its_golden_result() {
+    check("random500");
+}
+
+#[test]
 fn a_drifted_golden_result_fails() {
     // plant a 3 % drift in the golden shear modulus: the check must fail with exit code 1
     let text = std::fs::read_to_string("reference_inputs/golden/fcc.json").unwrap();

@@ -8,8 +8,8 @@ pub mod lattice_cmd;
 pub mod moduli_cmd;
 pub mod paper_cmd;
 pub mod prepare_cmd;
-pub mod validate_cmd;
 pub mod speed_cmd;
+pub mod validate_cmd;
 
 use clap::{Parser, Subcommand};
 

@@ -96,7 +96,9 @@ impl RelaxChoice {
     /// the exact linear solve.
     pub fn resolve(&self, frictional: bool) -> Option<RelaxMethod> {
         match self {
-            RelaxChoice::Auto if frictional => Some(RelaxMethod::Damped(Damping::Local { coefficient: 0.7 })),
+            RelaxChoice::Auto if frictional => {
+                Some(RelaxMethod::Damped(Damping::Local { coefficient: 0.7 }))
+            }
             RelaxChoice::Auto | RelaxChoice::Fire => Some(RelaxMethod::Fire),
             RelaxChoice::Damped(d) => Some(RelaxMethod::Damped(*d)),
             RelaxChoice::Exact => None,

@@ -36,11 +36,11 @@ DENSITY = 2500.0  # kg/m^3; static moduli do not depend on it
 ALPHA = 1.0  # the paper's alpha: k_t = alpha 8 G* sqrt(R* delta)
 FRICTION = 0.3  # Coulomb coefficient mu
 FRICTION_ANGLE = math.atan(FRICTION) if ALPHA > 0.0 else 0.0  # FrictMat.frictionAngle, rad
-STRAIN = 2.1079929738590262e-7  # strain amplitude e (tensor strain)
+STRAIN = 2.1206255887393632e-7  # strain amplitude e (tensor strain)
 TOL = 1e-8  # stop relaxing when the force-imbalance ratio is below this
 MAX_STEPS = 2000000  # relaxation step budget per run
-DT = 3.683341492130765e-8  # time step, s: half the stable limit DT_CRIT of the stiffest contact
-DT_CRIT = 7.36668298426153e-8  # s, from max sqrt(k/m) over contacts (normal, and rolling with alpha k_t)
+DT = 3.6944152015897814e-8  # time step, s: half the stable limit DT_CRIT of the stiffest contact
+DT_CRIT = 7.388830403179563e-8  # s, from max sqrt(k/m) over contacts (normal, and rolling with alpha k_t)
 SKIN = 1.0500000000000001e-5  # InsertionSortCollider.verletDist, m (neighbour skin: 0.1 r_max)
 AFFINE_STEPS = 10  # steps over which the affine strain is applied
 AVOID_GRANULAR_RATCHETING = False  # False: the paper's law; True: YADE's default
