@@ -300,7 +300,6 @@ fn relax_block(p: &Packing, spec: &TestSpec) -> String {
         // (velocities zeroed, step reset) at every check and take an order of magnitude longer.
         return format!(
             "\
-variable        relax_start equal $(step)
 if              \"${{imbalance}} < ${{tol}}\" then \"jump SELF relax_done\"
 min_style       fire
 min_modify      tmax {FIRE_TMAX}
@@ -400,8 +399,7 @@ pub fn driver_file(p: &Packing, source: &str, spec: &TestSpec) -> String {
 
 variable        tol          equal {tol}
 variable        max_steps    equal {max}
-variable        check        equal {check}
-variable        affine_steps equal {na}
+{check}variable        affine_steps equal {na}
 
 print           \"# run stage step volume imbalance pxx pyy pzz pxy pxz pyz\" &
                 file results.txt screen no
@@ -447,7 +445,11 @@ jump            SELF next_case
         na = spec.affine_steps,
         tol = num(spec.tol),
         max = spec.max_steps,
-        check = CHECK_EVERY,
+        check = if frictionless(spec) {
+            String::new()
+        } else {
+            format!("variable        check        equal {CHECK_EVERY}\n")
+        },
         names = names.join(" "),
         relax = relax_block(p, spec),
     )
