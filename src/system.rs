@@ -9,7 +9,6 @@ use crate::physics::{ContactLaw, Geometry};
 use crate::space::{Cell, NeighborList};
 use nalgebra::{Matrix3, Vector3};
 use rayon::prelude::*;
-use std::collections::HashMap;
 
 /// Grains in a periodic cell with their kinematics. Angular quantities are only touched by
 /// frictional laws.
@@ -48,8 +47,12 @@ pub struct Contacts<L: ContactLaw> {
     pub hist: Vec<L::History>,
     /// Force on grain i per pair (zero when not touching).
     pub pair_force: Vec<Vector3<f64>>,
-    /// Torques on i and j per pair (empty for a frictionless law).
-    pub pair_torque: Vec<[Vector3<f64>; 2]>,
+    /// Per pair, `n x F_t`: the torque on either grain per metre of its lever arm (empty for a
+    /// frictionless law).
+    pub pair_arm: Vec<Vector3<f64>>,
+    /// Per pair, half the overlap: each grain's lever arm is its radius less this (empty for a
+    /// frictionless law).
+    pub pair_half_overlap: Vec<f64>,
     /// Contacts that slid in the last force evaluation.
     pub slid: usize,
 }
@@ -61,7 +64,8 @@ impl<L: ContactLaw> Contacts<L> {
             law,
             hist: Vec::new(),
             pair_force: Vec::new(),
-            pair_torque: Vec::new(),
+            pair_arm: Vec::new(),
+            pair_half_overlap: Vec::new(),
             slid: 0,
         }
     }
@@ -137,31 +141,32 @@ impl System {
         }
         let cell = self.cell;
         self.pos.par_iter_mut().for_each(|x| *x = cell.wrap(x));
-        let old: HashMap<(u32, u32), L::History> = if L::FRICTIONAL {
-            self.nl
-                .pairs
-                .iter()
-                .zip(&contacts.hist)
-                .filter(|(_, h)| **h != L::History::default())
-                .map(|(p, h)| ((p.i, p.j), *h))
-                .collect()
-        } else {
-            HashMap::new()
-        };
+        let old_pairs = std::mem::take(&mut self.nl.pairs);
         self.nl.rebuild(&self.pos, &self.radius, &self.cell);
         let np = self.nl.pairs.len();
-        contacts.hist = if L::FRICTIONAL {
+        contacts.hist = if L::FRICTIONAL && contacts.hist.len() == old_pairs.len() {
+            // both lists are ordered by i: look each new pair up among the old pairs of its i
+            let old_hist = &contacts.hist;
             self.nl
                 .pairs
-                .iter()
-                .map(|p| old.get(&(p.i, p.j)).copied().unwrap_or_default())
+                .par_iter()
+                .map(|p| {
+                    let from = old_pairs.partition_point(|q| q.i < p.i);
+                    old_pairs[from..]
+                        .iter()
+                        .take_while(|q| q.i == p.i)
+                        .position(|q| q.j == p.j)
+                        .map(|k| old_hist[from + k])
+                        .unwrap_or_default()
+                })
                 .collect()
         } else {
             vec![L::History::default(); np]
         };
         contacts.pair_force = vec![Vector3::zeros(); np];
         if L::FRICTIONAL {
-            contacts.pair_torque = vec![[Vector3::zeros(); 2]; np];
+            contacts.pair_arm = vec![Vector3::zeros(); np];
+            contacts.pair_half_overlap = vec![0.0; np];
         }
     }
 
@@ -184,9 +189,10 @@ impl System {
                 .hist
                 .par_iter_mut()
                 .zip(contacts.pair_force.par_iter_mut())
-                .zip(contacts.pair_torque.par_iter_mut())
+                .zip(contacts.pair_arm.par_iter_mut())
+                .zip(contacts.pair_half_overlap.par_iter_mut())
                 .enumerate()
-                .map(|(k, ((hist, f), t))| {
+                .map(|(k, (((hist, f), arm), hd))| {
                     let p = &pairs[k];
                     let (i, j) = (p.i as usize, p.j as usize);
                     let d = pos[j] + h * image(p.image) - pos[i];
@@ -195,7 +201,8 @@ impl System {
                     if dist2 >= (ri + rj) * (ri + rj) {
                         *hist = L::History::default();
                         *f = Vector3::zeros();
-                        *t = [Vector3::zeros(); 2];
+                        *arm = Vector3::zeros();
+                        *hd = 0.0;
                         return 0;
                     }
                     let dist = dist2.sqrt();
@@ -204,7 +211,8 @@ impl System {
                     let r_star = ri * rj / (ri + rj);
                     let f_n = law.normal_force(delta, r_star);
                     let geo = Geometry { n, delta, r_star };
-                    let (li, lj) = (ri - 0.5 * delta, rj - 0.5 * delta);
+                    let half = 0.5 * delta;
+                    let (li, lj) = (ri - half, rj - half);
                     let (ft, s) = if advance {
                         let v_rel = vel[j] - vel[i] - (omega[i] * li + omega[j] * lj).cross(&n);
                         let twist = 0.5 * (omega[i] + omega[j]).dot(&n) * dt;
@@ -213,8 +221,8 @@ impl System {
                         (law.stored_tangential(hist), false)
                     };
                     *f = ft - n * f_n;
-                    let arm = n.cross(&ft);
-                    *t = [arm * li, arm * lj];
+                    *arm = n.cross(&ft);
+                    *hd = half;
                     s as usize
                 })
                 .sum()
@@ -261,13 +269,15 @@ impl System {
             s
         };
         if L::FRICTIONAL {
-            let pt = &contacts.pair_torque;
+            let (arm, half) = (&contacts.pair_arm, &contacts.pair_half_overlap);
+            let radius = &self.radius;
             self.force
                 .par_iter_mut()
                 .zip(self.torque.par_iter_mut())
                 .enumerate()
                 .for_each(|(g, (f, t))| {
                     let (mut sf, mut st) = (Vector3::zeros(), Vector3::zeros());
+                    let r = radius[g];
                     for &e in &adj[offsets[g] as usize..offsets[g + 1] as usize] {
                         let k = (e >> 1) as usize;
                         if e & 1 == 0 {
@@ -275,7 +285,7 @@ impl System {
                         } else {
                             sf -= pf[k];
                         }
-                        st += pt[k][(e & 1) as usize];
+                        st += arm[k] * (r - half[k]);
                     }
                     *f = sf;
                     *t = st;
@@ -335,6 +345,6 @@ impl System {
 }
 
 #[inline(always)]
-fn image(n: [i32; 3]) -> Vector3<f64> {
+fn image(n: [i8; 3]) -> Vector3<f64> {
     Vector3::new(n[0] as f64, n[1] as f64, n[2] as f64)
 }

@@ -2,7 +2,7 @@
 //! steers the velocity along the force while the power F.v (plus T.w) is positive, grows the step
 //! and stops dead when it turns negative. Velocity Verlet underneath.
 
-use super::verlet::{drift, half_kick, Damping};
+use super::verlet::{half_kick, kick_drift, Damping};
 use crate::physics::ContactLaw;
 use crate::system::{Contacts, System};
 use rayon::prelude::*;
@@ -81,8 +81,7 @@ impl Fire {
             self.restarts += 1;
         }
         let dt = self.dt;
-        half_kick::<L>(sys, dt, Damping::None);
-        drift(sys, dt);
+        kick_drift::<L>(sys, dt, Damping::None);
         sys.compute_forces(c, dt, true);
         half_kick::<L>(sys, dt, Damping::None);
     }

@@ -14,7 +14,7 @@
 //! next stage starts from that file, so a killed run resumes at the last finished stage and gives
 //! the same bits as one that was never stopped.
 
-use crate::dynamics::verlet::{drift, half_kick};
+use crate::dynamics::verlet::{half_kick, kick_drift};
 use crate::dynamics::{relax::find_blowup, Damping, Fire};
 use crate::io::Packing;
 use crate::material::Material;
@@ -554,8 +554,7 @@ fn strained_step(
     damping: Damping,
     s: f64,
 ) -> Result<(), String> {
-    half_kick::<Hertz>(sys, dt, damping);
-    drift(sys, dt);
+    kick_drift::<Hertz>(sys, dt, damping);
     if s != 0.0 {
         scale(sys, s)?;
     }

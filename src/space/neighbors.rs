@@ -16,8 +16,9 @@ pub struct Pair {
     pub i: u32,
     /// Second grain (`j > i`).
     pub j: u32,
-    /// Image of `j`: the separation is `x_j + h image - x_i`.
-    pub image: [i32; 3],
+    /// Image of `j`: the separation is `x_j + h image - x_i` (each entry -1, 0 or 1 at a build,
+    /// since positions are wrapped into the cell then).
+    pub image: [i8; 3],
 }
 
 /// A Verlet list with the per-grain adjacency needed to gather pair forces in a fixed order.
@@ -75,17 +76,19 @@ impl NeighborList {
         let nb: [usize; 3] =
             std::array::from_fn(|k| ((widths[k] / cutoff).floor() as usize).clamp(1, 1024));
         let frac: Vec<Vector3<f64>> = pos.par_iter().map(|x| cell.to_frac(x)).collect();
-        let bin_of = |s: &Vector3<f64>| -> [usize; 3] {
+        let bin_of = |s: &Vector3<f64>| -> [u32; 3] {
             std::array::from_fn(|k| {
-                ((s[k] * nb[k] as f64).floor() as isize).clamp(0, nb[k] as isize - 1) as usize
+                ((s[k] * nb[k] as f64).floor() as i64).clamp(0, nb[k] as i64 - 1) as u32
             })
         };
         let flat = |b: [usize; 3]| (b[2] * nb[1] + b[1]) * nb[0] + b[0];
         let nbins = nb[0] * nb[1] * nb[2];
-        let bins: Vec<[usize; 3]> = frac.iter().map(bin_of).collect();
+        let bins: Vec<[u32; 3]> = frac.iter().map(bin_of).collect();
+        drop(frac);
+        let flat_of = |b: &[u32; 3]| flat([b[0] as usize, b[1] as usize, b[2] as usize]);
         let mut start = vec![0u32; nbins + 1];
         for b in &bins {
-            start[flat(*b) + 1] += 1;
+            start[flat_of(b) + 1] += 1;
         }
         for k in 0..nbins {
             start[k + 1] += start[k];
@@ -93,52 +96,61 @@ impl NeighborList {
         let mut fill = start.clone();
         let mut members = vec![0u32; n];
         for (i, b) in bins.iter().enumerate() {
-            let f = flat(*b);
+            let f = flat_of(b);
             members[fill[f] as usize] = i as u32;
             fill[f] += 1;
         }
         let h = *cell.matrix();
-        let per_grain: Vec<Vec<Pair>> = (0..n)
-            .into_par_iter()
-            .map(|i| {
-                let mut out = Vec::new();
-                let bi = bins[i];
-                for dz in -1i32..=1 {
-                    for dy in -1i32..=1 {
-                        for dx in -1i32..=1 {
-                            let off = [dx, dy, dz];
-                            let mut b = [0usize; 3];
-                            let mut image = [0i32; 3];
-                            for k in 0..3 {
-                                let raw = bi[k] as i32 + off[k];
-                                let m = nb[k] as i32;
-                                image[k] = raw.div_euclid(m);
-                                b[k] = raw.rem_euclid(m) as usize;
+        let skin = self.skin;
+        let scan = |i: usize, out: &mut Vec<Pair>| {
+            let bi = bins[i];
+            for dz in -1i32..=1 {
+                for dy in -1i32..=1 {
+                    for dx in -1i32..=1 {
+                        let off = [dx, dy, dz];
+                        let mut b = [0usize; 3];
+                        let mut image = [0i8; 3];
+                        for k in 0..3 {
+                            let raw = bi[k] as i32 + off[k];
+                            let m = nb[k] as i32;
+                            image[k] = raw.div_euclid(m) as i8;
+                            b[k] = raw.rem_euclid(m) as usize;
+                        }
+                        let f = flat(b);
+                        let shift =
+                            h * Vector3::new(image[0] as f64, image[1] as f64, image[2] as f64);
+                        for &j in &members[start[f] as usize..start[f + 1] as usize] {
+                            if j as usize <= i {
+                                continue;
                             }
-                            let f = flat(b);
-                            let shift =
-                                h * Vector3::new(image[0] as f64, image[1] as f64, image[2] as f64);
-                            for &j in &members[start[f] as usize..start[f + 1] as usize] {
-                                if j as usize <= i {
-                                    continue;
-                                }
-                                let d = pos[j as usize] + shift - pos[i];
-                                let reach = radius[i] + radius[j as usize] + self.skin;
-                                if d.norm_squared() < reach * reach {
-                                    out.push(Pair {
-                                        i: i as u32,
-                                        j,
-                                        image,
-                                    });
-                                }
+                            let d = pos[j as usize] + shift - pos[i];
+                            let reach = radius[i] + radius[j as usize] + skin;
+                            if d.norm_squared() < reach * reach {
+                                out.push(Pair {
+                                    i: i as u32,
+                                    j,
+                                    image,
+                                });
                             }
                         }
                     }
                 }
+            }
+        };
+        // Grains in fixed chunks, each chunk's pairs in grain order: the list does not depend on
+        // the thread count, and there is one allocation per chunk rather than per grain.
+        const CHUNK: usize = 512;
+        let per_chunk: Vec<Vec<Pair>> = (0..n.div_ceil(CHUNK))
+            .into_par_iter()
+            .map(|c| {
+                let mut out = Vec::with_capacity(CHUNK * 8);
+                for i in c * CHUNK..((c + 1) * CHUNK).min(n) {
+                    scan(i, &mut out);
+                }
                 out
             })
             .collect();
-        self.pairs = per_grain.concat();
+        self.pairs = per_chunk.concat();
         self.build_adjacency(n);
         self.ref_pos = pos.to_vec();
         self.ref_h = h;
@@ -173,7 +185,7 @@ mod tests {
     use rand::{Rng, SeedableRng};
 
     /// Every pair closer than r_i + r_j + skin, found by brute force over the 27 images.
-    fn brute(pos: &[Vector3<f64>], r: &[f64], cell: &Cell, skin: f64) -> Vec<(u32, u32, [i32; 3])> {
+    fn brute(pos: &[Vector3<f64>], r: &[f64], cell: &Cell, skin: f64) -> Vec<(u32, u32, [i8; 3])> {
         let mut v = Vec::new();
         for i in 0..pos.len() {
             for j in i + 1..pos.len() {
@@ -183,7 +195,7 @@ mod tests {
                             let im = [a, b, c];
                             let d = pos[j] + cell.image_shift(&im) - pos[i];
                             if d.norm() < r[i] + r[j] + skin {
-                                v.push((i as u32, j as u32, im));
+                                v.push((i as u32, j as u32, [a as i8, b as i8, c as i8]));
                             }
                         }
                     }
