@@ -261,19 +261,24 @@ fn packings_are_at_the_stated_pressures() {
     })
 }
 
+/// The packing with friction restored (alpha = 1, springs at zero) and its forces evaluated.
+fn frictional_state(p: &Packing) -> (System, Contacts<HertzMindlin>) {
+    let m = Material::default();
+    let mut sys = System::from_packing(p, &m, 0.1 * p.max_radius());
+    let mut c = Contacts::new(HertzMindlin {
+        e_star: m.e_star(),
+        kt_coef: 8.0 * m.g_star(),
+        friction: 0.3,
+    });
+    sys.compute_forces(&mut c, 0.0, false);
+    (sys, c)
+}
+
 #[test]
 fn matrix_free_force_agrees_with_the_assembled_hessian() {
     pooled(|| {
         // H q from the assembled lower triangle equals f(0) - f(q) from the matrix-free force.
-        let p = jammed(false);
-        let m = Material::default();
-        let mut sys = System::from_packing(p, &m, 0.1 * p.max_radius());
-        let mut c = Contacts::new(HertzMindlin {
-            e_star: m.e_star(),
-            kt_coef: 8.0 * m.g_star(),
-            friction: 0.3,
-        });
-        sys.compute_forces(&mut c, 0.0, false);
+        let (sys, c) = frictional_state(jammed(false));
         let cs = assemble::contacts(&sys, &c);
         let dofs = assemble::number_dofs(sys.len(), &cs, true);
         let q: Vec<f64> = (0..dofs.len)
@@ -291,6 +296,39 @@ fn matrix_free_force_agrees_with_the_assembled_hessian() {
         let scale = hq.iter().fold(0.0f64, |m, x| m.max(x.abs()));
         for (a, b) in f.iter().zip(&hq) {
             assert!((a + b).abs() < 1e-12 * scale, "{a:e} vs {b:e}");
+        }
+    })
+}
+
+#[test]
+fn conjugate_gradients_and_cholesky_give_the_same_field() {
+    pooled(|| {
+        // Two independent solvers of the same equations: the direct factor and block-Jacobi CG.
+        for low in [false, true] {
+            let (sys, c) = frictional_state(jammed(low));
+            let cs = assemble::contacts(&sys, &c);
+            let dofs = assemble::number_dofs(sys.len(), &cs, true);
+            assert_eq!(
+                linear::solve::Method::auto(&dofs),
+                linear::solve::Method::Pcg
+            );
+            let direct = linear::solve::solve(&cs, &dofs, linear::solve::Method::Cholesky)
+                .expect("factorizes");
+            let cg =
+                linear::solve::solve(&cs, &dofs, linear::solve::Method::Pcg).expect("iterates");
+            assert!(cg.residual < 1e-11, "CG residual {:e}", cg.residual);
+            eprintln!(
+                "low {low}: CG {} iterations, residual {:e}; Cholesky residual {:e}",
+                cg.refinements, cg.residual, direct.residual
+            );
+            for k in 0..6 {
+                let size = direct.q[k].iter().fold(0.0f64, |s, x| s.max(x.abs()));
+                let diff = direct.q[k]
+                    .iter()
+                    .zip(&cg.q[k])
+                    .fold(0.0f64, |s, (a, b)| s.max((a - b).abs()));
+                assert!(diff <= 1e-8 * size, "strain {k}: {diff:e} of {size:e}");
+            }
         }
     })
 }

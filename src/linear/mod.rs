@@ -9,6 +9,7 @@
 //! dynamical tests.
 
 pub mod assemble;
+pub mod pcg;
 pub mod solve;
 
 use crate::compare::{Moduli, ModuliResult, ModuliSet, TestResult, Tests, SCHEMA};
@@ -49,9 +50,11 @@ pub struct Stiffness {
     pub pinned: usize,
     /// Rotation directions no contact resists (held at zero).
     pub free_rotations: usize,
-    /// Refinement steps of the solve.
+    /// How the equations were solved.
+    pub method: solve::Method,
+    /// Refinement steps (Cholesky) or iterations (conjugate gradients) of the solve.
     pub refinements: usize,
-    /// Seconds to assemble and factorize.
+    /// Seconds to assemble and factorize (Cholesky) or assemble and iterate (CG).
     pub factor_s: f64,
     /// Seconds for everything.
     pub wall_s: f64,
@@ -102,7 +105,7 @@ pub fn stiffness<L: ContactLaw>(sys: &System, c: &Contacts<L>) -> Result<Stiffne
     let t0 = Instant::now();
     let cs = contacts(sys, c);
     let dofs = number_dofs(sys.len(), &cs, L::FRICTIONAL);
-    let sol = solve::solve(&cs, &dofs)?;
+    let sol = solve::solve(&cs, &dofs, solve::Method::auto(&dofs))?;
     let sigma = measure::stress_tensor(sys, c);
     let volume = sys.cell.volume();
     let zero = vec![0.0; dofs.len];
@@ -138,6 +141,7 @@ pub fn stiffness<L: ContactLaw>(sys: &System, c: &Contacts<L>) -> Result<Stiffne
         rattler_contacts: cs.iter().filter(|c| !active(c, &dofs)).count(),
         pinned: dofs.pinned.len(),
         free_rotations: dofs.free_rotations,
+        method: sol.method,
         refinements: sol.refinements,
         factor_s: sol.factor_s,
         wall_s: t0.elapsed().as_secs_f64(),
@@ -169,6 +173,7 @@ impl Stiffness {
             "rattler_contacts": self.rattler_contacts,
             "pinned_grains": self.pinned,
             "free_rotations": self.free_rotations,
+            "solver": self.method,
             "refinements": self.refinements,
             "factor_s": self.factor_s,
             "wall_s": self.wall_s,

@@ -1,12 +1,39 @@
-//! The constrained solve H q = f(eps) for the six unit strains: sparse Cholesky (faer, AMD
-//! ordering) of the Hessian over the unknowns left after removing the null space, followed by
-//! iterative refinement against the matrix-free generalized force.
+//! The constrained solve H q = f(eps) for the six unit strains over the unknowns left after
+//! removing the null space: sparse Cholesky (faer, AMD ordering) followed by iterative refinement
+//! against the matrix-free generalized force, or block-Jacobi preconditioned conjugate gradients
+//! (see [`super::pcg`]), which is much faster with friction (6 unknowns per grain fill a Cholesky
+//! factor heavily while the frictional network is well conditioned).
 
 use super::assemble::{generalized_force, hessian_lower, voigt_strain, Contact, Dofs};
 use faer::linalg::solvers::Solve;
 use faer::sparse::SparseColMat;
 use faer::{Mat, Side};
 use nalgebra::Matrix3;
+
+/// How the linear system is solved.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Method {
+    /// Sparse Cholesky with iterative refinement (direct; best for the 3N frictionless system).
+    Cholesky,
+    /// Block-Jacobi preconditioned conjugate gradients to a relative residual of 1e-12.
+    Pcg,
+}
+
+impl Method {
+    /// Conjugate gradients when rotations are unknowns (friction), Cholesky otherwise: near
+    /// isostaticity the frictionless system is too ill-conditioned for CG.
+    pub fn auto(dofs: &Dofs) -> Method {
+        if dofs.rot.iter().any(|r| r.is_some()) {
+            Method::Pcg
+        } else {
+            Method::Cholesky
+        }
+    }
+}
+
+/// Relative residual conjugate gradients stop at.
+const PCG_TOL: f64 = 1e-12;
 
 /// The non-affine fields of the six unit strains and how well they solve the equations.
 #[derive(Debug, Clone)]
@@ -17,11 +44,13 @@ pub struct Solution {
     /// than the root sum square of the per-contact affine force changes (so a strain that loads no
     /// grain, as in a crystal, is measured on the contact scale).
     pub residual: f64,
-    /// Refinement steps taken.
+    /// The method used.
+    pub method: Method,
+    /// Refinement steps (Cholesky) or iterations (conjugate gradients) taken.
     pub refinements: usize,
     /// Nonzeros of the assembled lower triangle.
     pub nnz: usize,
-    /// Seconds to assemble and factorize.
+    /// Seconds to assemble and factorize (Cholesky) or to assemble and iterate (CG).
     pub factor_s: f64,
 }
 
@@ -41,7 +70,7 @@ fn norm(v: &[f64]) -> f64 {
 }
 
 /// Solve for the non-affine response to the six unit strains.
-pub fn solve(cs: &[Contact], dofs: &Dofs) -> Result<Solution, String> {
+pub fn solve(cs: &[Contact], dofs: &Dofs, method: Method) -> Result<Solution, String> {
     let t0 = std::time::Instant::now();
     let n = dofs.len;
     let eps: [Matrix3<f64>; 6] = std::array::from_fn(voigt_strain);
@@ -59,12 +88,36 @@ pub fn solve(cs: &[Contact], dofs: &Dofs) -> Result<Solution, String> {
         return Ok(Solution {
             q: std::array::from_fn(|_| Vec::new()),
             residual: 0.0,
+            method,
             refinements: 0,
             nnz: 0,
             factor_s: t0.elapsed().as_secs_f64(),
         });
     }
     let trip = hessian_lower(cs, dofs);
+    let residuals = |q: &[Vec<f64>; 6]| -> (Vec<Vec<f64>>, f64) {
+        let r: Vec<Vec<f64>> = (0..6)
+            .map(|k| generalized_force(cs, dofs, &q[k], &eps[k]))
+            .collect();
+        let worst = r
+            .iter()
+            .zip(&scale)
+            .map(|(r, s)| if *s > 0.0 { norm(r) / s } else { 0.0 })
+            .fold(0.0, f64::max);
+        (r, worst)
+    };
+    if method == Method::Pcg {
+        let sol = super::pcg::solve(n, &trip, &rhs, &scale, PCG_TOL, 20 * n + 1000)?;
+        let (_, residual) = residuals(&sol.q);
+        return Ok(Solution {
+            q: sol.q,
+            residual,
+            method,
+            refinements: sol.iterations,
+            nnz: trip.len(),
+            factor_s: t0.elapsed().as_secs_f64(),
+        });
+    }
     let h = SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &trip)
         .map_err(|e| format!("cannot assemble the stiffness matrix: {e:?}"))?;
     let nnz = h.compute_nnz();
@@ -80,17 +133,6 @@ pub fn solve(cs: &[Contact], dofs: &Dofs) -> Result<Solution, String> {
     let mut b = Mat::<f64>::from_fn(n, 6, |i, k| rhs[k][i]);
     llt.solve_in_place(b.as_mut());
     let mut q: [Vec<f64>; 6] = std::array::from_fn(|k| (0..n).map(|i| b[(i, k)]).collect());
-    let residuals = |q: &[Vec<f64>; 6]| -> (Vec<Vec<f64>>, f64) {
-        let r: Vec<Vec<f64>> = (0..6)
-            .map(|k| generalized_force(cs, dofs, &q[k], &eps[k]))
-            .collect();
-        let worst = r
-            .iter()
-            .zip(&scale)
-            .map(|(r, s)| if *s > 0.0 { norm(r) / s } else { 0.0 })
-            .fold(0.0, f64::max);
-        (r, worst)
-    };
     let (mut r, mut residual) = residuals(&q);
     let mut refinements = 0;
     while residual > 1e-14 && refinements < 3 {
@@ -110,6 +152,7 @@ pub fn solve(cs: &[Contact], dofs: &Dofs) -> Result<Solution, String> {
     Ok(Solution {
         q,
         residual,
+        method,
         refinements,
         nnz,
         factor_s,
