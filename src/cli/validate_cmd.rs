@@ -7,8 +7,9 @@ use crate::codes::{self, is_installed, run_code, ReferenceCode, TestSpec};
 use crate::compare::{self, ModuliResult, Run};
 use crate::io::{write_atomic, InputError, Packing};
 use crate::material::Material;
-use crate::protocol::jam::{random_packing, relax_frictionless, PAPER_RADII};
+use crate::protocol::jam::PAPER_RADII;
 use crate::protocol::moduli::{run_moduli, ModuliSettings, RelaxChoice};
+use crate::protocol::prepare::{prepare, Method, PrepareJob, PrepareSettings};
 use anyhow::Context;
 use clap::Args;
 use std::path::{Path, PathBuf};
@@ -17,7 +18,7 @@ use std::time::Duration;
 /// `crossdem validate` flags.
 #[derive(Args, Debug)]
 pub struct ValidateArgs {
-    /// Packing CSV; without it a small jammed packing is made first (in DIR/packing.csv).
+    /// Packing CSV; without it `prepare` makes 250 grains at 100 kPa first (in DIR/prepare/).
     #[arg(long)]
     pub packing: Option<PathBuf>,
     /// Codes to run beside crossdem: `all` or a comma list of lammps, liggghts, yade.
@@ -66,23 +67,34 @@ fn requested(list: &str) -> Result<Vec<&'static dyn ReferenceCode>, InputError> 
         .collect()
 }
 
-/// The demonstration packing: 250 grains placed at random at phi = 0.645 and relaxed
-/// frictionless by FIRE (a few MPa): small enough for all four codes in a minute or two.
+/// The demonstration packing: `crossdem prepare` of 250 grains at 100 kPa (FIRE scaling steps,
+/// static to a force imbalance of 1e-10 so the reference state is far quieter than the tests'
+/// tolerance), in DIR/prepare/: small enough for all four codes in a minute or two.
 fn demo_packing(dir: &Path) -> anyhow::Result<PathBuf> {
-    let path = dir.join("packing.csv");
+    let job = PrepareJob {
+        n: 250,
+        pressure: 1e5,
+        seed: 1,
+        method: Method::Fire,
+        material: Material::default(),
+        radii: PAPER_RADII,
+        settings: PrepareSettings {
+            tol_imbalance: 1e-10,
+            ..PrepareSettings::default()
+        },
+        dir: dir.join("prepare"),
+        progress: false,
+        stop_after: None,
+    };
+    let path = job.dir.join("packing.csv");
     if Packing::read(&path).is_ok() {
         return Ok(path);
     }
-    eprintln!("making a jammed packing of 250 grains (phi 0.645, FIRE)...");
-    let (p, _) = relax_frictionless(
-        &random_packing(250, 0.645, 1, PAPER_RADII),
-        &Material::default(),
-        1e-10,
-        1_000_000,
-    )
-    .map_err(anyhow::Error::msg)?;
-    p.write(&path)?;
-    Ok(path)
+    eprintln!("preparing a packing of 250 grains at 100 kPa (crossdem prepare --method fire)...");
+    let done = prepare(&job)
+        .map_err(anyhow::Error::msg)?
+        .context("the preparation stopped early")?;
+    Ok(done.path)
 }
 
 fn save(path: &Path, r: &ModuliResult) -> anyhow::Result<()> {

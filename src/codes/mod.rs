@@ -13,8 +13,30 @@ pub use spec::TestSpec;
 
 use crate::compare::ModuliResult;
 use crate::io::{InputError, Packing};
+use crate::measure::symmetric;
+use nalgebra::Matrix3;
 use std::path::Path;
 use std::process::Command;
+
+/// The linearity error of a test from its +e and -e runs alone (`linearity_affine` and
+/// `linearity_relaxed` in each code's result): the even (quadratic) part of the response against
+/// the odd part, |s(+e) + s(-e) - 2 s0| / |s(+e) - s(-e)| (Frobenius norms of symmetric parts). The
+/// reference codes run only +e and -e; crossdem's own measure compares e with 2e. This one is the
+/// order-e term while the central difference's error is order e^2, so tolerances built on it are
+/// conservative.
+pub fn even_part_linearity(
+    plus: &Matrix3<f64>,
+    minus: &Matrix3<f64>,
+    reference: &Matrix3<f64>,
+) -> f64 {
+    let (p, m, r) = (symmetric(plus), symmetric(minus), symmetric(reference));
+    let den = (p - m).norm();
+    if den > 0.0 {
+        (p + m - r * 2.0).norm() / den
+    } else {
+        0.0
+    }
+}
 
 /// One reference code.
 pub trait ReferenceCode: Sync {

@@ -232,6 +232,13 @@ impl ReferenceCode for Lammps {
             let residual = relaxed.iter().map(|r| r.1).fold(0.0, f64::max);
             let steps = relaxed.iter().map(|r| r.2).max().unwrap_or(0);
             extra.insert("initial_imbalance".into(), json!(initial));
+            for (key, pm) in [
+                ("linearity_affine", [&affine[0].0, &affine[1].0]),
+                ("linearity_relaxed", [&relaxed[0].0, &relaxed[1].0]),
+            ] {
+                let lin = super::even_part_linearity(pm[0], pm[1], &reference.stress);
+                extra.insert(key.into(), json!(lin));
+            }
             extra.insert("contacts_opened".into(), json!(opened));
             extra.insert("contacts_closed".into(), json!(closed));
             extra.insert("contacts_slid".into(), json!(slid));

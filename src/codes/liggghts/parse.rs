@@ -4,7 +4,7 @@
 
 use super::emit::frictional;
 use super::{Case, Test, CASES, LOG, PURE_SHEAR_UNAVAILABLE};
-use crate::codes::{assemble_result, TestSpec};
+use crate::codes::{assemble_result, even_part_linearity, TestSpec};
 use crate::compare::{ModuliResult, TestResult, Tests};
 use crate::io::Packing;
 use anyhow::{bail, Context};
@@ -257,18 +257,6 @@ fn antisymmetric_max(m: &Matrix3<f64>) -> f64 {
     a.iter().fold(0.0f64, |x, v| x.max(v.abs()))
 }
 
-/// Size of the even (quadratic) part of a response relative to the odd part:
-/// |sigma(+e) + sigma(-e) - 2 sigma_0| / |sigma(+e) - sigma(-e)| (Frobenius norms, symmetric parts).
-fn nonlinearity(plus: &Matrix3<f64>, minus: &Matrix3<f64>, reference: &Matrix3<f64>) -> f64 {
-    let (p, m, r) = (symmetric(plus), symmetric(minus), symmetric(reference));
-    let den = (p - m).norm();
-    if den > 0.0 {
-        (p + m - r * 2.0).norm() / den
-    } else {
-        0.0
-    }
-}
-
 fn test_result(plus: &Pass, minus: &Pass, reference: &Matrix3<f64>, spec: &TestSpec) -> TestResult {
     let half = |a: &Matrix3<f64>, b: &Matrix3<f64>| rows_of(&((symmetric(a) - symmetric(b)) * 0.5));
     let mut extra = Map::new();
@@ -283,12 +271,16 @@ fn test_result(plus: &Pass, minus: &Pass, reference: &Matrix3<f64>, spec: &TestS
         json!(antisymmetric_max(&plus.affine).max(antisymmetric_max(&minus.affine))),
     );
     extra.insert(
-        "affine_nonlinearity".into(),
-        json!(nonlinearity(&plus.affine, &minus.affine, reference)),
+        "linearity_affine".into(),
+        json!(even_part_linearity(&plus.affine, &minus.affine, reference)),
     );
     extra.insert(
-        "relaxed_nonlinearity".into(),
-        json!(nonlinearity(&plus.relaxed, &minus.relaxed, reference)),
+        "linearity_relaxed".into(),
+        json!(even_part_linearity(
+            &plus.relaxed,
+            &minus.relaxed,
+            reference
+        )),
     );
     for (sign, p) in [("plus", plus), ("minus", minus)] {
         extra.insert(format!("contacts_affine_{sign}"), json!(p.contacts.0));

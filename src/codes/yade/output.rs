@@ -197,7 +197,7 @@ fn test_result(s: &Signs, reference: &Tensor) -> anyhow::Result<TestResult> {
         // sigma(+e) + sigma(-e) - 2 sigma_0 against sigma(+e) - sigma(-e): the quadratic part.
         let curv = combine(&combine(&p, &m, 1.0, 1.0), reference, 1.0, -2.0);
         let lin = norm(&curv) / norm(&combine(&p, &m, 1.0, -1.0));
-        extra.insert(format!("{stage}_linearity"), json!(lin));
+        extra.insert(format!("linearity_{stage}"), json!(lin));
         dstress.push(d);
     }
     let (mut steps, mut residual) = (0u64, 0.0f64);
