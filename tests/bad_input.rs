@@ -1,5 +1,6 @@
 //! Bad input: every case exits with code 2 and one line naming the file, line and field, without
-//! a panic and without writing anything; the packing parser never panics on arbitrary bytes.
+//! a panic and without writing anything (a previous result stays as it was); the packing, sidecar
+//! and scene parsers never panic on arbitrary or near-valid bytes.
 
 use proptest::prelude::*;
 use std::path::{Path, PathBuf};
@@ -209,6 +210,258 @@ proptest! {
         let p = packing(dir.path(), &csv, &format!("{{\"L\":[{l},{l},{l}]}}"));
         if let Ok(pk) = crossdem::io::Packing::read(&p) {
             prop_assert!(pk.radius.iter().all(|r| *r > 0.0));
+        }
+    }
+}
+
+/// A scene TOML (the quick preset) with `edit` applied to its text.
+fn scene(dir: &Path, name: &str, edit: impl Fn(String) -> String) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(
+        &p,
+        edit(crossdem::protocol::scene::Scene::quick().to_toml()),
+    )
+    .unwrap();
+    p
+}
+
+#[test]
+fn prepare_refuses_bad_flags_and_configs_without_creating_its_folder() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let o = out.to_str().unwrap();
+    let unknown = scene(dir.path(), "scene.toml", |t| {
+        t.replace("[grains]", "[grains]\ncolour = 3")
+    });
+    let line = std::fs::read_to_string(&unknown)
+        .unwrap()
+        .lines()
+        .position(|l| l.starts_with("colour"))
+        .unwrap()
+        + 1;
+    let bad_value = scene(dir.path(), "range.toml", |t| {
+        t.replace("phi_stop = 0.62", "phi_stop = 0.7")
+    });
+    let garbage = dir.path().join("g.toml");
+    std::fs::write(&garbage, "[grains\nn = = 3\n").unwrap();
+    let config = |p: &Path| {
+        vec![
+            "--pressure=1e5".into(),
+            "--config".into(),
+            p.to_str().unwrap().into(),
+        ]
+    };
+    let cases: Vec<(Vec<String>, String)> = vec![
+        (
+            config(&bad_value),
+            "field `prepare.phi_stop`: must be in".into(),
+        ),
+        (config(&garbage), "g.toml:1".into()),
+        (
+            vec!["--pressure=-1e5".into()],
+            "field `--pressure`: pressure must be > 0 Pa".into(),
+        ),
+        (vec!["--pressure=nan".into()], "field `--pressure`".into()),
+        (
+            vec![
+                "--pressure=1e5".into(),
+                "--config".into(),
+                unknown.to_str().unwrap().into(),
+            ],
+            format!("scene.toml:{line}: field `grains.colour`: unknown field `colour`"),
+        ),
+        (
+            vec![
+                "--pressure=1e5".into(),
+                "--config".into(),
+                dir.path().join("none.toml").to_str().unwrap().into(),
+            ],
+            "none.toml: cannot read".into(),
+        ),
+    ];
+    for (extra, needle) in cases {
+        let mut args = vec!["prepare", "--n", "100", "--out", o];
+        args.extend(extra.iter().map(|s| s.as_str()));
+        expect_error(&args, &needle);
+        assert!(!out.exists(), "{needle}: the output folder was created");
+    }
+    assert!(!out.exists());
+}
+
+#[test]
+fn usage_errors_are_one_line_naming_the_flag() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = packing(dir.path(), GOOD_CSV, GOOD_JSON);
+    let ps = p.to_str().unwrap();
+    let moduli_flags: [(&str, &str); 4] = [
+        (
+            "--no-such-flag",
+            "field `--no-such-flag`: unexpected argument",
+        ),
+        ("--strain=0.5", "field `--strain`"),
+        ("--strain=-1e-3", "field `--strain`"),
+        ("--alpha=x", "field `--alpha"),
+    ];
+    for (flag, needle) in moduli_flags {
+        expect_error(&["moduli", "--packing", ps, flag], needle);
+    }
+    let others: [(&[&str], &str); 4] = [
+        (&["stress-test", "--bogus"], "field `--bogus`"),
+        (&["moduli"], "field `--packing"),
+        (&["validate", "--codes", "abaqus"], "field `--codes`"),
+        (
+            &["validate", "--alpha=-1", "--codes", "none"],
+            "field `--alpha`",
+        ),
+    ];
+    for (args, needle) in others {
+        expect_error(args, needle);
+    }
+    let (code, out) = {
+        let o = Command::new(env!("CARGO_BIN_EXE_crossdem"))
+            .arg("--help")
+            .output()
+            .unwrap();
+        (
+            o.status.code(),
+            String::from_utf8_lossy(&o.stdout).into_owned(),
+        )
+    };
+    assert_eq!(code, Some(0));
+    assert!(out.contains("stress-test"));
+}
+
+#[test]
+fn unwritable_outputs_are_one_line_errors_and_previous_results_stay() {
+    let dir = tempfile::tempdir().unwrap();
+    let blocker = dir.path().join("file");
+    std::fs::write(&blocker, "x").unwrap();
+    let under = blocker.join("sub");
+    let u = under.to_str().unwrap();
+    expect_error(&["stress-test", "--out", u], "field `--out`: cannot create");
+    expect_error(
+        &["prepare", "--n", "30", "--pressure", "1e5", "--out", u],
+        "file/sub",
+    );
+    expect_error(
+        &["validate", "--codes", "none", "--out", u],
+        "cannot create",
+    );
+    let fcc = crossdem::protocol::lattice::fcc(3, 1e-4, 1e-4);
+    let path = dir.path().join("fcc.csv");
+    fcc.write(&path).unwrap();
+    expect_error(
+        &[
+            "moduli",
+            "--packing",
+            path.to_str().unwrap(),
+            "--no-linearity",
+            "--strain",
+            "1e-8",
+            "--out",
+            under.join("r.json").to_str().unwrap(),
+        ],
+        "file/sub/r.json: field `--out`: cannot write",
+    );
+    // a bad run leaves a previous result as it was
+    let previous = dir.path().join("r.json");
+    std::fs::write(&previous, "previous").unwrap();
+    let bad = packing(dir.path(), "id,x,y,z,r\n1,0,0,0,-1\n", GOOD_JSON);
+    expect_error(
+        &[
+            "moduli",
+            "--packing",
+            bad.to_str().unwrap(),
+            "--out",
+            previous.to_str().unwrap(),
+        ],
+        "field `r`",
+    );
+    assert_eq!(std::fs::read_to_string(&previous).unwrap(), "previous");
+}
+
+/// A JSON number that may be zero, negative, tiny, huge or out of f64's range.
+fn wild_number() -> impl Strategy<Value = String> {
+    prop_oneof![
+        any::<f64>()
+            .prop_filter("finite", |x| x.is_finite())
+            .prop_map(|x| format!("{x:e}")),
+        (-1e-2f64..1e-2).prop_map(|x| format!("{x:e}")),
+        Just("0".to_string()),
+        Just("-0.0".to_string()),
+        Just("1e400".to_string()),
+        Just("1e-330".to_string()),
+        Just("\"1e-3\"".to_string()),
+        Just("null".to_string()),
+    ]
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(300))]
+    #[test]
+    fn the_sidecar_parser_never_panics_behind_a_valid_csv(
+        json in proptest::collection::vec(any::<u8>(), 0..200)) {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("p.csv");
+        std::fs::write(&p, GOOD_CSV).unwrap();
+        std::fs::write(dir.path().join("p.json"), &json).unwrap();
+        let _ = crossdem::io::Packing::read(&p);
+    }
+
+    #[test]
+    fn near_valid_cells_are_refused_or_usable(v in proptest::collection::vec(wild_number(), 9),
+                                               orthorhombic in any::<bool>()) {
+        let dir = tempfile::tempdir().unwrap();
+        let json = if orthorhombic {
+            format!("{{\"L\":[{},{},{}]}}", v[0], v[1], v[2])
+        } else {
+            format!("{{\"h\":[[{},{},{}],[{},{},{}],[{},{},{}]]}}",
+                    v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7], v[8])
+        };
+        let p = packing(dir.path(), GOOD_CSV, &json);
+        match crossdem::io::Packing::read(&p) {
+            Ok(pk) => {
+                prop_assert!(pk.cell.volume().is_finite() && pk.cell.volume() > 0.0);
+                let d = 2.0 * pk.max_radius();
+                prop_assert!(pk.cell.perpendicular_widths().iter().all(|w| *w >= 2.0 * d));
+            }
+            Err(e) => prop_assert!(e.to_string().contains("p.json")),
+        }
+    }
+
+    #[test]
+    fn the_scene_parser_never_panics(bytes in proptest::collection::vec(any::<u8>(), 0..400)) {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("s.toml");
+        std::fs::write(&p, &bytes).unwrap();
+        let _ = crossdem::protocol::scene::Scene::read(&p);
+    }
+
+    #[test]
+    fn a_scene_with_one_value_changed_is_read_or_refused_at_a_line(
+        line in 0usize..60, token in prop_oneof![
+            Just("-1".to_string()), Just("nan".to_string()), Just("\"x\"".to_string()),
+            Just("[]".to_string()), Just("1e999".to_string()), Just("0".to_string()),
+            Just("true".to_string()), any::<i64>().prop_map(|x| x.to_string()),
+            any::<f64>().prop_map(|x| format!("{x:?}"))]) {
+        let dir = tempfile::tempdir().unwrap();
+        let p = scene(dir.path(), "s.toml", |t| {
+            t.lines()
+                .enumerate()
+                .map(|(k, l)| match l.split_once(" = ") {
+                    Some((key, _)) if k == line => format!("{key} = {token}"),
+                    _ => l.to_string(),
+                })
+                .collect::<Vec<_>>()
+                .join("\n")
+        });
+        match crossdem::protocol::scene::Scene::read(&p) {
+            Ok(s) => prop_assert!(s.validate().is_ok()),
+            Err(e) => {
+                let text = e.to_string();
+                prop_assert!(text.starts_with(p.to_str().unwrap()), "{}", text);
+                prop_assert_eq!(text.lines().count(), 1, "{}", text);
+            }
         }
     }
 }

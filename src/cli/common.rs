@@ -64,3 +64,28 @@ pub fn check_law(alpha: f64, friction: f64) -> Result<(), InputError> {
     check_range("--friction", friction, 0.0, 1e6, "friction must be >= 0")?;
     Ok(())
 }
+
+/// A command-line usage error as one line naming the flag: `<command line>: field `--x`: ...`.
+pub fn usage_error(e: &clap::Error) -> InputError {
+    use clap::error::{ContextKind, ContextValue};
+    let text = e.to_string();
+    let head: Vec<&str> = text
+        .lines()
+        .take_while(|l| !l.trim().is_empty())
+        .map(str::trim)
+        .collect();
+    let first = head.join(" ");
+    let first = first.trim_start_matches("error: ");
+    let name = |s: &str| {
+        s.split_whitespace()
+            .next()
+            .unwrap_or("arguments")
+            .to_string()
+    };
+    let field = match e.get(ContextKind::InvalidArg) {
+        Some(ContextValue::String(s)) => name(s),
+        Some(ContextValue::Strings(v)) if !v.is_empty() => name(&v[0]),
+        _ => "arguments".to_string(),
+    };
+    InputError::flag(&field, format!("{first} (see --help)"))
+}

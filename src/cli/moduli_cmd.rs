@@ -5,9 +5,11 @@ use crate::codes::TestSpec;
 use crate::dynamics::Damping;
 use crate::io::{InputError, Packing};
 use crate::material::Material;
+use crate::physics::timestep::check_step;
 use crate::protocol::moduli::{run_moduli, ModuliSettings, RelaxChoice};
+use crate::protocol::strain_search::run_moduli_auto_strain;
 use clap::Args;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// `crossdem moduli` flags.
 #[derive(Args, Debug)]
@@ -21,7 +23,8 @@ pub struct ModuliArgs {
     /// Coulomb friction coefficient.
     #[arg(long, default_value_t = 0.3)]
     pub friction: f64,
-    /// Strain amplitude (tensor strain, compression positive) or `auto` (1e-3 x mean overlap ratio).
+    /// Strain amplitude (tensor strain, compression positive) or `auto` (1e-3 x mean overlap ratio,
+    /// halved while any contact opens, closes or slides, at most six times).
     #[arg(long, default_value = "auto")]
     pub strain: String,
     /// Relaxation: auto, damped, fire, or exact (linear response from the stiffness matrix).
@@ -119,6 +122,16 @@ pub fn moduli(a: ModuliArgs) -> anyhow::Result<()> {
             InputError::file(&a.packing, "no grain touches another: not a static packing").into(),
         );
     }
+    check_step(spec.dt, spec.dt_crit).map_err(|m| InputError::flag("--dt-factor", m))?;
+    let out_error = |e: std::io::Error| {
+        let out = a.out.as_deref().unwrap_or(Path::new("<none>"));
+        InputError::field(out, "--out", format!("cannot write the result: {e}"))
+    };
+    if let Some(d) = a.out.as_ref().and_then(|o| o.parent()) {
+        if !d.as_os_str().is_empty() {
+            std::fs::create_dir_all(d).map_err(out_error)?;
+        }
+    }
     let settings = ModuliSettings {
         spec,
         relax,
@@ -126,13 +139,23 @@ pub fn moduli(a: ModuliArgs) -> anyhow::Result<()> {
         record: None,
         progress: true,
     };
-    let run = run_moduli(&packing, &a.packing, &settings).map_err(anyhow::Error::msg)?;
+    let run = if strain.is_none() {
+        let (run, search) =
+            run_moduli_auto_strain(&packing, &a.packing, &settings).map_err(anyhow::Error::msg)?;
+        if !search.clean {
+            eprintln!(
+                "moduli: --strain auto: contacts still open, close or slide at the floor strain \
+                 {:e} (see strain_search)",
+                search.chosen
+            );
+        }
+        run
+    } else {
+        run_moduli(&packing, &a.packing, &settings).map_err(anyhow::Error::msg)?
+    };
     let json = serde_json::to_string_pretty(&run.result)?;
     if let Some(out) = &a.out {
-        if let Some(d) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(d)?;
-        }
-        crate::io::write_atomic(out, json.as_bytes())?;
+        crate::io::write_atomic(out, json.as_bytes()).map_err(out_error)?;
     }
     println!("{json}");
     if !run.unconverged.is_empty() {

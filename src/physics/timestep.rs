@@ -20,3 +20,18 @@ pub fn contact_omega(k_n: f64, k_t: f64, m_i: f64, m_j: f64) -> f64 {
 pub fn critical_step(omega_max: f64) -> f64 {
     2.0 / omega_max / 12f64.sqrt()
 }
+
+/// Refuse a time step above the stable limit `dt_crit` of the stiffest contact, with the reason.
+pub fn check_step(dt: f64, dt_crit: f64) -> Result<(), String> {
+    if !(dt > 0.0 && dt.is_finite()) {
+        return Err(format!("time step {dt:e} s is not a positive number"));
+    }
+    if dt > dt_crit {
+        return Err(format!(
+            "time step {dt:e} s is {:.2} x the stable limit {dt_crit:e} s of the stiffest contact: \
+             refused (velocity Verlet is unstable above it)",
+            dt / dt_crit
+        ));
+    }
+    Ok(())
+}

@@ -12,4 +12,5 @@ pub mod prepare;
 pub mod scene;
 pub mod speed;
 pub mod speed_plot;
+pub mod strain_search;
 pub mod survey;

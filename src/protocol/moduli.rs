@@ -287,6 +287,15 @@ fn run_with_law<L: ContactLaw + Copy>(
                 unconverged.push((t.key().to_string(), j.1 * j.2, pr.steps, pr.residual));
             }
         }
+        let base_stress = symmetric(&snap.stress);
+        extra.insert(
+            "direction_affine".into(),
+            json!(direction(t, &p.affine, &m.affine, &base_stress)),
+        );
+        extra.insert(
+            "direction_relaxed".into(),
+            json!(direction(t, &p.relaxed, &m.relaxed, &base_stress)),
+        );
         extra.insert(
             "initial_imbalance".into(),
             json!(p.initial_imbalance.min(m.initial_imbalance)),
@@ -374,6 +383,14 @@ fn run_with_law<L: ContactLaw + Copy>(
         series,
         unconverged,
     })
+}
+
+/// Relative difference of the one-sided moduli at +e and -e: |s+ - s-| / |s+ + s-| with
+/// s+ = signal(sigma(+e) - sigma0) and s- = signal(sigma0 - sigma(-e)). Zero for a linear
+/// response; a contact that opens on one side only, or a relaxation stopped early, shows here.
+fn direction(t: TestKind, plus: &Matrix3<f64>, minus: &Matrix3<f64>, base: &Matrix3<f64>) -> f64 {
+    let (sp, sm) = (t.signal(&(plus - base)), t.signal(&(base - minus)));
+    ((sp - sm) / (sp + sm)).abs()
 }
 
 /// Strain a copy of the reference state affinely, then relax it at fixed cell.

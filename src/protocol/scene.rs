@@ -110,14 +110,15 @@ impl Scene {
         let text = std::fs::read_to_string(path)
             .map_err(|e| InputError::file(path, format!("cannot read: {e}")))?;
         let s: Scene = toml::from_str(&text).map_err(|e| {
-            let line = e
-                .span()
-                .map(|sp| text[..sp.start].matches('\n').count() + 1);
+            let at = e.span().map(|sp| sp.start);
+            let line = at
+                .and_then(|a| text.get(..a))
+                .map(|t| t.matches('\n').count() + 1);
             InputError {
                 file: path.to_path_buf(),
                 line,
-                field: None,
-                message: e.message().to_string(),
+                field: at.and_then(|a| key_at(&text, a)),
+                message: e.message().trim().replace('\n', " "),
             }
         })?;
         s.validate()
@@ -192,6 +193,30 @@ impl Scene {
             return bad("moduli.max_steps", "must be > 0".into());
         }
         Ok(())
+    }
+}
+
+/// The dotted key an error at byte `at` of a TOML text is about: the `[table]` above that line
+/// and the key on it (`grains.colour`), or the table itself when the line is its header.
+fn key_at(text: &str, at: usize) -> Option<String> {
+    let before = text.get(..at)?;
+    let line_start = before.rfind('\n').map_or(0, |k| k + 1);
+    let line = text[line_start..].lines().next().unwrap_or("").trim();
+    let header = |l: &str| l.trim_matches(|c| c == '[' || c == ']').trim().to_string();
+    if line.starts_with('[') {
+        return Some(header(line));
+    }
+    let key = line.split('=').next()?.trim();
+    let table = text[..line_start]
+        .lines()
+        .rev()
+        .map(str::trim)
+        .find(|l| l.starts_with('['))
+        .map(header);
+    match (table, key.is_empty()) {
+        (_, true) => None,
+        (Some(t), false) => Some(format!("{t}.{key}")),
+        (None, false) => Some(key.to_string()),
     }
 }
 
