@@ -1,16 +1,21 @@
 //! `crossdem validate`: run crossdem and each requested installed reference code on one packing,
 //! compare every quantity with its tolerance, and write the reports; or, with `--against`, check
-//! crossdem's fresh results against a stored golden result (regression mode).
+//! crossdem's fresh results against a stored golden result (regression mode). Each code's result
+//! is kept in the output folder with a fingerprint of its inputs (and of the executable), so a
+//! killed validation resumes: a finished result is reused, never recomputed.
 
 use super::common::{check_law, parse_strain, Failed};
 use crate::codes::{self, is_installed, run_code, ReferenceCode, TestSpec};
 use crate::compare::{self, ModuliResult, Run};
+use crate::io::packing::sidecar_path;
 use crate::io::{write_atomic, InputError, Packing};
 use crate::material::Material;
 use crate::protocol::jam::{random_packing, relax_frictionless, PAPER_RADII};
 use crate::protocol::moduli::{run_moduli, ModuliSettings, RelaxChoice};
 use anyhow::Context;
 use clap::Args;
+use std::collections::hash_map::DefaultHasher;
+use std::hash::{Hash, Hasher};
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
@@ -20,7 +25,8 @@ pub struct ValidateArgs {
     /// Packing CSV; without it a small jammed packing is made first (in DIR/packing.csv).
     #[arg(long)]
     pub packing: Option<PathBuf>,
-    /// Codes to run beside crossdem: `all` or a comma list of lammps, liggghts, yade.
+    /// Codes to run beside crossdem: `all`, `none` (crossdem alone, nothing compared) or a comma
+    /// list of lammps, liggghts, yade.
     #[arg(long, default_value = "all")]
     pub codes: String,
     /// Tangential stiffness multiplier alpha.
@@ -49,17 +55,21 @@ pub struct ValidateArgs {
     pub out: PathBuf,
 }
 
-/// The codes named by `--codes`.
+/// The codes named by `--codes` (`none`: crossdem alone).
 fn requested(list: &str) -> Result<Vec<&'static dyn ReferenceCode>, InputError> {
-    if list == "all" {
-        return Ok(codes::all());
+    match list {
+        "all" => return Ok(codes::all()),
+        "none" => return Ok(Vec::new()),
+        _ => {}
     }
     list.split(',')
         .map(|n| {
             codes::by_name(n.trim()).map_err(|_| {
                 InputError::flag(
                     "--codes",
-                    format!("unknown code {n:?}: expected all or a list of lammps, liggghts, yade"),
+                    format!(
+                        "unknown code {n:?}: expected all, none or a list of lammps, liggghts, yade"
+                    ),
                 )
             })
         })
@@ -83,6 +93,52 @@ fn demo_packing(dir: &Path) -> anyhow::Result<PathBuf> {
     .map_err(anyhow::Error::msg)?;
     p.write(&path)?;
     Ok(path)
+}
+
+/// The key of a result's fingerprint: what a rerun must match to reuse the result.
+const FINGERPRINT: &str = "validate_fingerprint";
+
+/// A digest of everything a code's result depends on: the executable (rebuilt engine, new
+/// result), the packing's bytes, the spec and the code.
+fn fingerprint(packing_path: &Path, spec: &TestSpec, code: &str) -> String {
+    let mut h = DefaultHasher::new();
+    if let Some(m) = std::env::current_exe().ok().and_then(|e| e.metadata().ok()) {
+        m.len().hash(&mut h);
+        format!("{:?}", m.modified().ok()).hash(&mut h);
+    }
+    for p in [packing_path.to_path_buf(), sidecar_path(packing_path)] {
+        std::fs::read(&p).unwrap_or_default().hash(&mut h);
+    }
+    format!("{spec:?}").hash(&mut h);
+    code.hash(&mut h);
+    format!("{:016x}", h.finish())
+}
+
+/// The result a killed or finished earlier run left at `path` with the same fingerprint.
+fn finished(path: &Path, fingerprint: &str) -> Option<ModuliResult> {
+    let r = ModuliResult::from_json(&std::fs::read_to_string(path).ok()?).ok()?;
+    (r.extra.get(FINGERPRINT).and_then(|v| v.as_str()) == Some(fingerprint)).then_some(r)
+}
+
+/// Reuse the result at `path` if an earlier run finished it with these inputs, else compute it
+/// and save it (atomically) with its fingerprint.
+fn cached(
+    path: &Path,
+    fingerprint: &str,
+    label: &str,
+    compute: impl FnOnce() -> anyhow::Result<ModuliResult>,
+) -> anyhow::Result<ModuliResult> {
+    if let Some(r) = finished(path, fingerprint) {
+        eprintln!(
+            "{label}: reusing {} (finished earlier with the same inputs)",
+            path.display()
+        );
+        return Ok(r);
+    }
+    let mut r = compute()?;
+    r.extra.insert(FINGERPRINT.into(), fingerprint.into());
+    save(path, &r)?;
+    Ok(r)
 }
 
 fn save(path: &Path, r: &ModuliResult) -> anyhow::Result<()> {
@@ -121,22 +177,35 @@ pub fn validate(a: ValidateArgs) -> anyhow::Result<()> {
     };
     let mut spec = TestSpec::for_packing(&packing, Material::default(), alpha, friction, strain);
     spec.tol = a.tol;
-    eprintln!(
-        "crossdem: moduli on {} ({} grains)",
-        packing_path.display(),
-        packing.len()
-    );
-    let settings = ModuliSettings {
-        spec,
-        relax: RelaxChoice::Auto,
-        linearity: true,
-        record: None,
-        progress: true,
-    };
-    let ours = run_moduli(&packing, &packing_path, &settings)
-        .map_err(anyhow::Error::msg)?
-        .result;
-    save(&a.out.join("crossdem.json"), &ours)?;
+    let ours = cached(
+        &a.out.join("crossdem.json"),
+        &fingerprint(&packing_path, &spec, "crossdem"),
+        "crossdem",
+        || {
+            eprintln!(
+                "crossdem: moduli on {} ({} grains)",
+                packing_path.display(),
+                packing.len()
+            );
+            let settings = ModuliSettings {
+                spec,
+                relax: RelaxChoice::Auto,
+                linearity: true,
+                record: None,
+                progress: true,
+            };
+            Ok(run_moduli(&packing, &packing_path, &settings)
+                .map_err(anyhow::Error::msg)?
+                .result)
+        },
+    )?;
+    if golden.is_none() && wanted.is_empty() {
+        eprintln!(
+            "validate: crossdem alone (--codes none): {}; nothing compared",
+            a.out.join("crossdem.json").display()
+        );
+        return Ok(());
+    }
 
     let (comparison, not_run, errors) = if let Some(g) = golden {
         (compare::regression(&ours, &g), Vec::new(), Vec::new())
@@ -154,19 +223,26 @@ pub fn validate(a: ValidateArgs) -> anyhow::Result<()> {
                 ));
                 continue;
             }
-            eprintln!("{}: running...", code.name());
             let dir = a.out.join(code.name());
-            match run_code(
-                code,
-                &packing,
-                &packing_path,
-                &spec,
-                &dir,
-                Duration::from_secs_f64(a.timeout),
-                a.np,
-            ) {
+            let result = cached(
+                &a.out.join(format!("{}.json", code.name())),
+                &fingerprint(&packing_path, &spec, code.name()),
+                code.name(),
+                || {
+                    eprintln!("{}: running...", code.name());
+                    run_code(
+                        code,
+                        &packing,
+                        &packing_path,
+                        &spec,
+                        &dir,
+                        Duration::from_secs_f64(a.timeout),
+                        a.np,
+                    )
+                },
+            );
+            match result {
                 Ok(r) => {
-                    save(&a.out.join(format!("{}.json", code.name())), &r)?;
                     runs.push(Run {
                         label: code.name().into(),
                         result: r,

@@ -1,0 +1,189 @@
+//! Interruptions: `crossdem paper` and `crossdem validate` killed with SIGKILL mid-run, then run
+//! again in the same folder. Every file left behind is whole (written by temporary file and rename,
+//! so only `.NAME.PID.tmp` temporaries may be partial), and the rerun reuses every stage that had
+//! finished (its file's modification time is unchanged) instead of recomputing it.
+
+use crossdem::io::Packing;
+use crossdem::protocol::scene::Scene;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant, SystemTime};
+
+fn crossdem() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_crossdem"))
+}
+
+/// Start `args`, wait until `ready` exists, then kill -9; panics if the run ends first.
+fn kill_when(args: &[&str], ready: &Path) {
+    let mut child = crossdem()
+        .args(args)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let t0 = Instant::now();
+    while !ready.exists() {
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "{args:?} ended before {ready:?} appeared"
+        );
+        assert!(
+            t0.elapsed() < Duration::from_secs(300),
+            "{ready:?} never appeared"
+        );
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    child.kill().unwrap(); // SIGKILL
+    child.wait().unwrap();
+}
+
+/// Every file under `dir` with its modification time.
+fn files(dir: &Path) -> BTreeMap<PathBuf, SystemTime> {
+    let mut out = BTreeMap::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let e = e.unwrap();
+            let p = e.path();
+            if p.is_dir() {
+                stack.push(p);
+            } else {
+                out.insert(p, e.metadata().unwrap().modified().unwrap());
+            }
+        }
+    }
+    out
+}
+
+fn is_temporary(p: &Path) -> bool {
+    let name = p.file_name().unwrap().to_string_lossy();
+    name.starts_with('.') && name.ends_with(".tmp")
+}
+
+/// Every result file is whole: JSON parses, a packing CSV reads with its sidecar, any other CSV
+/// has the header's number of fields on every line and ends with a newline.
+fn assert_whole(dir: &Path) {
+    for p in files(dir).keys().filter(|p| !is_temporary(p)) {
+        let ext = p.extension().map(|e| e.to_string_lossy().into_owned());
+        let text = || std::fs::read_to_string(p).unwrap();
+        match ext.as_deref() {
+            Some("json") => {
+                serde_json::from_str::<serde_json::Value>(&text())
+                    .unwrap_or_else(|e| panic!("{p:?} is not whole JSON: {e}"));
+            }
+            Some("csv") if p.with_extension("json").exists() => {
+                Packing::read(p).unwrap_or_else(|e| panic!("{p:?}: {e}"));
+            }
+            Some("csv") => {
+                let t = text();
+                assert!(t.ends_with('\n'), "{p:?} is cut short");
+                let mut lines = t.lines();
+                let width = lines.next().unwrap().split(',').count();
+                for l in lines {
+                    assert_eq!(l.split(',').count(), width, "{p:?}: {l}");
+                }
+            }
+            _ => {}
+        }
+    }
+}
+
+/// Files that existed before the rerun (stage results) and still have the same modification time.
+fn assert_not_recomputed(before: &BTreeMap<PathBuf, SystemTime>, after: &Path, what: &[PathBuf]) {
+    let now = files(after);
+    for p in what {
+        assert_eq!(before.get(p), now.get(p), "{p:?} was recomputed");
+    }
+}
+
+#[test]
+fn a_killed_paper_study_resumes_without_recomputing_finished_stages() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut scene = Scene::quick();
+    scene.grains.n = 150;
+    scene.study.pressures = vec![1e5, 1e6];
+    scene.study.alpha = vec![1.0];
+    let config = dir.path().join("scene.toml");
+    std::fs::write(&config, scene.to_toml()).unwrap();
+    let out = dir.path().join("study");
+    let args = [
+        "paper",
+        "--config",
+        config.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    // the first pressure's moduli are written once its preparation and tests have finished
+    kill_when(&args, &out.join("moduli").join("p1e5_alpha1.json"));
+    assert!(
+        !out.join("results.csv").exists(),
+        "the study was not interrupted"
+    );
+    assert_whole(&out);
+    let before = files(&out);
+    // a stage is finished when its CSV exists (written after its sidecar); a sidecar alone is a
+    // stage killed half-way, which the rerun redoes
+    let finished: Vec<PathBuf> = before
+        .keys()
+        .filter(|p| !is_temporary(p))
+        .filter(|p| {
+            let s = p.to_string_lossy();
+            (s.contains("/stages/") && p.with_extension("csv").exists()) || s.contains("/moduli/")
+        })
+        .cloned()
+        .collect();
+    assert!(
+        finished.len() >= 11,
+        "5 stages x 2 files and a moduli result: {finished:?}"
+    );
+    let o = crossdem().args(args).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_not_recomputed(&before, &out, &finished);
+    assert_whole(&out);
+    let results = std::fs::read_to_string(out.join("results.csv")).unwrap();
+    assert_eq!(results.lines().count(), 3);
+    // the resumed stages say so in the final packing's record
+    let p = Packing::read(&out.join("packings/p1e5/packing.csv")).unwrap();
+    assert!(p.meta["stages"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .all(|s| s["resumed"] == true));
+}
+
+#[test]
+fn a_killed_validation_resumes_and_a_finished_one_is_not_recomputed() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("v");
+    let args = [
+        "validate",
+        "--codes",
+        "none",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    // the demonstration packing is written before crossdem's moduli start
+    kill_when(&args, &out.join("packing.csv"));
+    assert_whole(&out);
+    let before = files(&out);
+    let o = crossdem().args(args).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(!err.contains("making a jammed packing"), "{err}");
+    assert_not_recomputed(
+        &before,
+        &out,
+        &[out.join("packing.csv"), out.join("packing.json")],
+    );
+    let result = out.join("crossdem.json");
+    let first = std::fs::read_to_string(&result).unwrap();
+    let mid = files(&out);
+    let o = crossdem().args(args).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("crossdem: reusing"), "{err}");
+    assert_not_recomputed(&mid, &out, std::slice::from_ref(&result));
+    assert_eq!(std::fs::read_to_string(&result).unwrap(), first);
+    assert_whole(&out);
+}
