@@ -9,6 +9,7 @@ pub mod moduli_cmd;
 pub mod paper_cmd;
 pub mod prepare_cmd;
 pub mod speed_cmd;
+pub mod stress_test_cmd;
 pub mod validate_cmd;
 
 use clap::{Parser, Subcommand};
@@ -45,6 +46,8 @@ pub enum Command {
     Paper(paper_cmd::PaperArgs),
     /// Wall time against the error of K and mu for crossdem (damped, FIRE, exact) and each code.
     SpeedVsError(speed_cmd::SpeedArgs),
+    /// The hard-case suite: a table of case, verdict, accuracy reached and wall time.
+    StressTest(stress_test_cmd::StressTestArgs),
 }
 
 /// Run a parsed command line; the error's exit code is chosen by [`common::exit_code`].
@@ -60,5 +63,6 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
         Command::Prepare(a) => prepare_cmd::run(a),
         Command::Paper(a) => paper_cmd::run(a),
         Command::SpeedVsError(a) => speed_cmd::speed_vs_error(a),
+        Command::StressTest(a) => stress_test_cmd::run(a),
     }
 }

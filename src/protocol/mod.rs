@@ -2,6 +2,7 @@
 //! against error.
 
 pub mod bench;
+pub mod elastic_gas;
 pub mod emt;
 pub mod jam;
 pub mod lattice;
@@ -13,4 +14,5 @@ pub mod scene;
 pub mod speed;
 pub mod speed_plot;
 pub mod strain_search;
+pub mod stress_test;
 pub mod survey;

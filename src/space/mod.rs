@@ -1,5 +1,6 @@
 //! Space: the periodic cell and the neighbor search over it.
 
+pub mod brute_force;
 pub mod cell;
 pub mod neighbors;
 
