@@ -218,15 +218,21 @@ fn high_pressure(work: &Path) -> Result<Outcome, String> {
 fn time_step(work: &Path, factor: f64) -> Result<Outcome, String> {
     let (p, _, _) = prepared(work, N_QUICK, 1e4)?;
     let run = undamped_run(&p, &Material::default(), factor, 20_000);
-    let forced = match &run.blowup {
-        Some(b) => format!("forced run: {b}"),
+    let refusal = check_step(factor * run.dt_crit, run.dt_crit).err();
+    let what = if refusal.is_some() {
+        "forced run"
+    } else {
+        "run"
+    };
+    let outcome = match &run.blowup {
+        Some(b) => format!("{what}: {b}"),
         None => format!(
-            "forced run: {} steps, max |dE|/E {:.1e}",
+            "{what}: {} undamped steps, max |dE|/E {:.1e}",
             run.steps, run.max_energy_error
         ),
     };
-    let acc = format!("dt_crit {:.3e} s; {forced}", run.dt_crit);
-    if let Err(reason) = check_step(factor * run.dt_crit, run.dt_crit) {
+    let acc = format!("dt_crit {:.3e} s; {outcome}", run.dt_crit);
+    if let Some(reason) = refusal {
         return Ok((Verdict::Refused(reason), acc));
     }
     let verdict = match &run.blowup {
