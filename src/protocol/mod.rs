@@ -2,6 +2,7 @@
 //! against error.
 
 pub mod bench;
+pub mod elastic_gas;
 pub mod emt;
 pub mod jam;
 pub mod lattice;
@@ -12,4 +13,6 @@ pub mod prepare;
 pub mod scene;
 pub mod speed;
 pub mod speed_plot;
+pub mod strain_search;
+pub mod stress_test;
 pub mod survey;
