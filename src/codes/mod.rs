@@ -2,6 +2,7 @@
 //! directory for a packing and the three tests, run the installed program on it, and parse its
 //! output into the `crossdem.moduli.v1` schema. Nothing in the engine depends on this module.
 
+pub mod bench;
 pub mod lammps;
 pub mod liggghts;
 pub mod runner;

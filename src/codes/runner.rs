@@ -8,7 +8,7 @@ use crate::measure::coordination;
 use anyhow::{bail, Context};
 use serde_json::{Map, Value};
 use std::path::Path;
-use std::process::Stdio;
+use std::process::{Command, ExitStatus, Stdio};
 use std::time::{Duration, Instant};
 
 /// True when the code's program is on PATH.
@@ -27,6 +27,55 @@ pub fn tail(path: &Path, n: usize) -> String {
     let text = std::fs::read_to_string(path).unwrap_or_default();
     let lines: Vec<&str> = text.lines().collect();
     lines[lines.len().saturating_sub(n)..].join("\n")
+}
+
+/// Run `cmd` in `dir` in its own process group, stdout and stderr to `dir/log.txt`, calling
+/// `poll` with the group's id about every 20 ms; killed (the whole group) after `timeout`, with
+/// an error that shows the end of the log. `what` names the run in messages.
+pub fn run_logged(
+    mut cmd: Command,
+    dir: &Path,
+    what: &str,
+    timeout: Duration,
+    mut poll: impl FnMut(u32),
+) -> anyhow::Result<ExitStatus> {
+    let log_path = dir.join("log.txt");
+    let log = std::fs::File::create(&log_path)
+        .with_context(|| format!("cannot create {}", log_path.display()))?;
+    cmd.current_dir(dir)
+        .stdin(Stdio::null())
+        .stdout(log.try_clone()?)
+        .stderr(log);
+    {
+        use std::os::unix::process::CommandExt;
+        cmd.process_group(0);
+    }
+    let start = Instant::now();
+    let program = cmd.get_program().to_string_lossy().into_owned();
+    let mut child = cmd
+        .spawn()
+        .with_context(|| format!("cannot start {program}"))?;
+    loop {
+        poll(child.id());
+        if let Some(s) = child.try_wait()? {
+            return Ok(s);
+        }
+        if start.elapsed() > timeout {
+            let _ = Command::new("kill")
+                .arg("-9")
+                .arg(format!("-{}", child.id()))
+                .status();
+            let _ = child.kill();
+            let _ = child.wait();
+            bail!(
+                "{what} timed out after {:.0} s; the end of its log ({}):\n{}",
+                timeout.as_secs_f64(),
+                log_path.display(),
+                tail(&log_path, 30)
+            );
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
 }
 
 /// Emit, run and parse: the whole `crossdem run` for one code. The run directory keeps the input,
@@ -51,42 +100,8 @@ pub fn run_code(
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     code.emit(packing, packing_path, spec, dir)?;
     let log_path = dir.join("log.txt");
-    let log = std::fs::File::create(&log_path)
-        .with_context(|| format!("cannot create {}", log_path.display()))?;
-    let mut cmd = code.command(dir, np);
-    cmd.current_dir(dir)
-        .stdin(Stdio::null())
-        .stdout(log.try_clone()?)
-        .stderr(log);
-    {
-        use std::os::unix::process::CommandExt;
-        cmd.process_group(0);
-    }
     let start = Instant::now();
-    let mut child = cmd
-        .spawn()
-        .with_context(|| format!("cannot start {}", code.program()))?;
-    let status = loop {
-        if let Some(s) = child.try_wait()? {
-            break s;
-        }
-        if start.elapsed() > timeout {
-            let _ = std::process::Command::new("kill")
-                .arg("-9")
-                .arg(format!("-{}", child.id()))
-                .status();
-            let _ = child.kill();
-            let _ = child.wait();
-            bail!(
-                "{} timed out after {:.0} s; the end of its log ({}):\n{}",
-                code.name(),
-                timeout.as_secs_f64(),
-                log_path.display(),
-                tail(&log_path, 30)
-            );
-        }
-        std::thread::sleep(Duration::from_millis(50));
-    };
+    let status = run_logged(code.command(dir, np), dir, code.name(), timeout, |_| {})?;
     let wall = start.elapsed().as_secs_f64();
     let parsed = code.parse(dir, packing, packing_path, spec);
     if !status.success() && parsed.is_err() {

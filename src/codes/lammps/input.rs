@@ -81,9 +81,9 @@ pub fn data_file(p: &Packing, source: &str, density: f64) -> String {
     s
 }
 
-/// `setup.lmp`: read again after every `clear`.
-pub fn setup_file(p: &Packing, spec: &TestSpec) -> String {
-    let rmean = p.radius.iter().sum::<f64>() / p.len() as f64;
+/// The `pair_style` and `pair_coeff` lines of the law: `hertz/material E 0 nu` with `tangential
+/// mindlin/force alpha 8 G* 0 mu`, or `linear_nohistory 0 0` without tangential force; no damping.
+pub fn pair_lines(spec: &TestSpec) -> String {
     let m = &spec.material;
     let tangential = if frictionless(spec) {
         "tangential linear_nohistory 0 0".to_string()
@@ -94,6 +94,21 @@ pub fn setup_file(p: &Packing, spec: &TestSpec) -> String {
             num(spec.friction)
         )
     };
+    format!(
+        "\
+pair_style      granular
+pair_coeff      * * hertz/material {e} 0 {nu} &
+                {tangential} &
+                damping viscoelastic
+",
+        e = num(m.youngs()),
+        nu = num(m.poisson),
+    )
+}
+
+/// `setup.lmp`: read again after every `clear`.
+pub fn setup_file(p: &Packing, spec: &TestSpec) -> String {
+    let rmean = p.radius.iter().sum::<f64>() / p.len() as f64;
     format!(
         "\
 # Shared set-up, included by in.moduli at the start of every run (after `clear`):
@@ -110,11 +125,7 @@ read_data       packing.data
 # hertz/material E eta_n0 nu: F_n = (4/3) E_eff sqrt(R* delta) delta with
 # E_eff = E / (2 (1 - nu^2)) = E*. Tangential law: see the header of in.moduli.
 # No contact damping: eta_n0 = 0 and x_gamma,t = 0.
-pair_style      granular
-pair_coeff      * * hertz/material {e} 0 {nu} &
-                {tangential} &
-                damping viscoelastic
-
+{pair}
 neighbor        {skin} bin
 neigh_modify    delay 0 every 1 check yes
 timestep        {dt}
@@ -144,8 +155,7 @@ thermo_style    custom step v_imbalance &
 thermo_modify   format float %.17g
 thermo          {check}
 ",
-        e = num(m.youngs()),
-        nu = num(m.poisson),
+        pair = pair_lines(spec),
         skin = num(spec.skin),
         dt = num(spec.dt),
         check = CHECK_EVERY,
@@ -293,8 +303,8 @@ pub fn case_file(case: &Case, p: &Packing, spec: &TestSpec, overlap: f64) -> Str
 /// as crossdem's FIRE; LAMMPS' default 10 makes FIRE oscillate and reset (20x more iterations).
 pub const FIRE_TMAX: u32 = 4;
 
-/// The relaxation block of `in.moduli`.
-fn relax_block(p: &Packing, spec: &TestSpec) -> String {
+/// The relaxation block of `in.moduli` (variables `tol`, `max_steps` and `check` must be set).
+pub fn relax_block(p: &Packing, spec: &TestSpec) -> String {
     if frictionless(spec) {
         // One minimization stopped by fix halt: a loop of short minimizations would restart FIRE
         // (velocities zeroed, step reset) at every check and take an order of magnitude longer.

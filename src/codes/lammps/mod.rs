@@ -8,6 +8,7 @@
 //! and measures again. Each state's contacts are dumped with full precision and the symmetric
 //! Love-Weber stress is formed here from them (LAMMPS' own virial is kept as a cross-check).
 
+pub mod bench;
 pub mod deform;
 pub mod input;
 pub mod output;

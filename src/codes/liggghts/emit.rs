@@ -25,6 +25,18 @@ use std::path::Path;
 /// first unstable value.
 pub(crate) const DAMPING_RATIOS: [f64; 2] = [1.0, 0.2];
 
+/// The commands every input starts with: granular atoms, periodic, SI, `hard_particles` (for
+/// E = 69.6 GPa), velocities communicated (the tangential history needs them).
+pub(crate) const PREAMBLE: &str = "\
+atom_style      granular
+atom_modify     map array
+boundary        p p p
+newton          off
+communicate     single vel yes
+units           si
+hard_particles  yes
+";
+
 /// Relaxation steps between two checks of the force-imbalance ratio.
 pub(crate) const CHECK_EVERY: u64 = 100;
 
@@ -85,6 +97,17 @@ pub(crate) fn write_run_dir(
     spec: &TestSpec,
     dir: &Path,
 ) -> anyhow::Result<()> {
+    write_cases(p, packing_path, spec, dir, &CASES)
+}
+
+/// [`write_run_dir`] with only some of the passes (the benchmark's single uniaxial +e test).
+pub(crate) fn write_cases(
+    p: &Packing,
+    packing_path: &Path,
+    spec: &TestSpec,
+    dir: &Path,
+    cases: &[Case],
+) -> anyhow::Result<()> {
     if !p.cell.is_orthorhombic() {
         bail!(
             "LIGGGHTS-PUBLIC 3.8 cannot run this packing: its cell is triclinic, and this build \
@@ -106,7 +129,7 @@ pub(crate) fn write_run_dir(
         std::fs::write(&path, text).with_context(|| format!("cannot write {}", path.display()))
     };
     write(DATA, data_file(p, &name, spec.material.density))?;
-    write(INPUT, input_script(p, &name, spec, &stats))?;
+    write(INPUT, input_script(p, &name, spec, &stats, cases))?;
     write("README.md", readme(p, &name, spec))?;
     Ok(())
 }
@@ -136,7 +159,7 @@ fn wrap(x: f64, l: f64) -> f64 {
 
 /// The packing as a `read_data` file for `atom_style granular`:
 /// `id type diameter density x y z`, one atom type, the cell's corner at the origin.
-fn data_file(p: &Packing, name: &str, density: f64) -> String {
+pub(crate) fn data_file(p: &Packing, name: &str, density: f64) -> String {
     let h = p.cell.matrix();
     let l = [h[(0, 0)], h[(1, 1)], h[(2, 2)]];
     let mut s = String::with_capacity(80 * p.len() + 256);
@@ -179,22 +202,28 @@ fn contact_dump(id: &str, file: &str) -> String {
     )
 }
 
-fn input_script(p: &Packing, name: &str, spec: &TestSpec, st: &ReferenceStats) -> String {
+fn input_script(
+    p: &Packing,
+    name: &str,
+    spec: &TestSpec,
+    st: &ReferenceStats,
+    cases: &[Case],
+) -> String {
     let m = &spec.material;
     let e_young = m.youngs();
     let y_star = e_young / (2.0 * (1.0 - m.poisson * m.poisson));
     let g_star = e_young / (4.0 * (2.0 - m.poisson) * (1.0 + m.poisson));
     let fric = frictional(spec);
     let mu = if spec.alpha > 0.0 { spec.friction } else { 0.0 };
-    let names: Vec<&str> = CASES.iter().map(|c| c.name).collect();
+    let names: Vec<&str> = cases.iter().map(|c| c.name).collect();
     let comp = |k: usize| -> String {
-        CASES
+        cases
             .iter()
             .map(|c: &Case| num(c.strain[k]))
             .collect::<Vec<_>>()
             .join(" ")
     };
-    let affine: Vec<&str> = CASES
+    let affine: Vec<&str> = cases
         .iter()
         .map(|c| if c.test.is_some() { "1" } else { "0" })
         .collect();
@@ -293,14 +322,7 @@ variable        affine index {aff}
 label           case
 clear
 print           "crossdem case ${{case}} begin"
-atom_style      granular
-atom_modify     map array
-boundary        p p p
-newton          off
-communicate     single vel yes
-units           si
-hard_particles  yes
-read_data       {DATA}
+{preamble}read_data       {DATA}
 neighbor        ${{skin}} bin
 neigh_modify    delay 0
 
@@ -323,6 +345,7 @@ variable        fimb equal c_fnet/(atoms*${{fc_ref}})
 variable        timb equal c_tnet/(atoms*${{fc_ref}}*${{r_mean}})
 "#,
         n = p.len(),
+        preamble = PREAMBLE,
         zn = num(DAMPING_RATIOS[0]),
         zt = num(DAMPING_RATIOS[1]),
         rd = st.mean_rdelta,

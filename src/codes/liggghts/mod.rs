@@ -7,6 +7,7 @@
 //! keeps it in [0, 0.5]). Triclinic cells lose periodic contacts in this build, so only the two
 //! orthorhombic tests (uniaxial and biaxial) are run; pure shear is reported unavailable.
 
+mod bench;
 mod emit;
 mod parse;
 

@@ -215,17 +215,23 @@ pub(crate) fn loop_times(log: &str) -> HashMap<String, f64> {
 }
 
 /// What one signed pass measured.
-struct Pass {
-    affine: Matrix3<f64>,
-    relaxed: Matrix3<f64>,
-    status: Status,
-    residual: f64,
-    wall: f64,
+pub(crate) struct Pass {
+    /// Love-Weber stress after the affine step, Pa.
+    pub affine: Matrix3<f64>,
+    /// Love-Weber stress after the relaxation, Pa.
+    pub relaxed: Matrix3<f64>,
+    /// The status file.
+    pub status: Status,
+    /// Final force-imbalance ratio.
+    pub residual: f64,
+    /// Loop time of the pass, s.
+    pub wall: f64,
     /// Contacts after the affine step and after relaxation.
-    contacts: (usize, usize),
+    pub contacts: (usize, usize),
 }
 
-fn read_pass(
+/// Read one signed pass of a finished run directory.
+pub(crate) fn read_pass(
     dir: &Path,
     case: &Case,
     times: &HashMap<String, f64>,

@@ -11,7 +11,7 @@ use std::fmt::Write as _;
 const BODY: &str = include_str!("moduli_body.py");
 
 /// A float as a Python literal that reads back to the same bits.
-fn py(name: &str, x: f64) -> anyhow::Result<String> {
+pub(crate) fn py(name: &str, x: f64) -> anyhow::Result<String> {
     if !x.is_finite() {
         bail!("yade input: {name} = {x} is not a finite number");
     }
@@ -101,6 +101,22 @@ DAMPING = 0.7  # NewtonIntegrator.damping (local damping: no bias of the static 
     );
     s.push_str(BODY);
     Ok(s)
+}
+
+/// Where the procedure's main part (the reference state and the tests) starts.
+const MAIN: &str = "# ---- 1. the reference state";
+
+/// The parameter block and the procedure's functions of [`script`], without its main part: for
+/// inputs that run their own sequence with the same scene and stopping rule.
+pub(crate) fn functions(p: &Packing, name: &str, spec: &TestSpec) -> anyhow::Result<String> {
+    let mut s = script(p, name, spec)?;
+    match s.find(MAIN) {
+        Some(k) => {
+            s.truncate(k);
+            Ok(s)
+        }
+        None => bail!("yade input: the procedure has no line {MAIN:?}"),
+    }
 }
 
 /// The run directory's README.md.

@@ -7,6 +7,7 @@
 //! [`TestSpec`] followed by the fixed procedure in `moduli_body.py`) and `README.md`. The input
 //! writes `reference.txt`, `contacts.txt` and one `<test>_<plus|minus>.txt` per run.
 
+mod bench;
 mod input;
 mod output;
 

@@ -1,0 +1,261 @@
+//! The side-by-side benchmark scene as the reference codes run it: the same packing, initial
+//! velocities, law, time step, neighbour skin and (zero) damping, stepped at fixed cell; and the
+//! runner that times a code by its own loop timer and samples its peak memory.
+
+use super::runner::{run_logged, tail};
+use super::{is_installed, ReferenceCode, TestSpec};
+use crate::io::Packing;
+use anyhow::{anyhow, bail, Context};
+use nalgebra::Vector3;
+use std::path::Path;
+use std::process::Command;
+use std::time::Duration;
+
+/// What a benchmark row measures.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Stage {
+    /// Undamped dynamics with Hertz-Mindlin (alpha = 1, Coulomb friction): history, rotations.
+    Frictional,
+    /// Undamped dynamics with the normal Hertz law only.
+    Frictionless,
+    /// One affine uniaxial strain step (+e) and relaxation to the spec's tolerance, each code by
+    /// its own relaxation: time to solution.
+    AffineRelax,
+}
+
+impl Stage {
+    /// Every stage, in table order.
+    pub const ALL: [Stage; 3] = [Stage::Frictional, Stage::Frictionless, Stage::AffineRelax];
+
+    /// The name in bench.csv.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Stage::Frictional => "frictional",
+            Stage::Frictionless => "frictionless",
+            Stage::AffineRelax => "affine_relax",
+        }
+    }
+
+    /// True when the stage's law has tangential forces.
+    pub fn frictional(&self) -> bool {
+        !matches!(self, Stage::Frictionless)
+    }
+}
+
+/// The identical scene every code runs.
+#[derive(Debug, Clone)]
+pub struct BenchScene {
+    /// The packing (positions, radii, cell).
+    pub packing: Packing,
+    /// Law, time step, skin, strain and tolerance (alpha = 1, friction from the spec).
+    pub spec: TestSpec,
+    /// Initial velocities of the stepping stages, m/s (spins start at zero).
+    pub velocities: Vec<Vector3<f64>>,
+    /// Untimed steps before the timed ones.
+    pub warmup: u64,
+    /// Timed steps of the stepping stages.
+    pub steps: u64,
+}
+
+impl BenchScene {
+    /// The spec of a stage: the scene's, with alpha = 0 (no tangential force) when frictionless.
+    pub fn spec_for(&self, stage: Stage) -> TestSpec {
+        let mut s = self.spec;
+        if !stage.frictional() {
+            s.alpha = 0.0;
+        }
+        s
+    }
+}
+
+/// What a code reports of one run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CodeTiming {
+    /// The code's own loop time of the timed steps, s.
+    pub loop_s: f64,
+    /// Steps in that time (for `affine_relax`: affine plus relaxation steps).
+    pub steps: u64,
+    /// Love-Weber pressure after the run, Pa (compression positive).
+    pub pressure: f64,
+    /// Translational kinetic energy after the run, J (at the full step).
+    pub kinetic: f64,
+    /// Force-imbalance ratio after the run (`affine_relax`; NaN for the stepping stages).
+    pub imbalance: f64,
+}
+
+/// One timed run of a code, with the peak memory of its processes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CodeRun {
+    /// What the code measured.
+    pub timing: CodeTiming,
+    /// Largest sum of VmHWM over the code's processes seen while it ran, bytes.
+    pub peak_rss_bytes: u64,
+}
+
+/// A reference code that can run the benchmark scene.
+pub trait BenchCode: ReferenceCode {
+    /// The (processes, threads) configurations to measure with at most `threads` of either.
+    fn configurations(&self, threads: usize) -> Vec<(usize, usize)>;
+    /// Write the run directory of `stage` into `dir`.
+    fn emit_bench(&self, scene: &BenchScene, stage: Stage, dir: &Path) -> anyhow::Result<()>;
+    /// The command that runs it with `procs` MPI processes and `threads` threads.
+    fn bench_command(&self, procs: usize, threads: usize) -> Command;
+    /// Read the finished run.
+    fn read_bench(
+        &self,
+        dir: &Path,
+        scene: &BenchScene,
+        stage: Stage,
+    ) -> anyhow::Result<CodeTiming>;
+}
+
+/// Every reference code, as a benchmark.
+pub fn all() -> Vec<&'static dyn BenchCode> {
+    vec![
+        &super::lammps::Lammps,
+        &super::liggghts::Liggghts,
+        &super::yade::Yade,
+    ]
+}
+
+/// The configurations of an MPI code: serial, and `threads` processes of one thread.
+pub fn mpi_configurations(threads: usize) -> Vec<(usize, usize)> {
+    let mut c = vec![(1, 1)];
+    if threads > 1 {
+        c.push((threads, 1));
+    }
+    c
+}
+
+/// `mpirun` with what a shared machine and a root account need, or the program alone.
+pub fn mpi_command(program: &str, procs: usize) -> Command {
+    if procs > 1 {
+        let mut c = Command::new("mpirun");
+        c.args([
+            "--allow-run-as-root",
+            "--oversubscribe",
+            "--bind-to",
+            "none",
+        ])
+        .args(["-np", &procs.to_string(), program]);
+        c
+    } else {
+        Command::new(program)
+    }
+}
+
+impl CodeTiming {
+    /// Read the `key value` lines a bench input writes (`bench_result.txt`): `steps`, `pressure`,
+    /// and `kinetic` (stepping) or `imbalance` (`affine_relax`); `loop_s` from the file unless
+    /// given (a loop time from the code's log).
+    pub fn read(path: &Path, stage: Stage, loop_s: Option<f64>) -> anyhow::Result<CodeTiming> {
+        let text = std::fs::read_to_string(path)
+            .with_context(|| format!("cannot read {}", path.display()))?;
+        let mut map = std::collections::HashMap::new();
+        for (k, line) in text.lines().enumerate() {
+            let mut w = line.split_whitespace();
+            if let (Some(key), Some(v)) = (w.next(), w.next()) {
+                let x: f64 = v.parse().map_err(|_| {
+                    anyhow!("{}:{}: {key}: {v:?} is not a number", path.display(), k + 1)
+                })?;
+                map.insert(key, x);
+            }
+        }
+        let get = |name: &str| {
+            map.get(name)
+                .copied()
+                .ok_or_else(|| anyhow!("{}: no `{name}` line", path.display()))
+        };
+        let relax = stage == Stage::AffineRelax;
+        Ok(CodeTiming {
+            loop_s: match loop_s {
+                Some(t) => t,
+                None => get("loop_s")?,
+            },
+            steps: get("steps")? as u64,
+            pressure: get("pressure")?,
+            kinetic: if relax { f64::NAN } else { get("kinetic")? },
+            imbalance: if relax { get("imbalance")? } else { f64::NAN },
+        })
+    }
+}
+
+/// Sum of VmHWM (bytes) over the live processes of process group `pgid`.
+fn group_hwm(pgid: u32) -> u64 {
+    let Ok(dir) = std::fs::read_dir("/proc") else {
+        return 0;
+    };
+    let mut sum = 0;
+    for e in dir.flatten() {
+        let name = e.file_name();
+        let Some(pid) = name
+            .to_str()
+            .filter(|s| s.bytes().all(|b| b.is_ascii_digit()))
+        else {
+            continue;
+        };
+        let Ok(stat) = std::fs::read_to_string(format!("/proc/{pid}/stat")) else {
+            continue;
+        };
+        // fields after the command's closing parenthesis: state ppid pgrp ...
+        let group = stat
+            .rsplit_once(')')
+            .and_then(|(_, rest)| rest.split_whitespace().nth(2))
+            .and_then(|g| g.parse::<u32>().ok());
+        if group != Some(pgid) {
+            continue;
+        }
+        sum += std::fs::read_to_string(format!("/proc/{pid}/status"))
+            .ok()
+            .and_then(|s| {
+                s.lines()
+                    .find(|l| l.starts_with("VmHWM:"))
+                    .and_then(|l| l.split_whitespace().nth(1)?.parse::<u64>().ok())
+            })
+            .unwrap_or(0)
+            * 1024;
+    }
+    sum
+}
+
+/// Emit, run (killed after `timeout`) and read one benchmark run of `code` in `dir`; stdout and
+/// stderr go to `dir/log.txt`.
+pub fn run_bench(
+    code: &dyn BenchCode,
+    scene: &BenchScene,
+    stage: Stage,
+    (procs, threads): (usize, usize),
+    dir: &Path,
+    timeout: Duration,
+) -> anyhow::Result<CodeRun> {
+    if !is_installed(code) {
+        bail!(
+            "{} is not installed (apt-get install -y {})",
+            code.name(),
+            code.apt_package()
+        );
+    }
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    code.emit_bench(scene, stage, dir)?;
+    let mut peak = 0;
+    let what = format!("{} ({})", code.name(), stage.name());
+    let status = run_logged(
+        code.bench_command(procs, threads),
+        dir,
+        &what,
+        timeout,
+        |pgid| peak = peak.max(group_hwm(pgid)),
+    )?;
+    match code.read_bench(dir, scene, stage) {
+        Ok(timing) => Ok(CodeRun {
+            timing,
+            peak_rss_bytes: peak,
+        }),
+        Err(e) => bail!(
+            "{what} exited with {status} and its results cannot be read: {e:#}; the end of its \
+             log ({}):\n{}",
+            dir.join("log.txt").display(),
+            tail(&dir.join("log.txt"), 30)
+        ),
+    }
+}
