@@ -1,91 +1,216 @@
-//! `crossdem bench`: particle-steps per second of the engine's stages, with 1..T threads.
+//! `crossdem bench`: the identical scene in crossdem (1..T threads) and in each installed
+//! reference code (LAMMPS and LIGGGHTS serial and under `mpirun -np T`, YADE with 1..T threads):
+//! particle-steps per second, crossdem's speed-up and peak memory, as a table and `bench.csv`.
 
-use crate::io::{write_atomic, Packing};
+use super::common::check_range;
+use crate::codes::bench::{all, BenchCode};
+use crate::io::{write_atomic, InputError, Packing};
 use crate::material::Material;
-use crate::protocol::bench::{bench_engine, BenchRow};
-use crate::protocol::jam::{random_packing, relax_frictionless, PAPER_RADII};
+use crate::protocol::bench::{bench_side_by_side, scene_for, BenchReport, BenchSettings, Measured};
+use crate::protocol::jam::PAPER_RADII;
+use crate::protocol::prepare::{prepare, Method, PrepareJob, PrepareSettings};
 use clap::Args;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+/// Pressure of the default packing, Pa.
+pub const DEFAULT_PRESSURE: f64 = 1e6;
 
 /// `crossdem bench` flags.
 #[derive(Args, Debug)]
 pub struct BenchArgs {
-    /// Grains of the generated dense packing (ignored with --packing).
+    /// Grains of the default packing (made by `crossdem prepare` at 1 MPa and cached in the
+    /// output directory; ignored with --packing).
     #[arg(long, default_value_t = 10_000)]
     pub n: usize,
-    /// Use this packing instead of generating one.
+    /// Use this packing instead of the default one.
     #[arg(long)]
     pub packing: Option<PathBuf>,
-    /// Largest thread count; every count from 1 to it is measured.
+    /// Reference codes: `all`, `none` or a comma-separated list of lammps, liggghts, yade
+    /// (codes not installed are listed and skipped).
+    #[arg(long, default_value = "all")]
+    pub codes: String,
+    /// Largest thread (and MPI process) count.
     #[arg(long, default_value_t = 2)]
     pub threads: usize,
-    /// Steps timed per stage.
+    /// Steps timed per stepping stage.
     #[arg(long, default_value_t = 200)]
     pub steps: u64,
-    /// Output directory for bench.csv (and the generated packing).
+    /// Untimed warm-up steps before them.
+    #[arg(long, default_value_t = 20)]
+    pub warmup: u64,
+    /// Wall-clock limit of one reference-code run, s.
+    #[arg(long, default_value_t = 3600.0)]
+    pub timeout: f64,
+    /// Output directory: bench.csv, bench_state.csv, the cached packing, the codes' run dirs.
     #[arg(long, default_value = "out/bench")]
     pub out: PathBuf,
 }
 
-/// Run the benchmark and print the table.
-pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
-    if a.threads == 0 || a.steps == 0 || a.n < 10 {
-        return Err(crate::io::InputError::flag(
-            "--threads/--steps/--n",
-            "must be positive (n >= 10)",
-        )
-        .into());
+/// The codes named by `--codes`.
+fn parse_codes(s: &str) -> Result<Vec<&'static dyn BenchCode>, InputError> {
+    match s.trim() {
+        "all" => Ok(all()),
+        "none" | "" => Ok(Vec::new()),
+        list => list
+            .split(',')
+            .map(|name| {
+                let name = name.trim();
+                all().into_iter().find(|c| c.name() == name).ok_or_else(|| {
+                    InputError::flag(
+                        "--codes",
+                        format!(
+                            "unknown code {name:?}: expected all, none or lammps,liggghts,yade"
+                        ),
+                    )
+                })
+            })
+            .collect(),
     }
+}
+
+/// The default packing: `DIR/prepared_nN_p1e6/packing.csv`, prepared (or resumed) when missing.
+fn default_packing(n: usize, out: &Path) -> anyhow::Result<Packing> {
+    let dir = out.join(format!("prepared_n{n}_p1e6"));
+    let path = dir.join("packing.csv");
+    if path.is_file() {
+        return Ok(Packing::read(&path)?);
+    }
+    eprintln!(
+        "bench: preparing a packing of {n} grains at {DEFAULT_PRESSURE:e} Pa in {} (cached)...",
+        dir.display()
+    );
+    let job = PrepareJob {
+        n,
+        pressure: DEFAULT_PRESSURE,
+        seed: 1,
+        method: Method::Servo,
+        material: Material::default(),
+        radii: PAPER_RADII,
+        settings: PrepareSettings::default(),
+        dir,
+        progress: false,
+        stop_after: None,
+    };
+    let done = prepare(&job)
+        .map_err(anyhow::Error::msg)?
+        .ok_or_else(|| anyhow::anyhow!("the preparation stopped early"))?;
+    Ok(done.packing)
+}
+
+/// crossdem's speed-up over a row: particle-steps per second for the stepping stages, time to
+/// solution for `affine_relax`, against crossdem with the most threads.
+fn speedup(m: &Measured, all: &[Measured]) -> Option<f64> {
+    let best = all
+        .iter()
+        .filter(|x| x.row.code == "crossdem" && x.row.stage == m.row.stage)
+        .max_by_key(|x| x.row.threads)?;
+    Some(if m.row.stage == "affine_relax" {
+        m.row.wall_s / best.row.wall_s
+    } else {
+        best.row.particle_steps_per_s / m.row.particle_steps_per_s
+    })
+}
+
+fn print_report(r: &BenchReport, threads: usize) {
+    println!(
+        "{:<9} {:<13} {:>6} {:>5} {:>7} {:>8} {:>10} {:>11} {:>9} {:>8} {:>7}",
+        "code",
+        "stage",
+        "n",
+        "procs",
+        "threads",
+        "steps",
+        "wall_s",
+        "p-steps/s",
+        "xdem/code",
+        "peak_MB",
+        "B/part"
+    );
+    for m in &r.measured {
+        let x = &m.row;
+        let ratio = speedup(m, &r.measured)
+            .map(|s| format!("{s:.2}"))
+            .unwrap_or_default();
+        println!(
+            "{:<9} {:<13} {:>6} {:>5} {:>7} {:>8} {:>10.3} {:>11.3e} {:>9} {:>8.1} {:>7.0}",
+            x.code,
+            x.stage,
+            x.n,
+            x.procs,
+            x.threads,
+            x.steps,
+            x.wall_s,
+            x.particle_steps_per_s,
+            ratio,
+            x.peak_rss_bytes as f64 / 1e6,
+            x.peak_rss_bytes as f64 / x.n as f64
+        );
+    }
+    println!(
+        "xdem/code: crossdem with {threads} thread(s) over the row (particle-steps/s; \
+         affine_relax: time to solution)"
+    );
+    println!(
+        "final states (start: p = {:.9e} Pa, KE = {:.6e} J):",
+        r.initial_pressure, r.initial_kinetic
+    );
+    for m in &r.measured {
+        let s = &m.state;
+        println!(
+            "  {:<9} {:<13} p{} t{}  p - p0 = {:+.6e} Pa  KE = {:.6e} J  imbalance = {:.3e}",
+            s.code, s.stage, s.procs, s.threads, s.pressure_change, s.kinetic, s.imbalance
+        );
+    }
+    for (name, apt) in &r.skipped {
+        println!("{name}: not installed (apt-get install -y {apt}); skipped");
+    }
+}
+
+fn csv_of<T: serde::Serialize>(rows: impl Iterator<Item = T>) -> anyhow::Result<Vec<u8>> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    for r in rows {
+        w.serialize(r)?;
+    }
+    Ok(w.into_inner()?)
+}
+
+/// Run the benchmark, print the table, write `bench.csv` and `bench_state.csv`.
+pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
+    check_range("--threads", a.threads as f64, 1.0, 1024.0, "need 1 to 1024")?;
+    check_range(
+        "--steps",
+        a.steps as f64,
+        1.0,
+        1e12,
+        "need at least one step",
+    )?;
+    check_range("--timeout", a.timeout, 1.0, 1e7, "need 1 s or more")?;
+    if a.packing.is_none() {
+        check_range("--n", a.n as f64, 20.0, 1e8, "need at least 20 grains")?;
+    }
+    let codes = parse_codes(&a.codes)?;
     std::fs::create_dir_all(&a.out)?;
     let packing = match &a.packing {
         Some(p) => Packing::read(p)?,
-        None => {
-            let path = a.out.join(format!("dense{}.csv", a.n));
-            if let Ok(p) = Packing::read(&path) {
-                p
-            } else {
-                eprintln!(
-                    "making a dense packing of {} grains (phi 0.66, FIRE)...",
-                    a.n
-                );
-                let (p, _) = relax_frictionless(
-                    &random_packing(a.n, 0.66, 1, PAPER_RADII),
-                    &Material::default(),
-                    1e-6,
-                    200_000,
-                )
-                .map_err(anyhow::Error::msg)?;
-                p.write(&path)?;
-                p
-            }
-        }
+        None => default_packing(a.n, &a.out)?,
     };
-    let mut rows: Vec<BenchRow> = Vec::new();
-    for t in 1..=a.threads {
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(t).build()?;
-        rows.extend(pool.install(|| bench_engine(&packing, a.steps)));
-    }
-    println!(
-        "{:<10} {:<13} {:>7} {:>7} {:>8} {:>9} {:>14} {:>12}",
-        "code", "stage", "n", "threads", "steps", "wall_s", "p-steps/s", "B/particle"
-    );
-    for r in &rows {
-        println!(
-            "{:<10} {:<13} {:>7} {:>7} {:>8} {:>9.3} {:>14.3e} {:>12.0}",
-            r.code,
-            r.stage,
-            r.n,
-            r.threads,
-            r.steps,
-            r.wall_s,
-            r.particle_steps_per_s,
-            r.peak_rss_bytes as f64 / r.n as f64
-        );
-    }
-    let mut w = csv::Writer::from_writer(Vec::new());
-    for r in &rows {
-        w.serialize(r)?;
-    }
-    write_atomic(&a.out.join("bench.csv"), &w.into_inner()?)?;
+    let settings = BenchSettings {
+        scene: scene_for(packing, a.warmup, a.steps),
+        threads: a.threads,
+        codes,
+        work_dir: a.out.join("runs"),
+        timeout: Duration::from_secs_f64(a.timeout),
+    };
+    let report = bench_side_by_side(&settings)?;
+    print_report(&report, a.threads);
+    write_atomic(
+        &a.out.join("bench.csv"),
+        &csv_of(report.measured.iter().map(|m| &m.row))?,
+    )?;
+    write_atomic(
+        &a.out.join("bench_state.csv"),
+        &csv_of(report.measured.iter().map(|m| &m.state))?,
+    )?;
     Ok(())
 }

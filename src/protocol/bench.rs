@@ -1,17 +1,23 @@
-//! Throughput of the engine's stages on a dense packing: particle-steps per second of damped
-//! dynamics at fixed cell with the frictional law (history, rotations) and the frictionless one.
+//! The side-by-side benchmark: the identical scene (packing, initial velocities, law, time step,
+//! neighbour skin, no damping) stepped by crossdem and by each installed reference code, plus one
+//! affine step and relaxation (time to solution). crossdem's rows call the engine's public
+//! functions and time only the stepping; the codes' rows are timed by each code's own loop timer.
 
-use crate::dynamics::{verlet_step, Damping};
+use crate::codes::bench::{run_bench, BenchCode, BenchScene, CodeRun, Stage};
+use crate::codes::{is_installed, TestSpec};
+use crate::dynamics::{relax, verlet_step, Damping, RelaxSettings};
 use crate::io::Packing;
 use crate::material::Material;
+use crate::measure::{kinetic_energy, stress_tensor};
 use crate::physics::{ContactLaw, Hertz, HertzMindlin};
-use crate::protocol::survey::survey;
+use crate::protocol::moduli::{RelaxChoice, TestKind, FIRE_DT_MAX};
 use crate::system::{Contacts, System};
 use nalgebra::Vector3;
 use rand::{Rng, SeedableRng};
-use std::time::Instant;
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
 
-/// One measured stage.
+/// One measured stage: a row of bench.csv.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct BenchRow {
     /// `crossdem` or a reference code.
@@ -30,8 +36,38 @@ pub struct BenchRow {
     pub wall_s: f64,
     /// n * steps / wall_s.
     pub particle_steps_per_s: f64,
-    /// Peak resident memory of the process so far, bytes (0 when unknown).
+    /// Peak resident memory of the run (all its processes), bytes (0 when unknown).
     pub peak_rss_bytes: u64,
+}
+
+/// The state a run ended in: what makes "the identical scene" checkable.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct FinalState {
+    /// `crossdem` or a reference code.
+    pub code: String,
+    /// The stage.
+    pub stage: String,
+    /// Worker threads.
+    pub threads: usize,
+    /// Processes.
+    pub procs: usize,
+    /// Love-Weber pressure at the end, Pa (compression positive).
+    pub pressure: f64,
+    /// `pressure` less the pressure of the packing as given, Pa: what the motion changed.
+    pub pressure_change: f64,
+    /// Translational kinetic energy at the end (full step), J; NaN for `affine_relax`.
+    pub kinetic: f64,
+    /// Force-imbalance ratio at the end of `affine_relax`; NaN for the stepping stages.
+    pub imbalance: f64,
+}
+
+/// One measured run: its row and its final state.
+#[derive(Debug, Clone)]
+pub struct Measured {
+    /// The bench.csv row.
+    pub row: BenchRow,
+    /// The final state.
+    pub state: FinalState,
 }
 
 /// Peak resident set size of this process (VmHWM), bytes; 0 when /proc is not readable.
@@ -49,67 +85,248 @@ pub fn peak_rss_bytes() -> u64 {
         .unwrap_or(0)
 }
 
-fn time_stage<L: ContactLaw>(
-    p: &Packing,
-    m: &Material,
-    law: L,
-    dt: f64,
-    steps: u64,
-    stage: &str,
-) -> BenchRow {
-    let mut sys = System::from_packing(p, m, 0.1 * p.max_radius());
-    // small random velocities so contacts slide and history turns over, as during a relaxation
+/// Reset this process's VmHWM to its current resident size (Linux `clear_refs` 5), so that the
+/// next [`peak_rss_bytes`] is the peak of what runs in between; ignored where not permitted.
+pub fn reset_peak_rss() {
+    let _ = std::fs::write("/proc/self/clear_refs", "5");
+}
+
+/// The initial velocities of the stepping stages: uniform in a cube of half-width
+/// 1e-6 r_max / dt per component (a grain moves ~1e-3 r_max in 1000 steps, about the mean
+/// overlap at 1 MPa: contacts load, slide and turn over), seeded, so every run gets the same bits.
+pub fn initial_velocities(p: &Packing, dt: f64) -> Vec<Vector3<f64>> {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
     let vmax = 1e-3 * p.max_radius() / (1000.0 * dt);
-    for v in sys.vel.iter_mut() {
-        *v = Vector3::new(
-            rng.gen_range(-1.0..1.0),
-            rng.gen_range(-1.0..1.0),
-            rng.gen_range(-1.0..1.0),
-        ) * vmax;
+    (0..p.len())
+        .map(|_| {
+            Vector3::new(
+                rng.gen_range(-1.0..1.0),
+                rng.gen_range(-1.0..1.0),
+                rng.gen_range(-1.0..1.0),
+            ) * vmax
+        })
+        .collect()
+}
+
+/// The benchmark scene of a packing: the paper's glass, alpha = 1, friction 0.3, the moduli
+/// runs' time step (half the stable limit), skin (0.1 r_max), strain and tolerance.
+pub fn scene_for(packing: Packing, warmup: u64, steps: u64) -> BenchScene {
+    let spec = TestSpec::for_packing(&packing, Material::default(), 1.0, 0.3, None);
+    let velocities = initial_velocities(&packing, spec.dt);
+    BenchScene {
+        packing,
+        spec,
+        velocities,
+        warmup,
+        steps,
     }
+}
+
+fn measured(
+    code: &str,
+    stage: Stage,
+    n: usize,
+    (procs, threads): (usize, usize),
+    run: CodeRun,
+) -> Measured {
+    let t = run.timing;
+    Measured {
+        row: BenchRow {
+            code: code.into(),
+            stage: stage.name().into(),
+            n,
+            threads,
+            procs,
+            steps: t.steps,
+            wall_s: t.loop_s,
+            particle_steps_per_s: (n as u64 * t.steps) as f64 / t.loop_s,
+            peak_rss_bytes: run.peak_rss_bytes,
+        },
+        state: FinalState {
+            code: code.into(),
+            stage: stage.name().into(),
+            threads,
+            procs,
+            pressure: t.pressure,
+            pressure_change: f64::NAN,
+            kinetic: t.kinetic,
+            imbalance: t.imbalance,
+        },
+    }
+}
+
+fn step_stage<L: ContactLaw>(scene: &BenchScene, law: L, stage: Stage) -> CodeRun {
+    let spec = scene.spec_for(stage);
+    let mut sys = System::from_packing(&scene.packing, &spec.material, spec.skin);
+    sys.vel.copy_from_slice(&scene.velocities);
     let mut c = Contacts::new(law);
-    sys.compute_forces(&mut c, dt, false);
-    let damping = Damping::Viscous { gamma: 0.0 };
-    for _ in 0..20 {
-        verlet_step(&mut sys, &mut c, dt, damping);
+    sys.compute_forces(&mut c, spec.dt, false);
+    reset_peak_rss();
+    for _ in 0..scene.warmup {
+        verlet_step(&mut sys, &mut c, spec.dt, Damping::None);
     }
     let t = Instant::now();
-    for _ in 0..steps {
-        verlet_step(&mut sys, &mut c, dt, damping);
+    for _ in 0..scene.steps {
+        verlet_step(&mut sys, &mut c, spec.dt, Damping::None);
     }
-    let wall = t.elapsed().as_secs_f64();
-    BenchRow {
-        code: "crossdem".into(),
-        stage: stage.into(),
-        n: p.len(),
-        threads: rayon::current_num_threads(),
-        procs: 1,
-        steps,
-        wall_s: wall,
-        particle_steps_per_s: (p.len() as u64 * steps) as f64 / wall,
+    let loop_s = t.elapsed().as_secs_f64();
+    CodeRun {
+        timing: crate::codes::bench::CodeTiming {
+            loop_s,
+            steps: scene.steps,
+            pressure: stress_tensor(&sys, &c).trace() / 3.0,
+            kinetic: kinetic_energy(&sys, false),
+            imbalance: f64::NAN,
+        },
         peak_rss_bytes: peak_rss_bytes(),
     }
 }
 
-/// Time the frictional and frictionless stages on `p` for `steps` steps each.
-pub fn bench_engine(p: &Packing, steps: u64) -> Vec<BenchRow> {
-    let m = Material::default();
-    let dt = 0.5 * survey(p, &m, 1.0).dt_crit;
+/// crossdem's `affine_relax`: the moduli tests' uniaxial +e affine step (tangential springs
+/// loaded with the affine displacement) and relaxation by the default method (local damping 0.7
+/// with friction), timed together.
+fn affine_relax_stage(scene: &BenchScene) -> Result<CodeRun, String> {
+    let spec = scene.spec_for(Stage::AffineRelax);
+    let m = &spec.material;
+    let law = HertzMindlin {
+        e_star: m.e_star(),
+        kt_coef: spec.alpha * 8.0 * m.g_star(),
+        friction: spec.friction,
+    };
+    let mut sys = System::from_packing(&scene.packing, m, spec.skin);
+    let mut c = Contacts::new(law);
+    sys.compute_forces(&mut c, spec.dt, false);
+    reset_peak_rss();
+    let t = Instant::now();
+    sys.affine_strain(&mut c, &TestKind::Uniaxial.strain(spec.strain))?;
+    let settings = RelaxSettings {
+        method: RelaxChoice::Auto
+            .resolve(true)
+            .ok_or("no dynamical relaxation")?,
+        tol: spec.tol,
+        max_steps: spec.max_steps,
+        dt: spec.dt,
+        fire_dt_max: FIRE_DT_MAX,
+        check_every: 10,
+    };
+    let out = relax(&mut sys, &mut c, &settings, |_, _, _| {}).map_err(|b| b.to_string())?;
+    let loop_s = t.elapsed().as_secs_f64();
+    Ok(CodeRun {
+        timing: crate::codes::bench::CodeTiming {
+            loop_s,
+            steps: out.steps,
+            pressure: stress_tensor(&sys, &c).trace() / 3.0,
+            kinetic: f64::NAN,
+            imbalance: out.residual,
+        },
+        peak_rss_bytes: peak_rss_bytes(),
+    })
+}
+
+/// crossdem's three stages on the current rayon pool.
+pub fn bench_engine(scene: &BenchScene) -> Result<Vec<Measured>, String> {
+    let m = &scene.spec.material;
+    let threads = rayon::current_num_threads();
+    let n = scene.packing.len();
     let fr = HertzMindlin {
         e_star: m.e_star(),
-        kt_coef: 8.0 * m.g_star(),
-        friction: 0.3,
+        kt_coef: scene.spec.alpha * 8.0 * m.g_star(),
+        friction: scene.spec.friction,
     };
-    vec![
-        time_stage(p, &m, fr, dt, steps, "frictional"),
-        time_stage(
-            p,
-            &m,
-            Hertz { e_star: m.e_star() },
-            dt,
-            steps,
-            "frictionless",
+    let runs = [
+        (Stage::Frictional, step_stage(scene, fr, Stage::Frictional)),
+        (
+            Stage::Frictionless,
+            step_stage(scene, Hertz { e_star: m.e_star() }, Stage::Frictionless),
         ),
-    ]
+        (Stage::AffineRelax, affine_relax_stage(scene)?),
+    ];
+    Ok(runs
+        .into_iter()
+        .map(|(s, r)| measured("crossdem", s, n, (1, threads), r))
+        .collect())
+}
+
+/// What [`bench_side_by_side`] runs.
+pub struct BenchSettings {
+    /// The scene.
+    pub scene: BenchScene,
+    /// crossdem runs with 1..=threads threads; the codes' configurations go up to it.
+    pub threads: usize,
+    /// Reference codes to run (those not installed are reported, not run).
+    pub codes: Vec<&'static dyn BenchCode>,
+    /// Where the codes' run directories go (`CODE_STAGE_pP_tT`).
+    pub work_dir: PathBuf,
+    /// Time limit of one code run.
+    pub timeout: Duration,
+}
+
+/// Everything measured.
+pub struct BenchReport {
+    /// One per (code, stage, procs, threads), crossdem first.
+    pub measured: Vec<Measured>,
+    /// Codes asked for but not installed: (name, apt package).
+    pub skipped: Vec<(&'static str, &'static str)>,
+    /// Pressure of the packing as given, Pa (the stepping stages start there).
+    pub initial_pressure: f64,
+    /// Translational kinetic energy of the initial velocities, J.
+    pub initial_kinetic: f64,
+}
+
+/// Run crossdem and every installed code in `s.codes` on the scene.
+pub fn bench_side_by_side(s: &BenchSettings) -> anyhow::Result<BenchReport> {
+    let scene = &s.scene;
+    let n = scene.packing.len();
+    let mut all = Vec::new();
+    for t in 1..=s.threads {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(t).build()?;
+        all.extend(
+            pool.install(|| bench_engine(scene))
+                .map_err(anyhow::Error::msg)?,
+        );
+    }
+    let mut skipped = Vec::new();
+    for &code in &s.codes {
+        if !is_installed(code) {
+            skipped.push((code.name(), code.apt_package()));
+            continue;
+        }
+        for stage in Stage::ALL {
+            for cfg in code.configurations(s.threads) {
+                let dir = s.work_dir.join(format!(
+                    "{}_{}_p{}_t{}",
+                    code.name(),
+                    stage.name(),
+                    cfg.0,
+                    cfg.1
+                ));
+                eprintln!(
+                    "bench: {} {} with {} process(es), {} thread(s)...",
+                    code.name(),
+                    stage.name(),
+                    cfg.0,
+                    cfg.1
+                );
+                let run = run_bench(code, scene, stage, cfg, &dir, s.timeout)?;
+                all.push(measured(code.name(), stage, n, cfg, run));
+            }
+        }
+    }
+    let spec = &scene.spec;
+    let mut sys = System::from_packing(&scene.packing, &spec.material, spec.skin);
+    let mut c = Contacts::new(Hertz {
+        e_star: spec.material.e_star(),
+    });
+    sys.compute_forces(&mut c, spec.dt, false);
+    let initial_pressure = stress_tensor(&sys, &c).trace() / 3.0;
+    for m in &mut all {
+        m.state.pressure_change = m.state.pressure - initial_pressure;
+    }
+    sys.vel.copy_from_slice(&scene.velocities);
+    Ok(BenchReport {
+        measured: all,
+        skipped,
+        initial_pressure,
+        initial_kinetic: kinetic_energy(&sys, false),
+    })
 }
