@@ -1,0 +1,153 @@
+//! `crossdem bench` side by side with every installed reference code on a small prepared packing
+//! (N = 300 at 1 MPa, 20 + 20 steps): the CSV's columns, one row per (code, stage, procs,
+//! threads), and the same final state in every code (the identical scene). No timing assertions.
+
+use crossdem::codes::bench::all;
+use crossdem::codes::is_installed;
+use std::collections::HashMap;
+use std::process::Command;
+
+type Table = Vec<HashMap<String, String>>;
+
+fn read_csv(path: &std::path::Path) -> (Vec<String>, Table) {
+    let mut r = csv::Reader::from_path(path).unwrap();
+    let header: Vec<String> = r.headers().unwrap().iter().map(String::from).collect();
+    let rows = r
+        .records()
+        .map(|rec| {
+            let rec = rec.unwrap();
+            header
+                .iter()
+                .cloned()
+                .zip(rec.iter().map(String::from))
+                .collect()
+        })
+        .collect();
+    (header, rows)
+}
+
+fn num(row: &HashMap<String, String>, k: &str) -> f64 {
+    row[k].parse().unwrap_or(f64::NAN)
+}
+
+/// Relative difference of `a` from `b`.
+fn rel(a: f64, b: f64) -> f64 {
+    ((a - b) / b).abs()
+}
+
+#[test]
+fn every_code_runs_the_identical_scene() {
+    let out = tempfile::tempdir().unwrap();
+    let run = Command::new(env!("CARGO_BIN_EXE_crossdem"))
+        .args(["bench", "--n", "300", "--steps", "20", "--threads", "2"])
+        .arg("--out")
+        .arg(out.path())
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "crossdem bench failed:\n{}\n{}",
+        String::from_utf8_lossy(&run.stdout),
+        String::from_utf8_lossy(&run.stderr)
+    );
+
+    let (header, rows) = read_csv(&out.path().join("bench.csv"));
+    assert_eq!(
+        header.join(","),
+        "code,stage,n,threads,procs,steps,wall_s,particle_steps_per_s,peak_rss_bytes"
+    );
+    let mut expected = Vec::new();
+    for stage in ["frictional", "frictionless", "affine_relax"] {
+        for t in 1..=2 {
+            expected.push(("crossdem".to_string(), stage, 1, t));
+        }
+    }
+    let installed: Vec<&str> = all()
+        .into_iter()
+        .filter(|c| is_installed(*c))
+        .map(|c| c.name())
+        .collect();
+    for stage in ["frictional", "frictionless", "affine_relax"] {
+        for &code in &installed {
+            let cfgs: &[(usize, usize)] = if code == "yade" {
+                &[(1, 1), (1, 2)]
+            } else {
+                &[(1, 1), (2, 1)]
+            };
+            for &(p, t) in cfgs {
+                expected.push((code.to_string(), stage, p, t));
+            }
+        }
+    }
+    let mut got: Vec<(String, &str, usize, usize)> = rows
+        .iter()
+        .map(|r| {
+            assert_eq!(r["n"], "300");
+            assert!(num(r, "particle_steps_per_s") > 0.0 && num(r, "wall_s") > 0.0);
+            let stage = match r["stage"].as_str() {
+                "frictional" => "frictional",
+                "frictionless" => "frictionless",
+                "affine_relax" => "affine_relax",
+                s => panic!("unknown stage {s}"),
+            };
+            (
+                r["code"].clone(),
+                stage,
+                r["procs"].parse().unwrap(),
+                r["threads"].parse().unwrap(),
+            )
+        })
+        .collect();
+    got.sort();
+    expected.sort();
+    assert_eq!(got, expected);
+
+    // The final states: the change of pressure the motion made and the kinetic energy.
+    let (_, states) = read_csv(&out.path().join("bench_state.csv"));
+    let find = |code: &str, stage: &str| -> Vec<&HashMap<String, String>> {
+        states
+            .iter()
+            .filter(|s| s["code"] == code && s["stage"] == stage)
+            .collect()
+    };
+    let x = |stage: &str| find("crossdem", stage)[0];
+    for stage in ["frictional", "frictionless"] {
+        let (dp, ke) = (num(x(stage), "pressure_change"), num(x(stage), "kinetic"));
+        assert!(dp.abs() > 1.0 && ke > 0.0, "{stage}: the motion is trivial");
+        for code in std::iter::once("crossdem").chain(installed.iter().copied()) {
+            // Frictionless, every code has the same law to the last digits. Frictional, LIGGGHTS
+            // keeps the total tangential displacement (not the increment) and LAMMPS' lever arm
+            // is r (not r - delta/2): small; YADE leapfrogs the spins from a first tangential
+            // increment on the step that creates each contact: 1 % in KE.
+            let (tol_dp, tol_ke) = match (stage, code) {
+                ("frictionless", _) => (1e-4, 1e-5),
+                (_, "yade") => (0.2, 0.03),
+                _ => (0.02, 1e-3),
+            };
+            for s in find(code, stage) {
+                let (edp, eke) = (
+                    rel(num(s, "pressure_change"), dp),
+                    rel(num(s, "kinetic"), ke),
+                );
+                assert!(
+                    edp < tol_dp && eke < tol_ke,
+                    "{code} {stage} p{} t{}: pressure change off by {edp:.2e}, KE by {eke:.2e}",
+                    s["procs"],
+                    s["threads"]
+                );
+            }
+        }
+    }
+    // affine_relax: each code relaxes its own way to the same static state.
+    let dp = num(x("affine_relax"), "pressure_change");
+    assert!(dp > 0.0, "uniaxial compression raises the pressure");
+    for s in states.iter().filter(|s| s["stage"] == "affine_relax") {
+        let e = rel(num(s, "pressure_change"), dp);
+        assert!(
+            e < 1e-4,
+            "{} affine_relax: pressure change off by {e:.2e}",
+            s["code"]
+        );
+        assert!(num(s, "imbalance") < 1e-8, "{} did not relax", s["code"]);
+    }
+}
