@@ -27,7 +27,7 @@ pub struct Cli {
 pub enum Command {
     /// Run crossdem and the installed reference codes on one packing and compare every quantity.
     Validate(validate_cmd::ValidateArgs),
-    /// Particle-steps per second of the engine's frictional and frictionless stages.
+    /// The same scene in crossdem and each installed reference code: speed and peak memory.
     Bench(bench_cmd::BenchArgs),
     /// The paper's three small-strain tests (affine and relaxed) on a static packing: JSON on stdout.
     Moduli(moduli_cmd::ModuliArgs),

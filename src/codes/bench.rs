@@ -88,7 +88,8 @@ pub struct CodeTiming {
 pub struct CodeRun {
     /// What the code measured.
     pub timing: CodeTiming,
-    /// Largest sum of VmHWM over the code's processes seen while it ran, bytes.
+    /// Largest sum of VmHWM over the code's processes (MPI ranks included, `mpirun` and `orted`
+    /// not) seen while it ran, bytes.
     pub peak_rss_bytes: u64,
 }
 
@@ -180,42 +181,59 @@ impl CodeTiming {
     }
 }
 
-/// Sum of VmHWM (bytes) over the live processes of process group `pgid`.
-fn group_hwm(pgid: u32) -> u64 {
+/// MPI launchers and daemons: not the code's own memory.
+const MPI_RUNTIME: [&str; 3] = ["mpirun", "orterun", "orted"];
+
+/// Sum of VmHWM (bytes) over `root` and its live descendants, MPI launchers and daemons left out
+/// (the ranks of `mpirun` and a singleton's `orted` are not in the root's process group).
+fn tree_hwm(root: u32) -> u64 {
     let Ok(dir) = std::fs::read_dir("/proc") else {
         return 0;
     };
-    let mut sum = 0;
+    // (pid, ppid, command) of every process
+    let mut procs = Vec::new();
     for e in dir.flatten() {
-        let name = e.file_name();
-        let Some(pid) = name
-            .to_str()
-            .filter(|s| s.bytes().all(|b| b.is_ascii_digit()))
-        else {
+        let Some(pid) = e.file_name().to_str().and_then(|s| s.parse::<u32>().ok()) else {
             continue;
         };
         let Ok(stat) = std::fs::read_to_string(format!("/proc/{pid}/stat")) else {
             continue;
         };
-        // fields after the command's closing parenthesis: state ppid pgrp ...
-        let group = stat
-            .rsplit_once(')')
-            .and_then(|(_, rest)| rest.split_whitespace().nth(2))
-            .and_then(|g| g.parse::<u32>().ok());
-        if group != Some(pgid) {
+        // `pid (comm) state ppid ...`
+        let Some((head, rest)) = stat.rsplit_once(')') else {
             continue;
+        };
+        let comm = head.split_once('(').map_or("", |(_, c)| c).to_string();
+        if let Some(ppid) = rest
+            .split_whitespace()
+            .nth(1)
+            .and_then(|g| g.parse::<u32>().ok())
+        {
+            procs.push((pid, ppid, comm));
         }
-        sum += std::fs::read_to_string(format!("/proc/{pid}/status"))
-            .ok()
-            .and_then(|s| {
-                s.lines()
-                    .find(|l| l.starts_with("VmHWM:"))
-                    .and_then(|l| l.split_whitespace().nth(1)?.parse::<u64>().ok())
-            })
-            .unwrap_or(0)
-            * 1024;
     }
-    sum
+    let mut tree = vec![root];
+    let mut k = 0;
+    while k < tree.len() {
+        let parent = tree[k];
+        tree.extend(procs.iter().filter(|p| p.1 == parent).map(|p| p.0));
+        k += 1;
+    }
+    procs
+        .iter()
+        .filter(|p| tree.contains(&p.0) && !MPI_RUNTIME.contains(&p.2.as_str()))
+        .map(|p| {
+            std::fs::read_to_string(format!("/proc/{}/status", p.0))
+                .ok()
+                .and_then(|s| {
+                    s.lines()
+                        .find(|l| l.starts_with("VmHWM:"))
+                        .and_then(|l| l.split_whitespace().nth(1)?.parse::<u64>().ok())
+                })
+                .unwrap_or(0)
+                * 1024
+        })
+        .sum()
 }
 
 /// Emit, run (killed after `timeout`) and read one benchmark run of `code` in `dir`; stdout and
@@ -244,7 +262,7 @@ pub fn run_bench(
         dir,
         &what,
         timeout,
-        |pgid| peak = peak.max(group_hwm(pgid)),
+        |pid| peak = peak.max(tree_hwm(pid)),
     )?;
     match code.read_bench(dir, scene, stage) {
         Ok(timing) => Ok(CodeRun {

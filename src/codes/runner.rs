@@ -30,7 +30,7 @@ pub fn tail(path: &Path, n: usize) -> String {
 }
 
 /// Run `cmd` in `dir` in its own process group, stdout and stderr to `dir/log.txt`, calling
-/// `poll` with the group's id about every 20 ms; killed (the whole group) after `timeout`, with
+/// `poll` with the child's pid about every 20 ms; killed (the whole group) after `timeout`, with
 /// an error that shows the end of the log. `what` names the run in messages.
 pub fn run_logged(
     mut cmd: Command,
