@@ -11,6 +11,7 @@ pub mod io;
 pub mod linear;
 pub mod material;
 pub mod measure;
+pub mod parallel;
 pub mod physics;
 pub mod protocol;
 pub mod space;

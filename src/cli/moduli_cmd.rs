@@ -143,9 +143,16 @@ pub fn moduli(a: ModuliArgs) -> anyhow::Result<()> {
         let (run, search) =
             run_moduli_auto_strain(&packing, &a.packing, &settings).map_err(anyhow::Error::msg)?;
         if !search.clean {
+            let events = search.tried.iter().map(|t| t.1).min().unwrap_or(0);
+            let why = if search.stopped == "plateau" {
+                "they do not fall with the strain, so the strain does not cause them (pairs at the \
+                 edge of touching in the reference state)"
+            } else {
+                "the strain search reached its floor"
+            };
             eprintln!(
-                "moduli: --strain auto: contacts still open, close or slide at the floor strain \
-                 {:e} (see strain_search)",
+                "moduli: --strain auto: {events} contact events remain at strain {:e}: {why} \
+                 (see strain_search; contacts_opened/closed/slid per test)",
                 search.chosen
             );
         }

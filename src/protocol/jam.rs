@@ -75,6 +75,15 @@ pub fn relax_frictionless(
     tol: f64,
     max_steps: u64,
 ) -> Result<(Packing, RelaxOutcome), String> {
+    crate::parallel::in_pool(|| relax_here(p, m, tol, max_steps))
+}
+
+fn relax_here(
+    p: &Packing,
+    m: &Material,
+    tol: f64,
+    max_steps: u64,
+) -> Result<(Packing, RelaxOutcome), String> {
     let mut sys = System::from_packing(p, m, 0.1 * p.max_radius());
     let mut c = Contacts::new(Hertz { e_star: m.e_star() });
     let mut total = RelaxOutcome {

@@ -13,6 +13,7 @@ pub mod prepare;
 pub mod scene;
 pub mod speed;
 pub mod speed_plot;
+pub mod step_split;
 pub mod strain_search;
 pub mod stress_test;
 pub mod survey;

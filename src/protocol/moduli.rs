@@ -165,6 +165,14 @@ pub fn run_moduli(
     packing_path: &Path,
     s: &ModuliSettings,
 ) -> Result<ModuliRun, String> {
+    crate::parallel::in_pool(|| run_moduli_here(packing, packing_path, s))
+}
+
+fn run_moduli_here(
+    packing: &Packing,
+    packing_path: &Path,
+    s: &ModuliSettings,
+) -> Result<ModuliRun, String> {
     if s.spec.alpha == 0.0 {
         // alpha = 0 has no tangential force: the frictionless law, no history, no rotations.
         run_with_law(

@@ -220,21 +220,7 @@ pub fn stage_path(dir: &Path, index: usize, name: &str) -> PathBuf {
 /// a rayon pool of the current thread count, so the many small parallel loops of a step run on the
 /// pool's threads instead of waking them from outside at every loop.
 pub fn prepare(job: &PrepareJob) -> Result<Option<Prepared>, String> {
-    in_pool(|| prepare_here(job))
-}
-
-/// Run `f` on a rayon pool of `rayon::current_num_threads()` threads (inline if already on one).
-pub fn in_pool<T: Send>(f: impl FnOnce() -> T + Send) -> T {
-    if rayon::current_thread_index().is_some() {
-        return f();
-    }
-    match rayon::ThreadPoolBuilder::new()
-        .num_threads(rayon::current_num_threads())
-        .build()
-    {
-        Ok(pool) => pool.install(f),
-        Err(_) => f(),
-    }
+    crate::parallel::in_pool(|| prepare_here(job))
 }
 
 fn prepare_here(job: &PrepareJob) -> Result<Option<Prepared>, String> {

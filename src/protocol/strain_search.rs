@@ -1,7 +1,10 @@
 //! `--strain auto` for the moduli command: start from 1e-3 of the mean overlap ratio and halve the
 //! strain while any contact opens, closes or slides in any run, down to a floor of
-//! [`MAX_HALVINGS`] halvings. The strains tried, their contact events and the strain chosen are
-//! reported in the result's `strain_search` extension.
+//! [`MAX_HALVINGS`] halvings. Events that the strain does not cause do not fall with it (in a large
+//! packing a few pairs sit at the edge of touching and close during any relaxation): when the count
+//! has not fallen over two halvings the search stops at a plateau. The result is the run at the
+//! largest strain with the fewest events. The strains tried, their contact events, the strain
+//! chosen and why the search stopped are reported in the result's `strain_search` extension.
 
 use crate::compare::ModuliResult;
 use crate::io::Packing;
@@ -21,6 +24,9 @@ pub struct StrainSearch {
     pub chosen: f64,
     /// Whether no contact opened, closed or slid at the chosen strain.
     pub clean: bool,
+    /// Why the search stopped: `clean`, `plateau` (the events did not fall over two halvings)
+    /// or `floor`.
+    pub stopped: &'static str,
 }
 
 /// Contacts that opened, closed or slid: per test the largest count over its runs, summed over
@@ -46,27 +52,42 @@ pub fn run_moduli_auto_strain(
     s: &ModuliSettings,
 ) -> Result<(ModuliRun, StrainSearch), String> {
     let mut s = s.clone();
-    let mut tried = Vec::new();
-    loop {
-        let mut run = run_moduli(packing, packing_path, &s)?;
+    let mut tried: Vec<(f64, usize)> = Vec::new();
+    let mut best: Option<(ModuliRun, usize, f64)> = None;
+    let stopped = loop {
+        let run = run_moduli(packing, packing_path, &s)?;
         let events = contact_events(&run.result);
         tried.push((s.spec.strain, events));
-        if events == 0 || tried.len() > MAX_HALVINGS {
-            let search = StrainSearch {
-                tried,
-                chosen: s.spec.strain,
-                clean: events == 0,
-            };
-            run.result.extra.insert(
-                "strain_search".into(),
-                json!({
-                    "tried": search.tried.iter().map(|(e, n)| json!([e, n])).collect::<Vec<_>>(),
-                    "chosen": search.chosen,
-                    "clean": search.clean,
-                }),
-            );
-            return Ok((run, search));
+        if best.as_ref().is_none_or(|b| events < b.1) {
+            best = Some((run, events, s.spec.strain));
+        }
+        let k = tried.len();
+        if events == 0 {
+            break "clean";
+        }
+        if k >= 3 && tried[k - 1].1 >= tried[k - 2].1 && tried[k - 2].1 >= tried[k - 3].1 {
+            break "plateau";
+        }
+        if k > MAX_HALVINGS {
+            break "floor";
         }
         s.spec.strain *= 0.5;
-    }
+    };
+    let (mut run, events, chosen) = best.expect("at least one run");
+    let search = StrainSearch {
+        tried,
+        chosen,
+        clean: events == 0,
+        stopped,
+    };
+    run.result.extra.insert(
+        "strain_search".into(),
+        json!({
+            "tried": search.tried.iter().map(|(e, n)| json!([e, n])).collect::<Vec<_>>(),
+            "chosen": search.chosen,
+            "clean": search.clean,
+            "stopped": search.stopped,
+        }),
+    );
+    Ok((run, search))
 }
