@@ -1,6 +1,8 @@
 //! The exact linear-response moduli against the dynamical tests: FCC (exact = affine), jammed random
 //! packings at about 1 MPa and 0.1 MPa (damped and FIRE relaxation converge to the exact values as
-//! tol -> 0), the affine part on its own, and the residual of the solve.
+//! tol -> 0), packings made by `crossdem prepare` at 0.1, 1 and 10 MPa (the same, with and without
+//! friction), the two solvers against each other, the affine part on its own, and the residual of
+//! the solve.
 
 use crossdem::codes::TestSpec;
 use crossdem::compare::{ModuliResult, ModuliSet};
@@ -329,6 +331,58 @@ fn conjugate_gradients_and_cholesky_give_the_same_field() {
                     .fold(0.0f64, |s, (a, b)| s.max((a - b).abs()));
                 assert!(diff <= 1e-8 * size, "strain {k}: {diff:e} of {size:e}");
             }
+        }
+    })
+}
+
+#[test]
+fn prepared_packings_at_three_pressures_agree_exact_fire_damped() {
+    use crossdem::protocol::prepare::{prepare, Method, PrepareJob, PrepareSettings};
+    pooled(|| {
+        let dir = tempfile::tempdir().unwrap();
+        for pressure in [1e5, 1e6, 1e7] {
+            // the paper's protocol (`crossdem prepare --method fire`), static to 1e-10
+            let job = PrepareJob {
+                n: 128,
+                pressure,
+                seed: 3,
+                method: Method::Fire,
+                material: Material::default(),
+                radii: PAPER_RADII,
+                settings: PrepareSettings {
+                    tol_imbalance: 1e-10,
+                    ..PrepareSettings::default()
+                },
+                dir: dir.path().join(format!("p{pressure:e}")),
+                progress: false,
+                stop_after: None,
+            };
+            let p = prepare(&job).expect("prepares").expect("finished").packing;
+            let got = p.meta["pressure"].as_f64().unwrap();
+            assert!(
+                (got / pressure - 1.0).abs() < 2e-3,
+                "{got} Pa for {pressure}"
+            );
+            let e = small_strain(&p);
+            let exact = run(&p, 1.0, RelaxChoice::Exact, 1e-10, e);
+            let fire = run(&p, 1.0, RelaxChoice::Fire, 1e-10, e);
+            let damped = run(
+                &p,
+                1.0,
+                RelaxChoice::Damped(Damping::Local { coefficient: 0.7 }),
+                1e-10,
+                e,
+            );
+            let (df, dd) = (
+                worst(&fire.moduli.relaxed, &exact.moduli.relaxed),
+                worst(&damped.moduli.relaxed, &exact.moduli.relaxed),
+            );
+            let exact0 = run(&p, 0.0, RelaxChoice::Exact, 1e-10, e);
+            let fire0 = run(&p, 0.0, RelaxChoice::Fire, 1e-10, e);
+            let d0 = worst(&fire0.moduli.relaxed, &exact0.moduli.relaxed);
+            eprintln!("p {pressure:e}: alpha 1 fire {df:e} damped {dd:e}; alpha 0 fire {d0:e}");
+            assert!(df < 1e-3 && dd < 1e-3, "alpha 1: fire {df:e} damped {dd:e}");
+            assert!(d0 < 1e-3, "alpha 0: fire {d0:e}");
         }
     })
 }

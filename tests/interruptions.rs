@@ -164,17 +164,20 @@ fn a_killed_validation_resumes_and_a_finished_one_is_not_recomputed() {
         out.to_str().unwrap(),
     ];
     // the demonstration packing is written before crossdem's moduli start
-    kill_when(&args, &out.join("packing.csv"));
+    kill_when(&args, &out.join("prepare/packing.csv"));
     assert_whole(&out);
     let before = files(&out);
     let o = crossdem().args(args).output().unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success(), "{err}");
-    assert!(!err.contains("making a jammed packing"), "{err}");
+    assert!(!err.contains("preparing a packing"), "{err}");
     assert_not_recomputed(
         &before,
         &out,
-        &[out.join("packing.csv"), out.join("packing.json")],
+        &[
+            out.join("prepare/packing.csv"),
+            out.join("prepare/packing.json"),
+        ],
     );
     let result = out.join("crossdem.json");
     let first = std::fs::read_to_string(&result).unwrap();
