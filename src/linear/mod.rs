@@ -12,11 +12,11 @@ pub mod assemble;
 pub mod pcg;
 pub mod solve;
 
-use crate::compare::{Moduli, ModuliResult, ModuliSet, TestResult, Tests, SCHEMA};
+use crate::compare::{ModuliSet, TestResult, Tests};
 use crate::io::Packing;
-use crate::measure::{self, rows, symmetric};
+use crate::measure::{self, rows};
 use crate::physics::ContactLaw;
-use crate::protocol::moduli::{ModuliRun, ModuliSettings, TestKind};
+use crate::protocol::moduli::{crossdem_result, ModuliRun, ModuliSettings, TestKind};
 use crate::system::{Contacts, System};
 use assemble::{active, contacts, number_dofs, stress_change, voigt_strain, voigt_stress};
 use nalgebra::Matrix3;
@@ -212,47 +212,18 @@ pub fn run_exact<L: ContactLaw>(
         pure_shear: test(TestKind::PureShear),
         biaxial: test(TestKind::Biaxial),
     };
-    let moduli = Moduli::from_tests(&tests, e);
     let mut extra = Map::new();
-    extra.insert("relax_method".into(), json!("exact"));
-    extra.insert(
-        "law".into(),
-        json!(if L::FRICTIONAL {
-            "hertz-mindlin"
-        } else {
-            "hertz (alpha = 0: frictionless)"
-        }),
-    );
-    extra.insert(
-        "stress_antisymmetric".into(),
-        json!(measure::antisymmetric_max(&snap.stress)),
-    );
-    extra.insert("imbalance".into(), json!(snap.imbalance));
-    extra.insert("threads".into(), json!(rayon::current_num_threads()));
     extra.insert("stiffness".into(), st.to_json());
     Ok(ModuliRun {
-        result: ModuliResult {
-            schema: SCHEMA.into(),
-            code: "crossdem".into(),
-            code_version: env!("CARGO_PKG_VERSION").into(),
-            packing: packing_path.display().to_string(),
-            n: packing.len(),
-            contacts: snap.contacts,
-            z: snap.z,
-            z_no_rattlers: snap.z_no_rattlers,
-            rattlers: snap.rattlers,
-            phi: snap.phi,
-            pressure: snap.pressure,
-            stress: rows(&symmetric(&snap.stress)),
-            alpha: spec.alpha,
-            friction: spec.friction,
-            strain: e,
+        result: crossdem_result::<L>(
+            (packing, packing_path),
+            spec,
+            &snap,
             tests,
-            moduli,
-            wall_s: start.elapsed().as_secs_f64(),
-            unavailable: Map::new(),
+            "exact",
             extra,
-        },
+            start.elapsed().as_secs_f64(),
+        ),
         series: Vec::new(),
         unconverged: Vec::new(),
     })

@@ -343,9 +343,40 @@ fn run_with_law<L: ContactLaw + Copy>(
             TestKind::Biaxial => tests.biaxial = Some(tr),
         }
     }
-    let moduli = Moduli::from_tests(&tests, e);
     let mut extra = Map::new();
-    extra.insert("relax_method".into(), json!(method.name()));
+    extra.insert("tol".into(), json!(spec.tol));
+    extra.insert("dt".into(), json!(spec.dt));
+    extra.insert("dt_crit".into(), json!(spec.dt_crit));
+    let result = crossdem_result::<L>(
+        (packing, packing_path),
+        spec,
+        &snap,
+        tests,
+        method.name(),
+        extra,
+        start.elapsed().as_secs_f64(),
+    );
+    Ok(ModuliRun {
+        result,
+        series,
+        unconverged,
+    })
+}
+
+/// A crossdem result around `tests`: the reference state from `snap`, the moduli from the tests,
+/// and the extras every crossdem run reports (relaxation method, law, stress asymmetry, imbalance,
+/// threads) after the caller's own `extra`.
+pub fn crossdem_result<L: ContactLaw>(
+    (packing, packing_path): (&Packing, &Path),
+    spec: &TestSpec,
+    snap: &measure::Snapshot,
+    tests: Tests,
+    method: &str,
+    own: Map<String, Value>,
+    wall_s: f64,
+) -> ModuliResult {
+    let mut extra = Map::new();
+    extra.insert("relax_method".into(), json!(method));
     extra.insert(
         "law".into(),
         json!(if L::FRICTIONAL {
@@ -359,12 +390,10 @@ fn run_with_law<L: ContactLaw + Copy>(
         json!(measure::antisymmetric_max(&snap.stress)),
     );
     extra.insert("imbalance".into(), json!(snap.imbalance));
-    extra.insert("tol".into(), json!(spec.tol));
-    extra.insert("dt".into(), json!(spec.dt));
-    extra.insert("dt_crit".into(), json!(spec.dt_crit));
+    extra.extend(own);
     extra.insert("threads".into(), json!(rayon::current_num_threads()));
-    let stress = symmetric(&snap.stress);
-    let result = ModuliResult {
+    let moduli = Moduli::from_tests(&tests, spec.strain);
+    ModuliResult {
         schema: SCHEMA.into(),
         code: "crossdem".into(),
         code_version: env!("CARGO_PKG_VERSION").into(),
@@ -376,21 +405,16 @@ fn run_with_law<L: ContactLaw + Copy>(
         rattlers: snap.rattlers,
         phi: snap.phi,
         pressure: snap.pressure,
-        stress: rows(&stress),
+        stress: rows(&symmetric(&snap.stress)),
         alpha: spec.alpha,
         friction: spec.friction,
-        strain: e,
+        strain: spec.strain,
         tests,
         moduli,
-        wall_s: start.elapsed().as_secs_f64(),
+        wall_s,
         unavailable: Map::new(),
-        extra: extra.into_iter().collect::<Map<String, Value>>(),
-    };
-    Ok(ModuliRun {
-        result,
-        series,
-        unconverged,
-    })
+        extra,
+    }
 }
 
 /// Relative difference of the one-sided moduli at +e and -e: |s+ - s-| / |s+ + s-| with
