@@ -1,11 +1,12 @@
 //! Reading what `moduli.py` wrote: `key value...` lines with `%.17g` numbers, one file for the
 //! reference state, one for its contacts and one per test and sign.
 
-use crate::codes::{assemble_result, TestSpec};
+use crate::codes::{assemble_result, even_part_linearity, TestSpec};
 use crate::compare::schema::Tensor;
 use crate::compare::{ModuliResult, TestResult, Tests};
 use crate::io::Packing;
 use anyhow::{bail, Context};
+use nalgebra::Matrix3;
 use serde_json::{json, Map, Value};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -108,10 +109,6 @@ fn combine(a: &Tensor, b: &Tensor, ca: f64, cb: f64) -> Tensor {
     s
 }
 
-fn norm(t: &Tensor) -> f64 {
-    t.iter().flatten().map(|x| x * x).sum::<f64>().sqrt()
-}
-
 fn max_abs_diff(a: &Tensor, b: &Tensor) -> f64 {
     a.iter()
         .flatten()
@@ -194,9 +191,8 @@ fn test_result(s: &Signs, reference: &Tensor) -> anyhow::Result<TestResult> {
         let p = symmetric(&s.plus.tensor(&key)?);
         let m = symmetric(&s.minus.tensor(&key)?);
         let d = combine(&p, &m, 0.5, -0.5);
-        // sigma(+e) + sigma(-e) - 2 sigma_0 against sigma(+e) - sigma(-e): the quadratic part.
-        let curv = combine(&combine(&p, &m, 1.0, 1.0), reference, 1.0, -2.0);
-        let lin = norm(&curv) / norm(&combine(&p, &m, 1.0, -1.0));
+        let matrix = |t: &Tensor| Matrix3::from_fn(|a, b| t[a][b]);
+        let lin = even_part_linearity(&matrix(&p), &matrix(&m), &matrix(reference));
         extra.insert(format!("linearity_{stage}"), json!(lin));
         dstress.push(d);
     }
