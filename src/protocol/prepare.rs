@@ -566,6 +566,37 @@ fn over_budget(job: &PrepareJob, what: &str, steps: u64, w: &Watch) -> String {
     ) + &format!(" [target {:.3e} Pa]", job.pressure)
 }
 
+/// A damped stage: checks every `CHECK_EVERY` steps, where `next` sees the watched state, the
+/// steps so far and the time step, and says the linear strain per step until the next check, or
+/// `None` when the stage is done. The time step follows the stiffest contact at pressure `p_step`
+/// (refreshed every `DT_EVERY` steps) and the blow-up guard runs at every check.
+fn damped_stage(
+    job: &PrepareJob,
+    sys: &mut System,
+    c: &mut Contacts<Hertz>,
+    bar: &ProgressBar,
+    p_step: f64,
+    mut next: impl FnMut(&Watch, u64, f64) -> Result<Option<f64>, String>,
+) -> Result<u64, String> {
+    let mut steps = 0;
+    let mut dt = time_step(job, sys, c, p_step);
+    loop {
+        let w = watch(sys, c);
+        show(bar, steps, &w);
+        let Some(strain) = next(&w, steps, dt)? else {
+            return Ok(steps);
+        };
+        for _ in 0..CHECK_EVERY {
+            strained_step(sys, c, dt, damping(job), strain)?;
+        }
+        steps += CHECK_EVERY;
+        guard(sys, steps)?;
+        if steps % DT_EVERY == 0 {
+            dt = time_step(job, sys, c, p_step);
+        }
+    }
+}
+
 /// Damped compression at a constant strain rate until `done`.
 fn compress(
     job: &PrepareJob,
@@ -575,13 +606,9 @@ fn compress(
     (rate, p_step): (f64, f64),
     done: impl Fn(&Watch) -> bool,
 ) -> Result<u64, String> {
-    let mut steps = 0;
-    let mut dt = time_step(job, sys, c, p_step);
-    loop {
-        let w = watch(sys, c);
-        show(bar, steps, &w);
-        if done(&w) {
-            return Ok(steps);
+    damped_stage(job, sys, c, bar, p_step, |w, steps, dt| {
+        if done(w) {
+            return Ok(None);
         }
         if w.phi > job.settings.phi_max {
             return Err(format!(
@@ -591,17 +618,10 @@ fn compress(
             ));
         }
         if steps >= job.settings.max_steps {
-            return Err(over_budget(job, "compression", steps, &w));
+            return Err(over_budget(job, "compression", steps, w));
         }
-        for _ in 0..CHECK_EVERY {
-            strained_step(sys, c, dt, damping(job), rate * dt)?;
-        }
-        steps += CHECK_EVERY;
-        guard(sys, steps)?;
-        if steps % DT_EVERY == 0 {
-            dt = time_step(job, sys, c, p_step);
-        }
-    }
+        Ok(Some(rate * dt))
+    })
 }
 
 fn guard(sys: &System, steps: u64) -> Result<(), String> {
@@ -619,24 +639,11 @@ fn relax_below_rcp(
     bar: &ProgressBar,
 ) -> Result<u64, String> {
     let s = &job.settings;
-    let mut steps = 0;
-    let mut dt = time_step(job, sys, c, SHARED_STEP_PRESSURE);
-    loop {
-        let w = watch(sys, c);
-        show(bar, steps, &w);
+    damped_stage(job, sys, c, bar, SHARED_STEP_PRESSURE, |w, steps, _| {
         let zero = w.pressure < s.zero_pressure * job.pressure;
-        if zero || w.imbalance < s.tol_imbalance || steps >= s.max_steps {
-            return Ok(steps);
-        }
-        for _ in 0..CHECK_EVERY {
-            strained_step(sys, c, dt, damping(job), 0.0)?;
-        }
-        steps += CHECK_EVERY;
-        guard(sys, steps)?;
-        if steps % DT_EVERY == 0 {
-            dt = time_step(job, sys, c, SHARED_STEP_PRESSURE);
-        }
-    }
+        let done = zero || w.imbalance < s.tol_imbalance || steps >= s.max_steps;
+        Ok((!done).then_some(0.0))
+    })
 }
 
 /// Whether a watched state is the static target.
@@ -656,33 +663,21 @@ fn servo(
     bar: &ProgressBar,
 ) -> Result<u64, String> {
     let s = &job.settings;
-    let mut steps = 0;
-    let mut dt = time_step(job, sys, c, job.pressure);
-    loop {
-        let w = watch(sys, c);
-        show(bar, steps, &w);
-        if at_target(job, &w) {
-            return Ok(steps);
+    damped_stage(job, sys, c, bar, job.pressure, |w, steps, dt| {
+        if at_target(job, w) {
+            return Ok(None);
         }
         if steps >= s.max_steps {
-            return Err(over_budget(job, "servo", steps, &w));
+            return Err(over_budget(job, "servo", steps, w));
         }
         let err = (job.pressure - w.pressure) / job.pressure;
         let cap = s.servo_rate_max * dt;
-        let strain = if w.overlap_ratio > 0.0 {
+        Ok(Some(if w.overlap_ratio > 0.0 {
             (err * w.overlap_ratio / (1.5 * s.servo_tau)).clamp(-cap, cap)
         } else {
             cap
-        };
-        for _ in 0..CHECK_EVERY {
-            strained_step(sys, c, dt, damping(job), strain)?;
-        }
-        steps += CHECK_EVERY;
-        guard(sys, steps)?;
-        if steps % DT_EVERY == 0 {
-            dt = time_step(job, sys, c, job.pressure);
-        }
-    }
+        }))
+    })
 }
 
 /// How a FIRE relaxation at fixed cell ended.
