@@ -48,7 +48,8 @@ pub struct Solution {
     pub method: Method,
     /// Refinement steps (Cholesky) or iterations (conjugate gradients) taken.
     pub refinements: usize,
-    /// Nonzeros of the assembled lower triangle.
+    /// Entries of the assembled lower triangle (Cholesky: nonzeros after summing duplicates; CG:
+    /// the per-contact entries as assembled, duplicates counted).
     pub nnz: usize,
     /// Seconds to assemble and factorize (Cholesky) or to assemble and iterate (CG).
     pub factor_s: f64,
