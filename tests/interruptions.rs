@@ -150,6 +150,24 @@ fn a_killed_paper_study_resumes_without_recomputing_finished_stages() {
         .unwrap()
         .iter()
         .all(|s| s["resumed"] == true));
+    // an edited study keeps its packings but never reuses moduli computed with other settings
+    let resumed = files(&out);
+    let moduli = out.join("moduli").join("p1e5_alpha1.json");
+    let stages: Vec<PathBuf> = finished
+        .iter()
+        .filter(|p| p.to_string_lossy().contains("/stages/"))
+        .cloned()
+        .collect();
+    scene.moduli.tol *= 10.0;
+    std::fs::write(&config, scene.to_toml()).unwrap();
+    let o = crossdem().args(args).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_not_recomputed(&resumed, &out, &stages);
+    assert_ne!(
+        resumed.get(&moduli),
+        files(&out).get(&moduli),
+        "moduli computed with another tolerance were reused"
+    );
 }
 
 #[test]

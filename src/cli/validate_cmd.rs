@@ -7,16 +7,13 @@
 use super::common::{check_law, parse_strain, Failed};
 use crate::codes::{self, is_installed, run_code, ReferenceCode, TestSpec};
 use crate::compare::{self, ModuliResult, Run};
-use crate::io::packing::sidecar_path;
-use crate::io::{write_atomic, InputError, Packing};
+use crate::io::{reuse, write_atomic, InputError, Packing};
 use crate::material::Material;
 use crate::protocol::jam::PAPER_RADII;
 use crate::protocol::moduli::{run_moduli, ModuliSettings, RelaxChoice};
 use crate::protocol::prepare::{prepare, Method, PrepareJob, PrepareSettings};
 use anyhow::Context;
 use clap::Args;
-use std::collections::hash_map::DefaultHasher;
-use std::hash::{Hash, Hasher};
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
@@ -110,26 +107,10 @@ fn demo_packing(dir: &Path) -> anyhow::Result<PathBuf> {
 /// The key of a result's fingerprint: what a rerun must match to reuse the result.
 const FINGERPRINT: &str = "validate_fingerprint";
 
-/// A digest of everything a code's result depends on: the executable (rebuilt engine, new
-/// result), the packing's bytes, the spec and the code.
-fn fingerprint(packing_path: &Path, spec: &TestSpec, code: &str) -> String {
-    let mut h = DefaultHasher::new();
-    if let Some(m) = std::env::current_exe().ok().and_then(|e| e.metadata().ok()) {
-        m.len().hash(&mut h);
-        format!("{:?}", m.modified().ok()).hash(&mut h);
-    }
-    for p in [packing_path.to_path_buf(), sidecar_path(packing_path)] {
-        std::fs::read(&p).unwrap_or_default().hash(&mut h);
-    }
-    format!("{spec:?}").hash(&mut h);
-    code.hash(&mut h);
-    format!("{:016x}", h.finish())
-}
-
-/// The result a killed or finished earlier run left at `path` with the same fingerprint.
-fn finished(path: &Path, fingerprint: &str) -> Option<ModuliResult> {
-    let r = ModuliResult::from_json(&std::fs::read_to_string(path).ok()?).ok()?;
-    (r.extra.get(FINGERPRINT).and_then(|v| v.as_str()) == Some(fingerprint)).then_some(r)
+/// A digest of everything a code's result depends on: the executable, the packing, the spec and
+/// the code.
+fn fingerprint(packing: &Packing, spec: &TestSpec, code: &str) -> String {
+    reuse::fingerprint(packing, &format!("{spec:?} {code}"))
 }
 
 /// Reuse the result at `path` if an earlier run finished it with these inputs, else compute it
@@ -140,22 +121,10 @@ fn cached(
     label: &str,
     compute: impl FnOnce() -> anyhow::Result<ModuliResult>,
 ) -> anyhow::Result<ModuliResult> {
-    if let Some(r) = finished(path, fingerprint) {
-        eprintln!(
-            "{label}: reusing {} (finished earlier with the same inputs)",
-            path.display()
-        );
-        return Ok(r);
-    }
-    let mut r = compute()?;
-    r.extra.insert(FINGERPRINT.into(), fingerprint.into());
-    save(path, &r)?;
-    Ok(r)
-}
-
-fn save(path: &Path, r: &ModuliResult) -> anyhow::Result<()> {
-    write_atomic(path, serde_json::to_string_pretty(r)?.as_bytes())
-        .with_context(|| format!("cannot write {}", path.display()))
+    reuse::cached(path, FINGERPRINT, fingerprint, label, || {
+        compute().map_err(|e| format!("{e:#}"))
+    })
+    .map_err(anyhow::Error::msg)
 }
 
 /// Run the validation.
@@ -191,7 +160,7 @@ pub fn validate(a: ValidateArgs) -> anyhow::Result<()> {
     spec.tol = a.tol;
     let ours = cached(
         &a.out.join("crossdem.json"),
-        &fingerprint(&packing_path, &spec, "crossdem"),
+        &fingerprint(&packing, &spec, "crossdem"),
         "crossdem",
         || {
             eprintln!(
@@ -238,7 +207,7 @@ pub fn validate(a: ValidateArgs) -> anyhow::Result<()> {
             let dir = a.out.join(code.name());
             let result = cached(
                 &a.out.join(format!("{}.json", code.name())),
-                &fingerprint(&packing_path, &spec, code.name()),
+                &fingerprint(&packing, &spec, code.name()),
                 code.name(),
                 || {
                     eprintln!("{}: running...", code.name());

@@ -1,9 +1,11 @@
-//! Files at the edges: the packing format, atomic writes and input errors that name their place.
+//! Files at the edges: the packing format, atomic writes, results reused by fingerprint and input
+//! errors that name their place.
 
 pub mod atomic;
 pub mod dump;
 pub mod error;
 pub mod packing;
+pub mod reuse;
 
 pub use atomic::write_atomic;
 pub use error::InputError;

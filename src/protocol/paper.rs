@@ -8,7 +8,7 @@ use crate::codes::TestSpec;
 use crate::compare::ModuliResult;
 use crate::dynamics::Damping;
 use crate::io::dump::{write_contacts, write_grains, DumpContact};
-use crate::io::{write_atomic, Packing};
+use crate::io::{reuse, write_atomic, Packing};
 use crate::physics::Hertz;
 use crate::protocol::emt::{emt, emt_paper};
 use crate::protocol::moduli::{run_moduli, ModuliSettings, RelaxChoice, SeriesPoint, TestKind};
@@ -154,7 +154,11 @@ fn share_stages(scene: &Scene, src: &Path, dir: &Path) -> Result<(), String> {
     Ok(())
 }
 
-/// The moduli of a packing at one alpha, read from `json` when a previous run left it there.
+/// The key of a moduli result's fingerprint in the study's folder.
+const FINGERPRINT: &str = "paper_fingerprint";
+
+/// The moduli of a packing at one alpha, read from `json` when a previous run left it there with
+/// the same inputs (grains and cell, settings, executable); otherwise computed and saved.
 fn moduli_cached(
     scene: &Scene,
     packing_path: &Path,
@@ -163,11 +167,6 @@ fn moduli_cached(
     series: Option<&Path>,
     progress: bool,
 ) -> Result<ModuliResult, String> {
-    let done = json.exists() && series.is_none_or(|s| s.exists());
-    if done {
-        let text = std::fs::read_to_string(json).map_err(|e| format!("{}: {e}", json.display()))?;
-        return serde_json::from_str(&text).map_err(|e| format!("{}: {e}", json.display()));
-    }
     let packing = Packing::read(packing_path).map_err(|e| e.to_string())?;
     let mut spec =
         TestSpec::for_packing(&packing, scene.material, alpha, scene.moduli.friction, None);
@@ -186,16 +185,23 @@ fn moduli_cached(
         record: series.map(|_| TestKind::PureShear),
         progress,
     };
-    let run = run_moduli(&packing, packing_path, &settings)?;
-    if let Some(path) = series {
-        write_series(path, &run.series)?;
+    let inputs = format!(
+        "{:?} {:?} {} {:?}",
+        settings.spec, settings.relax, settings.linearity, settings.record
+    );
+    let fingerprint = reuse::fingerprint(&packing, &inputs);
+    if series.is_some_and(|s| !s.exists()) {
+        // The recorded series belongs to the result: without it the result is recomputed.
+        let _ = std::fs::remove_file(json);
     }
-    let text = serde_json::to_string_pretty(&run.result).map_err(|e| e.to_string())?;
-    if let Some(d) = json.parent() {
-        std::fs::create_dir_all(d).map_err(|e| format!("{}: {e}", d.display()))?;
-    }
-    write_atomic(json, text.as_bytes()).map_err(|e| format!("{}: {e}", json.display()))?;
-    Ok(run.result)
+    let label = format!("moduli at alpha {alpha}");
+    reuse::cached(json, FINGERPRINT, &fingerprint, &label, || {
+        let run = run_moduli(&packing, packing_path, &settings)?;
+        if let Some(path) = series {
+            write_series(path, &run.series)?;
+        }
+        Ok(run.result)
+    })
 }
 
 fn write_series(path: &Path, series: &[SeriesPoint]) -> Result<(), String> {
