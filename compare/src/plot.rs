@@ -37,7 +37,7 @@ const COLOURS: [RGBColor; 8] = [
 ];
 
 /// The colour of run `k`.
-fn colour(k: usize) -> RGBColor {
+pub fn colour(k: usize) -> RGBColor {
     COLOURS[k % COLOURS.len()]
 }
 
@@ -71,7 +71,8 @@ pub fn font_available() -> bool {
 /// What a drawing returns: an error as text.
 pub type Res = Result<(), String>;
 
-fn err<E: std::fmt::Display>(e: E) -> String {
+/// A drawing error as text.
+pub fn err<E: std::fmt::Display>(e: E) -> String {
     e.to_string()
 }
 
@@ -95,7 +96,7 @@ pub fn label<DB: DrawingBackend>(
 }
 
 /// Decades from 10^lo to 10^hi that bracket the positive values (at least one decade).
-fn decades(values: impl Iterator<Item = f64>) -> (i32, i32) {
+pub fn decades(values: impl Iterator<Item = f64>) -> (i32, i32) {
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for v in values.filter(|v| v.is_finite() && *v > 0.0) {
         lo = lo.min(v.log10());

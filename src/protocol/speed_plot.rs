@@ -4,32 +4,16 @@
 //! found (`crate::compare::plot::font_available`).
 
 use super::speed::{Point, SpeedReport};
-use crate::compare::plot::font_available;
+use crate::compare::plot::{colour, decades, err, font_available, label, render, Res};
 use plotters::coord::Shift;
 use plotters::prelude::*;
-use plotters::style::text_anchor::{HPos, Pos, VPos};
+use plotters::style::text_anchor::HPos;
 use std::path::{Path, PathBuf};
-
-const COLOURS: [RGBColor; 8] = [
-    RGBColor(31, 119, 180),
-    RGBColor(255, 127, 14),
-    RGBColor(44, 160, 44),
-    RGBColor(214, 39, 40),
-    RGBColor(148, 103, 189),
-    RGBColor(140, 86, 75),
-    RGBColor(227, 119, 194),
-    RGBColor(127, 127, 127),
-];
 
 /// Errors below this are drawn at it (a log axis has no zero).
 const ERROR_FLOOR: f64 = 1e-9;
 
-type Res = Result<(), String>;
-
-fn err<E: std::fmt::Display>(e: E) -> String {
-    e.to_string()
-}
-
+/// Draw `s` at pixel `at` when text is on, at the size of every label of this plot.
 fn text<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     on: bool,
@@ -37,27 +21,14 @@ fn text<DB: DrawingBackend>(
     at: (i32, i32),
     h: HPos,
 ) -> Res {
-    if !on {
-        return Ok(());
-    }
-    let style = ("sans-serif", 14.0)
-        .into_font()
-        .color(&BLACK)
-        .pos(Pos::new(h, VPos::Center));
-    root.draw(&Text::new(s.to_string(), at, style)).map_err(err)
+    label(root, on, s, at, h, 14.0)
 }
 
-fn decades(v: impl Iterator<Item = f64>) -> (i32, i32) {
-    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-    for x in v.filter(|x| x.is_finite() && *x > 0.0) {
-        lo = lo.min(x.log10());
-        hi = hi.max(x.log10());
-    }
-    if !lo.is_finite() {
-        return (0, 1);
-    }
-    let (lo, hi) = (lo.floor() as i32, hi.ceil() as i32);
-    (lo, hi.max(lo + 1))
+/// A pixel of the whole image as a pixel of `area` (a chart gives whole-image pixels; an area
+/// draws text at its own).
+fn local<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, (x, y): (i32, i32)) -> (i32, i32) {
+    let (bx, by) = area.get_base_pixel();
+    (x - bx, y - by)
 }
 
 /// The curves in first-seen order.
@@ -104,7 +75,7 @@ fn panel<DB: DrawingBackend>(
                 grid,
             )))
             .map_err(err)?;
-        let (px, py) = chart.backend_coord(&(x, y0));
+        let (px, py) = local(area, chart.backend_coord(&(x, y0)));
         text(area, on, &format!("1e{d}"), (px, py + 14), HPos::Center)?;
     }
     for d in tlo..=thi {
@@ -115,7 +86,7 @@ fn panel<DB: DrawingBackend>(
                 grid,
             )))
             .map_err(err)?;
-        let (px, py) = chart.backend_coord(&(x0, y));
+        let (px, py) = local(area, chart.backend_coord(&(x0, y)));
         text(area, on, &format!("1e{d} s"), (px - 6, py), HPos::Right)?;
     }
     for (thr, name) in [(1e-2, "1 %"), (1e-3, "0.1 %")] {
@@ -125,7 +96,7 @@ fn panel<DB: DrawingBackend>(
                 RED.mix(0.5).stroke_width(1),
             )))
             .map_err(err)?;
-        let (px, py) = chart.backend_coord(&(thr, y1));
+        let (px, py) = local(area, chart.backend_coord(&(thr, y1)));
         text(area, on, name, (px, py - 10), HPos::Center)?;
     }
     let frame = vec![(x0, y0), (x1, y0), (x1, y1), (x0, y1), (x0, y0)];
@@ -146,7 +117,7 @@ fn panel<DB: DrawingBackend>(
         x = x2 * 10f64.powf(0.08);
     }
     for (k, c) in curves(&r.points).iter().enumerate() {
-        let col = COLOURS[k % COLOURS.len()];
+        let col = colour(k);
         let mut pts: Vec<(f64, f64)> = r
             .points
             .iter()
@@ -164,9 +135,15 @@ fn panel<DB: DrawingBackend>(
             .draw_series(pts.iter().map(|p| Circle::new(*p, 4, col.filled())))
             .map_err(err)?;
     }
-    let (px, py) = chart.backend_coord(&(10f64.powf((elo + ehi) as f64 / 2.0), y1));
+    let (px, py) = local(
+        area,
+        chart.backend_coord(&(10f64.powf((elo + ehi) as f64 / 2.0), y1)),
+    );
     text(area, on, title, (px, py - 26), HPos::Center)?;
-    let (px, py) = chart.backend_coord(&(10f64.powf((elo + ehi) as f64 / 2.0), y0));
+    let (px, py) = local(
+        area,
+        chart.backend_coord(&(10f64.powf((elo + ehi) as f64 / 2.0), y0)),
+    );
     text(area, on, "relative error", (px, py + 34), HPos::Center)?;
     Ok(())
 }
@@ -180,7 +157,7 @@ fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, r: &SpeedReport, on: b
     let mut y = 60;
     text(&legend, on, "wall time (s)", (10, 30), HPos::Left)?;
     for (k, c) in curves(&r.points).iter().enumerate() {
-        let col = COLOURS[k % COLOURS.len()];
+        let col = colour(k);
         legend
             .draw(&Rectangle::new([(10, y - 5), (30, y + 5)], col.filled()))
             .map_err(err)?;
@@ -197,37 +174,16 @@ fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, r: &SpeedReport, on: b
     Ok(())
 }
 
-fn write_png(path: &Path, buf: &[u8], (w, h): (u32, u32)) -> std::io::Result<()> {
-    let file = std::io::BufWriter::new(std::fs::File::create(path)?);
-    let mut enc = png::Encoder::new(file, w, h);
-    enc.set_color(png::ColorType::Rgb);
-    enc.set_depth(png::BitDepth::Eight);
-    let mut wr = enc.write_header().map_err(std::io::Error::other)?;
-    wr.write_image_data(buf).map_err(std::io::Error::other)
-}
-
 /// Write `speed_vs_error.png` and `.svg` into `dir`; returns the files and a note on the PNG text.
 pub fn write_plot(r: &SpeedReport, dir: &Path) -> std::io::Result<(Vec<PathBuf>, String)> {
-    let size = (1200u32, 520u32);
     let on = font_available();
-    let mut buf = vec![0u8; (size.0 * size.1 * 3) as usize];
-    draw(
-        BitMapBackend::with_buffer(&mut buf, size).into_drawing_area(),
-        r,
-        on,
-    )
-    .map_err(std::io::Error::other)?;
-    let png_path = dir.join("speed_vs_error.png");
-    write_png(&png_path, &buf, size)?;
-    let mut svg = String::new();
-    draw(
-        SVGBackend::with_string(&mut svg, size).into_drawing_area(),
-        r,
-        true,
-    )
-    .map_err(std::io::Error::other)?;
-    let svg_path = dir.join("speed_vs_error.svg");
-    std::fs::write(&svg_path, svg)?;
+    let files = render(
+        dir,
+        "speed_vs_error",
+        (1200, 520),
+        |root| draw(root, r, on),
+        |root| draw(root, r, true),
+    )?;
     let note = if on {
         "Plot: speed_vs_error.png and .svg, with labels.".to_string()
     } else {
@@ -235,5 +191,59 @@ pub fn write_plot(r: &SpeedReport, dir: &Path) -> std::io::Result<(Vec<PathBuf>,
          set CROSSDEM_FONT)."
             .to_string()
     };
-    Ok((vec![png_path, svg_path], note))
+    Ok((files, note))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The x pixel of the SVG text element whose content is `s`.
+    fn text_x(svg: &str, s: &str) -> f64 {
+        let el = svg
+            .split("<text")
+            .skip(1)
+            .find(|el| {
+                let body = &el[el.find('>').unwrap() + 1..el.find("</text>").unwrap()];
+                body.trim() == s
+            })
+            .expect(s);
+        let x = el.find(" x=\"").unwrap() + 4;
+        el[x..x + el[x..].find('"').unwrap()].parse().unwrap()
+    }
+
+    #[test]
+    fn each_panel_has_its_labels_inside_it() {
+        let point = |method: &str, tol: f64, e: f64| Point {
+            code: "crossdem".into(),
+            method: method.into(),
+            tol,
+            dt_factor: 0.5,
+            wall_s: 0.1 / tol.log10().abs(),
+            k: 1.0,
+            mu: 1.0,
+            err_k: e,
+            err_mu: 3.0 * e,
+            converged: true,
+        };
+        let r = SpeedReport {
+            k_exact: 1.0,
+            mu_exact: 1.0,
+            exact_wall_s: 0.03,
+            points: vec![point("fire", 1e-4, 1e-3), point("fire", 1e-6, 1e-5)],
+            skipped: Vec::new(),
+        };
+        let mut svg = String::new();
+        draw(
+            SVGBackend::with_string(&mut svg, (1200, 520)).into_drawing_area(),
+            &r,
+            true,
+        )
+        .unwrap();
+        // panels: K on 0-450 px, mu on 450-900 px, the legend beyond
+        let (k, mu) = (text_x(&svg, "K"), text_x(&svg, "mu"));
+        assert!((70.0..450.0).contains(&k), "K title at {k}");
+        assert!((520.0..900.0).contains(&mu), "mu title at {mu}");
+        assert!(text_x(&svg, "wall time (s)") > 900.0);
+    }
 }
