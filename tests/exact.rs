@@ -337,26 +337,14 @@ fn conjugate_gradients_and_cholesky_give_the_same_field() {
 
 #[test]
 fn prepared_packings_at_three_pressures_agree_exact_fire_damped() {
-    use crossdem::protocol::prepare::{prepare, Method, PrepareJob, PrepareSettings};
+    use crossdem::protocol::prepare::{prepare, Method, PrepareJob};
     pooled(|| {
         let dir = tempfile::tempdir().unwrap();
         for pressure in [1e5, 1e6, 1e7] {
             // the paper's protocol (`crossdem prepare --method fire`), static to 1e-10
-            let job = PrepareJob {
-                n: 128,
-                pressure,
-                seed: 3,
-                method: Method::Fire,
-                material: Material::default(),
-                radii: PAPER_RADII,
-                settings: PrepareSettings {
-                    tol_imbalance: 1e-10,
-                    ..PrepareSettings::default()
-                },
-                dir: dir.path().join(format!("p{pressure:e}")),
-                progress: false,
-                stop_after: None,
-            };
+            let dir = dir.path().join(format!("p{pressure:e}"));
+            let mut job = PrepareJob::paper(128, pressure, 3, Method::Fire, dir);
+            job.settings.tol_imbalance = 1e-10;
             let p = prepare(&job).expect("prepares").expect("finished").packing;
             let got = p.meta["pressure"].as_f64().unwrap();
             assert!(

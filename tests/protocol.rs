@@ -5,27 +5,15 @@ use crossdem::io::Packing;
 use crossdem::material::Material;
 use crossdem::measure;
 use crossdem::physics::Hertz;
-use crossdem::protocol::jam::PAPER_RADII;
 use crossdem::protocol::paper::{run_paper, RESULTS_COLUMNS};
 use crossdem::protocol::paper_report::{write_figures, write_report};
-use crossdem::protocol::prepare::{prepare, stage_path, Method, PrepareJob, PrepareSettings};
+use crossdem::protocol::prepare::{prepare, stage_path, Method, PrepareJob};
 use crossdem::protocol::scene::Scene;
 use crossdem::system::{Contacts, System};
 use std::path::Path;
 
 fn job(n: usize, p: f64, method: Method, dir: &Path) -> PrepareJob {
-    PrepareJob {
-        n,
-        pressure: p,
-        seed: 7,
-        method,
-        material: Material::default(),
-        radii: PAPER_RADII,
-        settings: PrepareSettings::default(),
-        dir: dir.to_path_buf(),
-        progress: false,
-        stop_after: None,
-    }
+    PrepareJob::paper(n, p, 7, method, dir.to_path_buf())
 }
 
 /// Pressure, imbalance and Z without rattlers of a packing file, from freshly evaluated forces.

@@ -5,10 +5,8 @@
 use super::common::check_range;
 use crate::codes::bench::{all, BenchCode};
 use crate::io::{write_atomic, InputError, Packing};
-use crate::material::Material;
 use crate::protocol::bench::{bench_side_by_side, scene_for, BenchReport, BenchSettings, Measured};
-use crate::protocol::jam::PAPER_RADII;
-use crate::protocol::prepare::{prepare, Method, PrepareJob, PrepareSettings};
+use crate::protocol::prepare::{prepare, Method, PrepareJob};
 use clap::Args;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
@@ -80,18 +78,7 @@ fn default_packing(n: usize, out: &Path) -> anyhow::Result<Packing> {
         "bench: preparing a packing of {n} grains at {DEFAULT_PRESSURE:e} Pa in {} (cached)...",
         dir.display()
     );
-    let job = PrepareJob {
-        n,
-        pressure: DEFAULT_PRESSURE,
-        seed: 1,
-        method: Method::Servo,
-        material: Material::default(),
-        radii: PAPER_RADII,
-        settings: PrepareSettings::default(),
-        dir,
-        progress: false,
-        stop_after: None,
-    };
+    let job = PrepareJob::paper(n, DEFAULT_PRESSURE, 1, Method::Servo, dir);
     let done = prepare(&job)
         .map_err(anyhow::Error::msg)?
         .ok_or_else(|| anyhow::anyhow!("the preparation stopped early"))?;

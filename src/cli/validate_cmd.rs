@@ -9,9 +9,8 @@ use crate::codes::{self, is_installed, run_code, ReferenceCode, TestSpec};
 use crate::compare::{self, ModuliResult, Run};
 use crate::io::{reuse, write_atomic, InputError, Packing};
 use crate::material::Material;
-use crate::protocol::jam::PAPER_RADII;
 use crate::protocol::moduli::{run_moduli, ModuliSettings, RelaxChoice};
-use crate::protocol::prepare::{prepare, Method, PrepareJob, PrepareSettings};
+use crate::protocol::prepare::{prepare, Method, PrepareJob};
 use anyhow::Context;
 use clap::Args;
 use std::path::{Path, PathBuf};
@@ -78,21 +77,8 @@ fn requested(list: &str) -> Result<Vec<&'static dyn ReferenceCode>, InputError> 
 /// static to a force imbalance of 1e-10 so the reference state is far quieter than the tests'
 /// tolerance), in DIR/prepare/: small enough for all four codes in a minute or two.
 fn demo_packing(dir: &Path) -> anyhow::Result<PathBuf> {
-    let job = PrepareJob {
-        n: 250,
-        pressure: 1e5,
-        seed: 1,
-        method: Method::Fire,
-        material: Material::default(),
-        radii: PAPER_RADII,
-        settings: PrepareSettings {
-            tol_imbalance: 1e-10,
-            ..PrepareSettings::default()
-        },
-        dir: dir.join("prepare"),
-        progress: false,
-        stop_after: None,
-    };
+    let mut job = PrepareJob::paper(250, 1e5, 1, Method::Fire, dir.join("prepare"));
+    job.settings.tol_imbalance = 1e-10;
     let path = job.dir.join("packing.csv");
     if Packing::read(&path).is_ok() {
         return Ok(path);

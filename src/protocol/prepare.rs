@@ -20,7 +20,7 @@ use crate::io::Packing;
 use crate::material::Material;
 use crate::measure;
 use crate::physics::{timestep, Hertz};
-use crate::protocol::jam::frictionless_dt_crit;
+use crate::protocol::jam::{frictionless_dt_crit, PAPER_RADII};
 use crate::protocol::moduli::FIRE_DT_MAX;
 use crate::space::Cell;
 use crate::system::{Contacts, System};
@@ -166,6 +166,25 @@ pub struct PrepareJob {
     pub progress: bool,
     /// Stop after this stage index (tests of resumption).
     pub stop_after: Option<usize>,
+}
+
+impl PrepareJob {
+    /// The paper's grains (glass, radii 0.105/0.095 mm) with the default settings, no progress
+    /// bars, run to the end.
+    pub fn paper(n: usize, pressure: f64, seed: u64, method: Method, dir: PathBuf) -> PrepareJob {
+        PrepareJob {
+            n,
+            pressure,
+            seed,
+            method,
+            material: Material::default(),
+            radii: PAPER_RADII,
+            settings: PrepareSettings::default(),
+            dir,
+            progress: false,
+            stop_after: None,
+        }
+    }
 }
 
 /// What one stage did.

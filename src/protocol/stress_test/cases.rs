@@ -10,10 +10,10 @@ use crate::io::Packing;
 use crate::material::Material;
 use crate::physics::timestep::check_step;
 use crate::protocol::elastic_gas::{run_gas, GasSettings};
-use crate::protocol::jam::{random_packing, relax_frictionless, PAPER_RADII};
+use crate::protocol::jam::{random_packing, relax_frictionless};
 use crate::protocol::moduli::{run_moduli, ModuliSettings, RelaxChoice, TestKind};
 use crate::protocol::paper::{label, mu_iso};
-use crate::protocol::prepare::{prepare, Method, PrepareJob, PrepareSettings};
+use crate::protocol::prepare::{prepare, Method, PrepareJob};
 use crate::protocol::strain_search::{contact_events, run_moduli_auto_strain};
 use crate::protocol::survey::survey;
 use nalgebra::Vector3;
@@ -71,18 +71,8 @@ pub fn list(o: &StressOptions) -> Vec<(String, Case)> {
 /// A static frictionless packing of `n` grains at `pressure`, prepared (or reused) in `work`,
 /// with the wall time its stages took (as recorded when they ran), s.
 pub fn prepared(work: &Path, n: usize, pressure: f64) -> Result<(Packing, PathBuf, f64), String> {
-    let job = PrepareJob {
-        n,
-        pressure,
-        seed: 1,
-        method: Method::Fire,
-        material: Material::default(),
-        radii: PAPER_RADII,
-        settings: PrepareSettings::default(),
-        dir: work.join(format!("n{n}_p{}", label(pressure))),
-        progress: false,
-        stop_after: None,
-    };
+    let dir = work.join(format!("n{n}_p{}", label(pressure)));
+    let job = PrepareJob::paper(n, pressure, 1, Method::Fire, dir);
     let done = prepare(&job)?.ok_or("preparation stopped early")?;
     let wall = done.stages.iter().map(|s| s.wall_s).sum();
     Ok((done.packing, done.path, wall))
