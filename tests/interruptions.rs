@@ -208,3 +208,66 @@ fn a_killed_validation_resumes_and_a_finished_one_is_not_recomputed() {
     assert_eq!(std::fs::read_to_string(&result).unwrap(), first);
     assert_whole(&out);
 }
+
+#[test]
+fn a_preparation_killed_inside_its_fire_stage_resumes_at_its_last_scaling_step() {
+    let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    let args = |out: &Path| {
+        [
+            "prepare",
+            "--n",
+            "300",
+            "--pressure",
+            "1e6",
+            "--method",
+            "fire",
+            "--out",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .chain([out.to_string_lossy().into_owned()])
+        .collect::<Vec<String>>()
+    };
+    let run = |out: &Path| {
+        let o = crossdem().args(args(out)).output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8_lossy(&o.stderr).into_owned()
+    };
+    let whole = run(a.path());
+    let scalings = |log: &str| -> Vec<u64> {
+        log.lines()
+            .filter_map(|l| l.split("scaling step ").nth(1))
+            .map(|t| t.split(',').next().unwrap().parse().unwrap())
+            .collect()
+    };
+    assert!(
+        scalings(&whole).len() >= 5,
+        "too few scaling steps: {whole}"
+    );
+    let argv = args(b.path());
+    let argv: Vec<&str> = argv.iter().map(|s| s.as_str()).collect();
+    kill_when(&argv, &b.path().join("stages/4-fire.after-3.csv"));
+    assert_whole(b.path());
+    let left: Vec<_> = std::fs::read_dir(b.path().join("stages"))
+        .unwrap()
+        .filter_map(|e| e.ok()?.file_name().into_string().ok())
+        .filter(|n| n.starts_with("4-fire.after-") && n.ends_with(".csv"))
+        .collect();
+    assert_eq!(left.len(), 1, "one checkpoint is kept: {left:?}");
+    let resumed = run(b.path());
+    // the rerun starts at the checkpoint, not at the stage's beginning
+    let first = scalings(&resumed)[0];
+    assert!(first >= 3, "resumed at scaling step {first}: {resumed}");
+    // every checkpoint continues from the state read back, so the bits are those of a whole run
+    for f in ["packing.csv", "stages/4-fire.csv"] {
+        assert_eq!(
+            std::fs::read(a.path().join(f)).unwrap(),
+            std::fs::read(b.path().join(f)).unwrap(),
+            "{f} differs from the uninterrupted run's"
+        );
+    }
+    // the finished stage leaves no checkpoint
+    assert!(!std::fs::read_dir(b.path().join("stages"))
+        .unwrap()
+        .any(|e| e.unwrap().file_name().to_string_lossy().contains("after-")));
+}

@@ -12,7 +12,9 @@
 //!
 //! Each stage ends with the grains at rest and writes its state atomically to `DIR/stages/`; the
 //! next stage starts from that file, so a killed run resumes at the last finished stage and gives
-//! the same bits as one that was never stopped.
+//! the same bits as one that was never stopped. The FIRE stage, hours long at N = 10^5, also
+//! writes a checkpoint after each scaling step (`stages/4-fire.after-K.csv`, the one before it
+//! removed) and goes on from the state read back from it, so it resumes there with the same bits.
 
 use crate::dynamics::verlet::{half_kick, kick_drift};
 use crate::dynamics::{relax::find_blowup, Damping, Fire};
@@ -274,11 +276,15 @@ fn prepare_here(job: &PrepareJob) -> Result<Option<Prepared>, String> {
             Some(x) => x,
             None => {
                 let t0 = Instant::now();
-                let (sys, steps) = match current.as_ref() {
-                    None => (gas(job)?, 0),
+                let (sys, steps, earlier_s) = match current.as_ref() {
+                    None => (gas(job)?, 0, 0.0),
                     Some(prev) => run_stage(job, k, prev)?,
                 };
-                let (p, rec) = finish_stage(job, &sys, name, steps, t0, &fingerprint, &path)?;
+                let wall_s = earlier_s + t0.elapsed().as_secs_f64();
+                let (p, rec) = finish_stage(job, &sys, name, steps, wall_s, &fingerprint, &path)?;
+                if k == 4 {
+                    remove_checkpoints(job);
+                }
                 (p, rec)
             }
         };
@@ -336,7 +342,7 @@ fn finish_stage(
     sys: &System,
     name: &str,
     steps: u64,
-    t0: Instant,
+    wall_s: f64,
     fingerprint: &str,
     path: &Path,
 ) -> Result<(Packing, StageRecord), String> {
@@ -348,7 +354,7 @@ fn finish_stage(
     let rec = StageRecord {
         name: name.to_string(),
         steps,
-        wall_s: t0.elapsed().as_secs_f64(),
+        wall_s,
         phi: snap.phi,
         pressure: snap.pressure,
         z: snap.z,
@@ -430,15 +436,16 @@ fn gas(job: &PrepareJob) -> Result<System, String> {
     Ok(System::from_packing(&p, &job.material, skin(job)))
 }
 
-/// Run stage `k` (1 to 4) from the previous stage's packing.
-fn run_stage(job: &PrepareJob, k: usize, prev: &Packing) -> Result<(System, u64), String> {
+/// Run stage `k` (1 to 4) from the previous stage's packing; returns the state, the steps and the
+/// wall time of earlier, interrupted runs of the stage (resumed from a checkpoint), s.
+fn run_stage(job: &PrepareJob, k: usize, prev: &Packing) -> Result<(System, u64, f64), String> {
     let mut sys = System::from_packing(prev, &job.material, skin(job));
     let mut c = law(job);
     sys.compute_forces(&mut c, 0.0, false);
     let names = stage_names(job.method);
     let bar = stage_bar(job, k, names[k]);
     let s = &job.settings;
-    let steps = match (k, job.method) {
+    let (steps, earlier_s) = match (k, job.method) {
         (1, _) => compress(
             job,
             &mut sys,
@@ -446,8 +453,9 @@ fn run_stage(job: &PrepareJob, k: usize, prev: &Packing) -> Result<(System, u64)
             &bar,
             (s.gas_rate, SHARED_STEP_PRESSURE),
             |st| st.phi >= s.phi_stop,
-        )?,
-        (2, _) => relax_below_rcp(job, &mut sys, &mut c, &bar)?,
+        )
+        .map(|n| (n, 0.0))?,
+        (2, _) => (relax_below_rcp(job, &mut sys, &mut c, &bar)?, 0.0),
         (3, _) => compress(
             job,
             &mut sys,
@@ -455,13 +463,14 @@ fn run_stage(job: &PrepareJob, k: usize, prev: &Packing) -> Result<(System, u64)
             &bar,
             (s.jam_rate, job.pressure),
             |st| st.pressure >= s.handoff * job.pressure,
-        )?,
-        (4, Method::Servo) => servo(job, &mut sys, &mut c, &bar)?,
+        )
+        .map(|n| (n, 0.0))?,
+        (4, Method::Servo) => (servo(job, &mut sys, &mut c, &bar)?, 0.0),
         (4, Method::Fire) => fire_steps(job, &mut sys, &mut c, &bar)?,
         _ => unreachable!("five stages"),
     };
     bar.finish_and_clear();
-    Ok((sys, steps))
+    Ok((sys, steps, earlier_s))
 }
 
 fn stage_bar(job: &PrepareJob, k: usize, name: &str) -> ProgressBar {
@@ -706,6 +715,10 @@ enum FireEnd {
     Unjammed,
 }
 
+/// FIRE checks the pressure (an unjammed state) only every this many checks of the imbalance: a
+/// stress pass costs several force steps, and an unjamming found 100 steps late loses nothing.
+const PRESSURE_EVERY: u64 = 10;
+
 /// FIRE at fixed cell until static or unjammed; returns the end and the steps.
 fn fire_relax(
     job: &PrepareJob,
@@ -720,15 +733,17 @@ fn fire_relax(
     let mut fire = Fire::new(dt, dt * FIRE_DT_MAX);
     let mut steps = 0;
     loop {
-        let w = watch(sys, c);
-        if w.imbalance < s.tol_imbalance {
+        if measure::imbalance(sys, c) < s.tol_imbalance {
             return Ok((FireEnd::Static, steps));
         }
-        if w.pressure < s.zero_pressure * job.pressure {
-            return Ok((FireEnd::Unjammed, steps));
+        if steps % (PRESSURE_EVERY * CHECK_EVERY) == 0 {
+            let p = measure::stress_tensor(sys, c).trace() / 3.0;
+            if p < s.zero_pressure * job.pressure {
+                return Ok((FireEnd::Unjammed, steps));
+            }
         }
         if steps >= budget {
-            return Err(over_budget(job, "FIRE relaxation", steps, &w));
+            return Err(over_budget(job, "FIRE relaxation", steps, &watch(sys, c)));
         }
         for _ in 0..CHECK_EVERY {
             fire.step(sys, c);
@@ -738,40 +753,169 @@ fn fire_relax(
     }
 }
 
+/// Where the FIRE stage stands after a scaling step: enough to go on from there.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+struct FireProgress {
+    /// Scaling steps done.
+    scalings: u64,
+    /// FIRE steps done.
+    steps: u64,
+    /// The strain of the next unjammed try, doubled at each.
+    unjam_strain: f64,
+    /// Wall time spent in the stage so far, s.
+    wall_s: f64,
+}
+
+/// Checkpoint files of the FIRE stage, `stages/4-fire.after-K.csv` after scaling step K.
+fn checkpoint_path(dir: &Path, scalings: u64) -> PathBuf {
+    dir.join("stages")
+        .join(format!("4-fire.after-{scalings}.csv"))
+}
+
+/// The latest complete checkpoint of this job's FIRE stage, if any: its CSV is written after its
+/// sidecar, so a CSV that exists is whole.
+fn latest_checkpoint(job: &PrepareJob) -> Result<Option<(Packing, FireProgress)>, String> {
+    let Some(k) = checkpoints(&job.dir).into_iter().max() else {
+        return Ok(None);
+    };
+    let path = checkpoint_path(&job.dir, k);
+    let p = Packing::read(&path).map_err(|e| e.to_string())?;
+    if p.meta.get("job") != Some(&Value::String(fingerprint(job, 4))) {
+        return Err(format!(
+            "{} belongs to another preparation: use another --out or delete it",
+            path.display()
+        ));
+    }
+    let progress: FireProgress =
+        serde_json::from_value(p.meta.get("fire").cloned().unwrap_or(Value::Null))
+            .map_err(|e| format!("{}: unreadable FIRE progress: {e}", path.display()))?;
+    Ok(Some((p, progress)))
+}
+
+/// Write the checkpoint after a scaling step (then drop the one before), and go on from the state
+/// read back from it, so a run resumed from it gives the same bits as one never stopped.
+fn checkpoint(
+    job: &PrepareJob,
+    sys: &mut System,
+    c: &mut Contacts<Hertz>,
+    progress: FireProgress,
+) -> Result<(), String> {
+    let mut meta = Map::new();
+    meta.insert("job".into(), fingerprint(job, 4).into());
+    meta.insert(
+        "fire".into(),
+        serde_json::to_value(progress).map_err(|e| e.to_string())?,
+    );
+    let path = checkpoint_path(&job.dir, progress.scalings);
+    sys.to_packing(meta)
+        .write(&path)
+        .map_err(|e| format!("{}: {e}", path.display()))?;
+    let back = Packing::read(&path).map_err(|e| e.to_string())?;
+    if progress.scalings > 0 {
+        remove_checkpoint(&job.dir, progress.scalings - 1);
+    }
+    *sys = System::from_packing(&back, &job.material, skin(job));
+    *c = law(job);
+    sys.compute_forces(c, 0.0, false);
+    Ok(())
+}
+
+/// Remove every FIRE checkpoint of the job (the stage is finished).
+fn remove_checkpoints(job: &PrepareJob) {
+    for k in checkpoints(&job.dir) {
+        remove_checkpoint(&job.dir, k);
+    }
+}
+
+/// The scaling steps K of the checkpoint CSVs in `dir/stages/`.
+fn checkpoints(dir: &Path) -> Vec<u64> {
+    let Ok(entries) = std::fs::read_dir(dir.join("stages")) else {
+        return Vec::new();
+    };
+    entries
+        .filter_map(|e| {
+            let name = e.ok()?.file_name().into_string().ok()?;
+            let k = name.strip_prefix("4-fire.after-")?.strip_suffix(".csv")?;
+            k.parse::<u64>().ok()
+        })
+        .collect()
+}
+
+/// Remove a checkpoint (CSV first, so no sidecar is left without its CSV being gone already).
+fn remove_checkpoint(dir: &Path, scalings: u64) {
+    let csv = checkpoint_path(dir, scalings);
+    let _ = std::fs::remove_file(&csv);
+    let _ = std::fs::remove_file(crate::io::packing::sidecar_path(&csv));
+}
+
+/// One line per scaling step on stderr (with `progress`), so a long stage shows where it stands
+/// even where no progress bar is drawn.
+fn heartbeat(job: &PrepareJob, bar: &ProgressBar, w: &Watch, at: &FireProgress, n: u64) {
+    if !job.progress {
+        return;
+    }
+    let line = format!(
+        "prepare p={:.3e} Pa stage 4/4 fire: scaling step {}, {} FIRE steps (+{n}), {:.0} s: \
+         phi {:.5} p {:.4e} Pa Z {:.3} imbalance {:.1e}",
+        job.pressure, at.scalings, at.steps, at.wall_s, w.phi, w.pressure, w.z, w.imbalance
+    );
+    if bar.is_hidden() {
+        eprintln!("{line}");
+    } else {
+        bar.println(line);
+    }
+}
+
 /// Quasi-static scaling steps: relax by FIRE, then scale the cell by the strain that would bring
 /// the static pressure to the target affinely (Hertz: p ~ delta^(3/2)), capped at one mean overlap
 /// either way; an unjammed state is compressed by one target mean overlap, doubled at each
-/// further unjammed try.
+/// further unjammed try. A checkpoint after each scaling step lets a killed stage resume there.
+/// Returns the FIRE steps and the wall time of earlier, interrupted runs of the stage.
 fn fire_steps(
     job: &PrepareJob,
     sys: &mut System,
     c: &mut Contacts<Hertz>,
     bar: &ProgressBar,
-) -> Result<u64, String> {
+) -> Result<(u64, f64), String> {
     let s = &job.settings;
-    let mut unjam_strain = target_overlap_ratio(job);
-    let mut steps = 0;
+    let t0 = Instant::now();
+    let mut at = FireProgress {
+        scalings: 0,
+        steps: 0,
+        unjam_strain: target_overlap_ratio(job),
+        wall_s: 0.0,
+    };
+    if let Some((p, resumed)) = latest_checkpoint(job)? {
+        at = resumed;
+        *sys = System::from_packing(&p, &job.material, skin(job));
+        *c = law(job);
+        sys.compute_forces(c, 0.0, false);
+    }
+    let earlier = at.wall_s;
     loop {
-        let (end, n) = fire_relax(job, sys, c, s.max_steps.saturating_sub(steps))?;
-        steps += n;
+        let (end, n) = fire_relax(job, sys, c, s.max_steps.saturating_sub(at.steps))?;
+        at.steps += n;
+        at.wall_s = earlier + t0.elapsed().as_secs_f64();
         sys.vel.iter_mut().for_each(|v| v.fill(0.0));
         let w = watch(sys, c);
-        show(bar, steps, &w);
+        show(bar, at.steps, &w);
+        heartbeat(job, bar, &w, &at, n);
         if end == FireEnd::Static
             && ((w.pressure - job.pressure) / job.pressure).abs() < s.tol_pressure
         {
-            return Ok(steps);
+            return Ok((at.steps, earlier));
         }
         let strain = if end == FireEnd::Unjammed || w.pressure <= 0.0 {
             // each unjammed try compresses twice as far as the last
-            unjam_strain *= 2.0;
-            0.5 * unjam_strain
+            at.unjam_strain *= 2.0;
+            0.5 * at.unjam_strain
         } else {
             let r = w.overlap_ratio;
             (r * ((job.pressure / w.pressure).powf(2.0 / 3.0) - 1.0)).clamp(-r, r)
         };
         scale(sys, strain)?;
-        sys.compute_forces(c, 0.0, false);
+        at.scalings += 1;
+        checkpoint(job, sys, c, at)?;
     }
 }
 

@@ -69,10 +69,17 @@ pub fn list(o: &StressOptions) -> Vec<(String, Case)> {
 }
 
 /// A static frictionless packing of `n` grains at `pressure`, prepared (or reused) in `work`,
-/// with the wall time its stages took (as recorded when they ran), s.
-pub fn prepared(work: &Path, n: usize, pressure: f64) -> Result<(Packing, PathBuf, f64), String> {
+/// with the wall time its stages took (as recorded when they ran), s. With `progress`, the FIRE
+/// stage prints a line per scaling step.
+pub fn prepared(
+    work: &Path,
+    n: usize,
+    pressure: f64,
+    progress: bool,
+) -> Result<(Packing, PathBuf, f64), String> {
     let dir = work.join(format!("n{n}_p{}", label(pressure)));
-    let job = PrepareJob::paper(n, pressure, 1, Method::Fire, dir);
+    let mut job = PrepareJob::paper(n, pressure, 1, Method::Fire, dir);
+    job.progress = progress;
     let done = prepare(&job)?.ok_or("preparation stopped early")?;
     let wall = done.stages.iter().map(|s| s.wall_s).sum();
     Ok((done.packing, done.path, wall))
@@ -159,7 +166,7 @@ fn judge_moduli(s: &Summary, tol: f64) -> Verdict {
 
 /// Prepare at `pressure`, then the moduli with the automatic strain search.
 fn moduli_case(work: &Path, pressure: f64) -> Result<Outcome, String> {
-    let (p, path, prep_s) = prepared(work, N_QUICK, pressure)?;
+    let (p, path, prep_s) = prepared(work, N_QUICK, pressure, false)?;
     let sv = survey(&p, &Material::default(), 1.0);
     let s = settings(&p, 1.0, 1e-8);
     let (run, search) = run_moduli_auto_strain(&p, &path, &s)?;
@@ -185,7 +192,7 @@ fn moduli_case(work: &Path, pressure: f64) -> Result<Outcome, String> {
 /// 100 MPa: the moduli, plus the cell list against brute force after a large strain.
 fn high_pressure(work: &Path) -> Result<Outcome, String> {
     let (verdict, acc) = moduli_case(work, 1e8)?;
-    let (p, _, _) = prepared(work, N_QUICK, 1e8)?;
+    let (p, _, _) = prepared(work, N_QUICK, 1e8, false)?;
     let eps = TestKind::PureShear.strain(1e-3);
     let lc = list_after_motion(&p, &Material::default(), &eps, 20_000);
     let list_ok = lc.mismatched == 0 && lc.force_error < 1e-9;
@@ -206,7 +213,7 @@ fn high_pressure(work: &Path) -> Result<Outcome, String> {
 /// Undamped dynamics at `factor` times the stable limit: refused above 1 (the forced run's
 /// outcome is reported), energy bounded below it.
 fn time_step(work: &Path, factor: f64) -> Result<Outcome, String> {
-    let (p, _, _) = prepared(work, N_QUICK, 1e4)?;
+    let (p, _, _) = prepared(work, N_QUICK, 1e4, false)?;
     let run = undamped_run(&p, &Material::default(), factor, 20_000);
     let refusal = check_step(factor * run.dt_crit, run.dt_crit).err();
     let what = if refusal.is_some() {
@@ -239,7 +246,7 @@ fn time_step(work: &Path, factor: f64) -> Result<Outcome, String> {
 /// Far above the limit, forced: the guard must stop the run within the budget, naming the step
 /// and the grain.
 fn blowup_guard(work: &Path) -> Result<Outcome, String> {
-    let (p, _, _) = prepared(work, N_QUICK, 1e4)?;
+    let (p, _, _) = prepared(work, N_QUICK, 1e4, false)?;
     let run = undamped_run(&p, &Material::default(), 20.0, 2_000);
     Ok(match run.blowup {
         Some(b) if b.contains("grain id") && run.steps <= 2_000 => (Verdict::Pass, b),
@@ -315,7 +322,7 @@ pub fn alpha_zero_moduli(
 /// alpha = 0 near isostaticity: mu with its uncertainty from the strain size (e against 2e), the
 /// direction (+e against -e) and the residual (tol 1e-8 against 1e-10).
 fn alpha_zero(work: &Path) -> Result<Outcome, String> {
-    let (p, path, _) = prepared(work, N_QUICK, 1e4)?;
+    let (p, path, _) = prepared(work, N_QUICK, 1e4, false)?;
     let ([ps, b], r) = alpha_zero_moduli(&p, &path)?;
     let mu = mu_iso(ps.mu, b.mu);
     let u = mu_iso(ps.total(), b.total());
@@ -432,7 +439,7 @@ fn sizes(sizes: Sizes) -> Result<Outcome, String> {
 /// Contacts that change: at 1000 times the automatic strain they are counted; the automatic
 /// strain search must end at a strain where none does.
 fn strain_auto(work: &Path) -> Result<Outcome, String> {
-    let (p, path, _) = prepared(work, N_QUICK, 1e4)?;
+    let (p, path, _) = prepared(work, N_QUICK, 1e4, false)?;
     let mut big = settings(&p, 1.0, 1e-8);
     big.linearity = false;
     big.spec.strain *= 1000.0;
@@ -489,7 +496,7 @@ pub fn elastic_gas(steps: u64) -> Result<Outcome, String> {
 
 /// N = 10^5 at 1 MPa: preparation and moduli wall time and peak memory.
 fn large(work: &Path) -> Result<Outcome, String> {
-    let (p, path, prep_s) = prepared(work, 100_000, 1e6)?;
+    let (p, path, prep_s) = prepared(work, 100_000, 1e6, true)?;
     let t0 = Instant::now();
     let mut s = settings(&p, 1.0, 1e-8);
     s.linearity = false;
