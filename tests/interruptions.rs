@@ -209,55 +209,73 @@ fn a_killed_validation_resumes_and_a_finished_one_is_not_recomputed() {
     assert_whole(&out);
 }
 
-#[test]
-fn a_preparation_killed_inside_its_fire_stage_resumes_at_its_last_scaling_step() {
-    let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
-    let args = |out: &Path| {
-        [
-            "prepare",
-            "--n",
-            "300",
-            "--pressure",
-            "1e6",
-            "--method",
-            "fire",
-            "--out",
-        ]
+/// `crossdem prepare` of 300 grains at 1 MPa by FIRE into `out`, with `extra` flags.
+fn prepare_args(out: &Path, extra: &[&str]) -> Vec<String> {
+    let fixed = [
+        "prepare",
+        "--n",
+        "300",
+        "--pressure",
+        "1e6",
+        "--method",
+        "fire",
+    ];
+    fixed
         .iter()
+        .chain(extra)
         .map(|s| s.to_string())
-        .chain([out.to_string_lossy().into_owned()])
-        .collect::<Vec<String>>()
-    };
-    let run = |out: &Path| {
-        let o = crossdem().args(args(out)).output().unwrap();
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        String::from_utf8_lossy(&o.stderr).into_owned()
-    };
-    let whole = run(a.path());
-    let scalings = |log: &str| -> Vec<u64> {
-        log.lines()
-            .filter_map(|l| l.split("scaling step ").nth(1))
-            .map(|t| t.split(',').next().unwrap().parse().unwrap())
-            .collect()
-    };
-    assert!(
-        scalings(&whole).len() >= 5,
-        "too few scaling steps: {whole}"
-    );
-    let argv = args(b.path());
-    let argv: Vec<&str> = argv.iter().map(|s| s.as_str()).collect();
-    kill_when(&argv, &b.path().join("stages/4-fire.after-3.csv"));
-    assert_whole(b.path());
-    let left: Vec<_> = std::fs::read_dir(b.path().join("stages"))
+        .chain(["--out".to_string(), out.to_string_lossy().into_owned()])
+        .collect()
+}
+
+/// Run to the end; its stderr.
+fn prepare_log(args: &[String]) -> String {
+    let o = crossdem().args(args).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// The FIRE stage's checkpoint files left in `dir/stages/`.
+fn checkpoint_files(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir.join("stages"))
         .unwrap()
         .filter_map(|e| e.ok()?.file_name().into_string().ok())
-        .filter(|n| n.starts_with("4-fire.after-") && n.ends_with(".csv"))
+        .filter(|n| n.starts_with("4-fire.after-"))
         .collect();
-    assert_eq!(left.len(), 1, "one checkpoint is kept: {left:?}");
-    let resumed = run(b.path());
+    v.sort();
+    v
+}
+
+/// The checkpoints among `files` that are whole (their position CSV exists: it is written last).
+fn whole_checkpoints(files: &[String]) -> Vec<&str> {
+    files
+        .iter()
+        .map(|f| f.as_str())
+        .filter(|f| f.ends_with(".csv") && !f.ends_with(".vel.csv"))
+        .collect()
+}
+
+/// Prepare whole in one folder; in another, kill -9 once checkpoint `kill_at` exists and rerun.
+/// The rerun's log must start with `resumes_with`, its packing must be the whole run's bits, and
+/// it must leave no checkpoint. Returns the checkpoint files left by the kill.
+fn kill_inside_fire_stage(extra: &[&str], kill_at: u64, resumes_with: &str) -> Vec<String> {
+    let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    let whole = prepare_log(&prepare_args(a.path(), extra));
+    assert!(whole.contains("scaling step 0,"), "{whole}");
+    let argv = prepare_args(b.path(), extra);
+    let argv: Vec<&str> = argv.iter().map(|s| s.as_str()).collect();
+    let ready = b.path().join(format!("stages/4-fire.after-{kill_at}.csv"));
+    kill_when(&argv, &ready);
+    assert_whole(b.path());
+    let left = checkpoint_files(b.path());
+    let resumed = prepare_log(&prepare_args(b.path(), extra));
     // the rerun starts at the checkpoint, not at the stage's beginning
-    let first = scalings(&resumed)[0];
-    assert!(first >= 3, "resumed at scaling step {first}: {resumed}");
+    let first = resumed
+        .lines()
+        .find(|l| l.contains("stage 4/4 fire: "))
+        .unwrap();
+    assert!(first.contains(resumes_with), "resumed with {first}");
+    assert!(!resumed.contains("scaling step 0,"), "{resumed}");
     // every checkpoint continues from the state read back, so the bits are those of a whole run
     for f in ["packing.csv", "stages/4-fire.csv"] {
         assert_eq!(
@@ -267,7 +285,35 @@ fn a_preparation_killed_inside_its_fire_stage_resumes_at_its_last_scaling_step()
         );
     }
     // the finished stage leaves no checkpoint
-    assert!(!std::fs::read_dir(b.path().join("stages"))
-        .unwrap()
-        .any(|e| e.unwrap().file_name().to_string_lossy().contains("after-")));
+    assert_eq!(checkpoint_files(b.path()), Vec::<String>::new());
+    left
+}
+
+#[test]
+fn a_preparation_killed_after_a_fire_scaling_step_resumes_there() {
+    // at the default cadence no relaxation of 300 grains is long enough for a checkpoint inside
+    // it: checkpoint 3 is the one after scaling step 3
+    let left = kill_inside_fire_stage(&[], 3, "scaling step 3,");
+    assert_eq!(whole_checkpoints(&left), ["4-fire.after-3.csv"], "{left:?}");
+    assert!(!left.iter().any(|f| f.ends_with(".vel.csv")), "{left:?}");
+}
+
+#[test]
+fn a_preparation_killed_inside_a_fire_relaxation_resumes_there() {
+    // every 500 steps: checkpoints 11 to 39 fall inside the relaxation after scaling step 2
+    let left = kill_inside_fire_stage(
+        &["--checkpoint-every", "500"],
+        20,
+        "relaxing after scaling step 2:",
+    );
+    // one whole checkpoint (the kill may also catch the next one half-written: its velocities
+    // and sidecar without its CSV, which the rerun ignores and overwrites)
+    let whole = whole_checkpoints(&left);
+    assert_eq!(whole.len(), 1, "{left:?}");
+    let vel = whole[0].replace(".csv", ".vel.csv");
+    assert!(
+        left.contains(&vel),
+        "no velocities beside {}: {left:?}",
+        whole[0]
+    );
 }

@@ -3,6 +3,7 @@
 
 use super::common::check_range;
 use crate::material::Material;
+use crate::protocol::fire_checkpoint;
 use crate::protocol::jam::PAPER_RADII;
 use crate::protocol::prepare::{prepare, Method, PrepareJob, PrepareSettings};
 use crate::protocol::scene::Scene;
@@ -30,11 +31,32 @@ pub struct PrepareArgs {
     /// Scene TOML whose [material] and [prepare] tables are used (defaults otherwise).
     #[arg(long)]
     pub config: Option<PathBuf>,
+    /// FIRE steps between checkpoints inside one relaxation of the FIRE stage (a killed run
+    /// resumes from the last one; a value other than the default gives other last bits).
+    #[arg(long, default_value_t = fire_checkpoint::EVERY)]
+    pub checkpoint_every: u64,
 }
 
 /// Run the preparation and print a one-line summary per stage.
 pub fn run(a: PrepareArgs) -> anyhow::Result<()> {
     check_range("--n", a.n as f64, 20.0, 1e8, "need at least 20 grains")?;
+    check_range(
+        "--checkpoint-every",
+        a.checkpoint_every as f64,
+        10.0,
+        1e12,
+        "a checkpoint every 10 FIRE steps at the most",
+    )?;
+    if !a.checkpoint_every.is_multiple_of(10) {
+        return Err(crate::io::InputError::flag(
+            "--checkpoint-every",
+            format!(
+                "must be a multiple of 10 (FIRE checks every 10 steps), got {}",
+                a.checkpoint_every
+            ),
+        )
+        .into());
+    }
     check_range(
         "--pressure",
         a.pressure,
@@ -60,6 +82,7 @@ pub fn run(a: PrepareArgs) -> anyhow::Result<()> {
         dir: a.out.clone(),
         progress: true,
         stop_after: None,
+        checkpoint_every: a.checkpoint_every,
     };
     let done = prepare(&job)
         .map_err(anyhow::Error::msg)?

@@ -7,8 +7,8 @@ use crate::physics::ContactLaw;
 use crate::system::{Contacts, System};
 use rayon::prelude::*;
 
-/// FIRE state and parameters (the paper's defaults).
-#[derive(Debug, Clone)]
+/// FIRE state and parameters (the paper's defaults); serialisable so a checkpoint can hold it.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Fire {
     /// Current step, s.
     pub dt: f64,

@@ -13,8 +13,8 @@
 //! Each stage ends with the grains at rest and writes its state atomically to `DIR/stages/`; the
 //! next stage starts from that file, so a killed run resumes at the last finished stage and gives
 //! the same bits as one that was never stopped. The FIRE stage, hours long at N = 10^5, also
-//! writes a checkpoint after each scaling step (`stages/4-fire.after-K.csv`, the one before it
-//! removed) and goes on from the state read back from it, so it resumes there with the same bits.
+//! writes checkpoints after each scaling step and inside long relaxations (`fire_checkpoint`) and
+//! goes on from the state read back from each, so it resumes there with the same bits.
 
 use crate::dynamics::verlet::{half_kick, kick_drift};
 use crate::dynamics::{relax::find_blowup, Damping, Fire};
@@ -22,6 +22,7 @@ use crate::io::Packing;
 use crate::material::Material;
 use crate::measure;
 use crate::physics::{timestep, Hertz};
+use crate::protocol::fire_checkpoint::{self, Checkpoint, FireProgress, Relaxing};
 use crate::protocol::jam::{frictionless_dt_crit, PAPER_RADII};
 use crate::protocol::moduli::FIRE_DT_MAX;
 use crate::space::Cell;
@@ -168,6 +169,9 @@ pub struct PrepareJob {
     pub progress: bool,
     /// Stop after this stage index (tests of resumption).
     pub stop_after: Option<usize>,
+    /// FIRE steps between checkpoints inside a relaxation (`fire_checkpoint::EVERY`; smaller in
+    /// tests of resumption).
+    pub checkpoint_every: u64,
 }
 
 impl PrepareJob {
@@ -185,6 +189,7 @@ impl PrepareJob {
             dir,
             progress: false,
             stop_after: None,
+            checkpoint_every: fire_checkpoint::EVERY,
         }
     }
 }
@@ -283,7 +288,7 @@ fn prepare_here(job: &PrepareJob) -> Result<Option<Prepared>, String> {
                 let wall_s = earlier_s + t0.elapsed().as_secs_f64();
                 let (p, rec) = finish_stage(job, &sys, name, steps, wall_s, &fingerprint, &path)?;
                 if k == 4 {
-                    remove_checkpoints(job);
+                    fire_checkpoint::remove_all(&job.dir);
                 }
                 (p, rec)
             }
@@ -322,6 +327,12 @@ fn fingerprint(job: &PrepareJob, k: usize) -> String {
     }
     if k == 4 {
         v["method"] = json!(job.method);
+        // a checkpoint changes the last bits (the stage goes on from the state read back), so a
+        // cadence other than the default is part of the job; the default is left out, which
+        // keeps the fingerprints of stages written before checkpoints existed
+        if job.checkpoint_every != fire_checkpoint::EVERY {
+            v["checkpoint_every"] = json!(job.checkpoint_every);
+        }
     }
     v.to_string()
 }
@@ -719,21 +730,43 @@ enum FireEnd {
 /// stress pass costs several force steps, and an unjamming found 100 steps late loses nothing.
 const PRESSURE_EVERY: u64 = 10;
 
-/// FIRE at fixed cell until static or unjammed; returns the end and the steps.
+/// The FIRE stage as it runs: its progress, the index of its last checkpoint and its clock.
+struct FireRun {
+    at: FireProgress,
+    index: u64,
+    t0: Instant,
+    earlier_s: f64,
+}
+
+impl FireRun {
+    /// Wall time of the stage so far, interrupted runs included, s.
+    fn wall_s(&self) -> f64 {
+        self.earlier_s + self.t0.elapsed().as_secs_f64()
+    }
+}
+
+/// FIRE at fixed cell until static or unjammed, from rest or from where a checkpoint caught the
+/// relaxation; returns the end and the steps of the relaxation.
 fn fire_relax(
     job: &PrepareJob,
     sys: &mut System,
     c: &mut Contacts<Hertz>,
-    budget: u64,
+    bar: &ProgressBar,
+    run: &mut FireRun,
 ) -> Result<(FireEnd, u64), String> {
     let s = &job.settings;
-    sys.vel.iter_mut().for_each(|v| v.fill(0.0));
-    sys.compute_forces(c, 0.0, false);
-    let dt = time_step(job, sys, c, job.pressure);
-    let mut fire = Fire::new(dt, dt * FIRE_DT_MAX);
-    let mut steps = 0;
+    let (mut fire, mut steps) = match run.at.relaxing.take() {
+        Some(r) => (r.fire, r.steps),
+        None => {
+            sys.vel.iter_mut().for_each(|v| v.fill(0.0));
+            sys.compute_forces(c, 0.0, false);
+            let dt = time_step(job, sys, c, job.pressure);
+            (Fire::new(dt, dt * FIRE_DT_MAX), 0)
+        }
+    };
     loop {
-        if measure::imbalance(sys, c) < s.tol_imbalance {
+        let imbalance = measure::imbalance(sys, c);
+        if imbalance < s.tol_imbalance {
             return Ok((FireEnd::Static, steps));
         }
         if steps % (PRESSURE_EVERY * CHECK_EVERY) == 0 {
@@ -742,123 +775,76 @@ fn fire_relax(
                 return Ok((FireEnd::Unjammed, steps));
             }
         }
-        if steps >= budget {
-            return Err(over_budget(job, "FIRE relaxation", steps, &watch(sys, c)));
+        if run.at.steps + steps >= s.max_steps {
+            return Err(over_budget(
+                job,
+                "FIRE relaxation",
+                run.at.steps + steps,
+                &watch(sys, c),
+            ));
         }
         for _ in 0..CHECK_EVERY {
             fire.step(sys, c);
         }
         steps += CHECK_EVERY;
-        guard(sys, steps)?;
+        guard(sys, run.at.steps + steps)?;
+        if steps % job.checkpoint_every == 0 {
+            run.at.relaxing = Some(Relaxing { steps, fire });
+            checkpoint(job, sys, c, run)?;
+            say(
+                job,
+                bar,
+                format!(
+                    "relaxing after scaling step {}: {steps} FIRE steps, imbalance \
+                     {imbalance:.1e}, {:.0} s (checkpoint {})",
+                    run.at.scalings, run.at.wall_s, run.index
+                ),
+            );
+            let r = run.at.relaxing.take().expect("a relaxation's checkpoint");
+            (fire, steps) = (r.fire, r.steps);
+        }
     }
 }
 
-/// Where the FIRE stage stands after a scaling step: enough to go on from there.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-struct FireProgress {
-    /// Scaling steps done.
-    scalings: u64,
-    /// FIRE steps done.
-    steps: u64,
-    /// The strain of the next unjammed try, doubled at each.
-    unjam_strain: f64,
-    /// Wall time spent in the stage so far, s.
-    wall_s: f64,
-}
-
-/// Checkpoint files of the FIRE stage, `stages/4-fire.after-K.csv` after scaling step K.
-fn checkpoint_path(dir: &Path, scalings: u64) -> PathBuf {
-    dir.join("stages")
-        .join(format!("4-fire.after-{scalings}.csv"))
-}
-
-/// The latest complete checkpoint of this job's FIRE stage, if any: its CSV is written after its
-/// sidecar, so a CSV that exists is whole.
-fn latest_checkpoint(job: &PrepareJob) -> Result<Option<(Packing, FireProgress)>, String> {
-    let Some(k) = checkpoints(&job.dir).into_iter().max() else {
-        return Ok(None);
-    };
-    let path = checkpoint_path(&job.dir, k);
-    let p = Packing::read(&path).map_err(|e| e.to_string())?;
-    if p.meta.get("job") != Some(&Value::String(fingerprint(job, 4))) {
-        return Err(format!(
-            "{} belongs to another preparation: use another --out or delete it",
-            path.display()
-        ));
-    }
-    let progress: FireProgress =
-        serde_json::from_value(p.meta.get("fire").cloned().unwrap_or(Value::Null))
-            .map_err(|e| format!("{}: unreadable FIRE progress: {e}", path.display()))?;
-    Ok(Some((p, progress)))
-}
-
-/// Write the checkpoint after a scaling step (then drop the one before), and go on from the state
-/// read back from it, so a run resumed from it gives the same bits as one never stopped.
+/// Write the next checkpoint and go on from it as read back (progress included).
 fn checkpoint(
     job: &PrepareJob,
     sys: &mut System,
     c: &mut Contacts<Hertz>,
-    progress: FireProgress,
+    run: &mut FireRun,
 ) -> Result<(), String> {
-    let mut meta = Map::new();
-    meta.insert("job".into(), fingerprint(job, 4).into());
-    meta.insert(
-        "fire".into(),
-        serde_json::to_value(progress).map_err(|e| e.to_string())?,
-    );
-    let path = checkpoint_path(&job.dir, progress.scalings);
-    sys.to_packing(meta)
-        .write(&path)
-        .map_err(|e| format!("{}: {e}", path.display()))?;
-    let back = Packing::read(&path).map_err(|e| e.to_string())?;
-    if progress.scalings > 0 {
-        remove_checkpoint(&job.dir, progress.scalings - 1);
-    }
-    *sys = System::from_packing(&back, &job.material, skin(job));
-    *c = law(job);
-    sys.compute_forces(c, 0.0, false);
+    run.index += 1;
+    run.at.wall_s = run.wall_s();
+    let ck = fire_checkpoint::write(
+        &job.dir,
+        run.index,
+        &fingerprint(job, 4),
+        sys.to_packing(Map::new()),
+        &sys.vel,
+        &run.at,
+    )?;
+    restore(job, sys, c, &ck);
+    run.at = ck.progress;
     Ok(())
 }
 
-/// Remove every FIRE checkpoint of the job (the stage is finished).
-fn remove_checkpoints(job: &PrepareJob) {
-    for k in checkpoints(&job.dir) {
-        remove_checkpoint(&job.dir, k);
+/// The grains, velocities (at rest after a scaling step) and forces of a checkpoint.
+fn restore(job: &PrepareJob, sys: &mut System, c: &mut Contacts<Hertz>, ck: &Checkpoint) {
+    *sys = System::from_packing(&ck.packing, &job.material, skin(job));
+    if let Some(v) = &ck.vel {
+        sys.vel.clone_from(v);
     }
+    *c = law(job);
+    sys.compute_forces(c, 0.0, false);
 }
 
-/// The scaling steps K of the checkpoint CSVs in `dir/stages/`.
-fn checkpoints(dir: &Path) -> Vec<u64> {
-    let Ok(entries) = std::fs::read_dir(dir.join("stages")) else {
-        return Vec::new();
-    };
-    entries
-        .filter_map(|e| {
-            let name = e.ok()?.file_name().into_string().ok()?;
-            let k = name.strip_prefix("4-fire.after-")?.strip_suffix(".csv")?;
-            k.parse::<u64>().ok()
-        })
-        .collect()
-}
-
-/// Remove a checkpoint (CSV first, so no sidecar is left without its CSV being gone already).
-fn remove_checkpoint(dir: &Path, scalings: u64) {
-    let csv = checkpoint_path(dir, scalings);
-    let _ = std::fs::remove_file(&csv);
-    let _ = std::fs::remove_file(crate::io::packing::sidecar_path(&csv));
-}
-
-/// One line per scaling step on stderr (with `progress`), so a long stage shows where it stands
+/// A line on stderr about the FIRE stage (with `progress`), so a long stage shows where it stands
 /// even where no progress bar is drawn.
-fn heartbeat(job: &PrepareJob, bar: &ProgressBar, w: &Watch, at: &FireProgress, n: u64) {
+fn say(job: &PrepareJob, bar: &ProgressBar, what: String) {
     if !job.progress {
         return;
     }
-    let line = format!(
-        "prepare p={:.3e} Pa stage 4/4 fire: scaling step {}, {} FIRE steps (+{n}), {:.0} s: \
-         phi {:.5} p {:.4e} Pa Z {:.3} imbalance {:.1e}",
-        job.pressure, at.scalings, at.steps, at.wall_s, w.phi, w.pressure, w.z, w.imbalance
-    );
+    let line = format!("prepare p={:.3e} Pa stage 4/4 fire: {what}", job.pressure);
     if bar.is_hidden() {
         eprintln!("{line}");
     } else {
@@ -869,8 +855,9 @@ fn heartbeat(job: &PrepareJob, bar: &ProgressBar, w: &Watch, at: &FireProgress, 
 /// Quasi-static scaling steps: relax by FIRE, then scale the cell by the strain that would bring
 /// the static pressure to the target affinely (Hertz: p ~ delta^(3/2)), capped at one mean overlap
 /// either way; an unjammed state is compressed by one target mean overlap, doubled at each
-/// further unjammed try. A checkpoint after each scaling step lets a killed stage resume there.
-/// Returns the FIRE steps and the wall time of earlier, interrupted runs of the stage.
+/// further unjammed try. Checkpoints after each scaling step and inside long relaxations
+/// (`fire_checkpoint`) let a killed stage resume where it was. Returns the FIRE steps and the wall
+/// time of earlier, interrupted runs of the stage.
 fn fire_steps(
     job: &PrepareJob,
     sys: &mut System,
@@ -878,44 +865,57 @@ fn fire_steps(
     bar: &ProgressBar,
 ) -> Result<(u64, f64), String> {
     let s = &job.settings;
-    let t0 = Instant::now();
-    let mut at = FireProgress {
-        scalings: 0,
-        steps: 0,
-        unjam_strain: target_overlap_ratio(job),
-        wall_s: 0.0,
+    let mut run = FireRun {
+        at: FireProgress {
+            scalings: 0,
+            steps: 0,
+            unjam_strain: target_overlap_ratio(job),
+            wall_s: 0.0,
+            relaxing: None,
+        },
+        index: 0,
+        t0: Instant::now(),
+        earlier_s: 0.0,
     };
-    if let Some((p, resumed)) = latest_checkpoint(job)? {
-        at = resumed;
-        *sys = System::from_packing(&p, &job.material, skin(job));
-        *c = law(job);
-        sys.compute_forces(c, 0.0, false);
+    if let Some(ck) = fire_checkpoint::latest(&job.dir, &fingerprint(job, 4))? {
+        restore(job, sys, c, &ck);
+        run.index = ck.index;
+        run.earlier_s = ck.progress.wall_s;
+        run.at = ck.progress;
     }
-    let earlier = at.wall_s;
     loop {
-        let (end, n) = fire_relax(job, sys, c, s.max_steps.saturating_sub(at.steps))?;
-        at.steps += n;
-        at.wall_s = earlier + t0.elapsed().as_secs_f64();
+        let (end, n) = fire_relax(job, sys, c, bar, &mut run)?;
+        run.at.steps += n;
+        run.at.wall_s = run.wall_s();
         sys.vel.iter_mut().for_each(|v| v.fill(0.0));
         let w = watch(sys, c);
-        show(bar, at.steps, &w);
-        heartbeat(job, bar, &w, &at, n);
+        show(bar, run.at.steps, &w);
+        let at = &run.at;
+        say(
+            job,
+            bar,
+            format!(
+                "scaling step {}, {} FIRE steps (+{n}), {:.0} s: phi {:.5} p {:.4e} Pa Z {:.3} \
+                 imbalance {:.1e}",
+                at.scalings, at.steps, at.wall_s, w.phi, w.pressure, w.z, w.imbalance
+            ),
+        );
         if end == FireEnd::Static
             && ((w.pressure - job.pressure) / job.pressure).abs() < s.tol_pressure
         {
-            return Ok((at.steps, earlier));
+            return Ok((run.at.steps, run.earlier_s));
         }
         let strain = if end == FireEnd::Unjammed || w.pressure <= 0.0 {
             // each unjammed try compresses twice as far as the last
-            at.unjam_strain *= 2.0;
-            0.5 * at.unjam_strain
+            run.at.unjam_strain *= 2.0;
+            0.5 * run.at.unjam_strain
         } else {
             let r = w.overlap_ratio;
             (r * ((job.pressure / w.pressure).powf(2.0 / 3.0) - 1.0)).clamp(-r, r)
         };
         scale(sys, strain)?;
-        at.scalings += 1;
-        checkpoint(job, sys, c, at)?;
+        run.at.scalings += 1;
+        checkpoint(job, sys, c, &mut run)?;
     }
 }
 
