@@ -232,23 +232,41 @@ fn run_with_law<L: ContactLaw + Copy>(
         ProgressStyle::with_template("moduli {bar:30} {pos}/{len} runs {elapsed} {msg}")
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
-    let probes: Vec<Result<Probe, String>> = jobs
-        .par_iter()
-        .map(|&(t, a, sign)| {
-            let record = s.record == Some(t) && a == e && sign > 0.0;
-            let p = probe(
+    // the reference relaxed at zero strain: a leftover imbalance of the packing relaxes in every
+    // run alike, which the central differences cancel but the one-sided ones (the direction
+    // measure) do not, unless they start from this state's stress
+    let (reference, probes): (Result<Probe, String>, Vec<Result<Probe, String>>) = rayon::join(
+        || {
+            probe(
                 &base,
                 law,
                 &base_pairs,
-                &t.strain(a * sign),
+                &Matrix3::zeros(),
                 spec,
                 method,
-                record,
-            );
-            bar.inc(1);
-            p
-        })
-        .collect();
+                false,
+            )
+        },
+        || {
+            jobs.par_iter()
+                .map(|&(t, a, sign)| {
+                    let record = s.record == Some(t) && a == e && sign > 0.0;
+                    let p = probe(
+                        &base,
+                        law,
+                        &base_pairs,
+                        &t.strain(a * sign),
+                        spec,
+                        method,
+                        record,
+                    );
+                    bar.inc(1);
+                    p
+                })
+                .collect()
+        },
+    );
+    let reference_relaxed = reference?.relaxed;
     bar.finish_and_clear();
     let mut probes_ok = Vec::with_capacity(probes.len());
     for p in probes {
@@ -302,7 +320,7 @@ fn run_with_law<L: ContactLaw + Copy>(
         );
         extra.insert(
             "direction_relaxed".into(),
-            json!(direction(t, &p.relaxed, &m.relaxed, &base_stress)),
+            json!(direction(t, &p.relaxed, &m.relaxed, &reference_relaxed)),
         );
         extra.insert(
             "initial_imbalance".into(),
@@ -418,8 +436,9 @@ pub fn crossdem_result<L: ContactLaw>(
 }
 
 /// Relative difference of the one-sided moduli at +e and -e: |s+ - s-| / |s+ + s-| with
-/// s+ = signal(sigma(+e) - sigma0) and s- = signal(sigma0 - sigma(-e)). Zero for a linear
-/// response; a contact that opens on one side only, or a relaxation stopped early, shows here.
+/// s+ = signal(sigma(+e) - sigma0) and s- = signal(sigma0 - sigma(-e)), sigma0 the reference's
+/// stress (affine: as given; relaxed: relaxed at zero strain). Zero for a linear response; a
+/// contact that opens on one side only, or a relaxation stopped early, shows here.
 fn direction(t: TestKind, plus: &Matrix3<f64>, minus: &Matrix3<f64>, base: &Matrix3<f64>) -> f64 {
     let (sp, sm) = (t.signal(&(plus - base)), t.signal(&(base - minus)));
     ((sp - sm) / (sp + sm)).abs()
