@@ -66,23 +66,32 @@ fn vel_path(dir: &Path, index: u64) -> PathBuf {
         .join(format!("4-fire.after-{index}.vel.csv"))
 }
 
-/// The indices of the whole checkpoints in `dir/stages/`.
-fn indices(dir: &Path) -> Vec<u64> {
+/// The indices of the checkpoints in `dir/stages/`: of the whole ones (their CSV exists), or
+/// with `parts`, of any file of one (a kill can leave a sidecar or velocities alone).
+fn indices(dir: &Path, parts: bool) -> Vec<u64> {
     let Ok(entries) = std::fs::read_dir(dir.join("stages")) else {
         return Vec::new();
     };
-    entries
+    let mut v: Vec<u64> = entries
         .filter_map(|e| {
             let name = e.ok()?.file_name().into_string().ok()?;
-            let k = name.strip_prefix("4-fire.after-")?.strip_suffix(".csv")?;
+            let rest = name.strip_prefix("4-fire.after-")?;
+            let k = match rest.strip_suffix(".csv") {
+                Some(k) if !k.ends_with(".vel") => k,
+                _ if parts => rest.split('.').next()?,
+                _ => return None,
+            };
             k.parse::<u64>().ok()
         })
-        .collect()
+        .collect();
+    v.sort_unstable();
+    v.dedup();
+    v
 }
 
 /// The latest checkpoint in `dir`, if any; an error if it belongs to another job.
 pub fn latest(dir: &Path, fingerprint: &str) -> Result<Option<Checkpoint>, String> {
-    match indices(dir).into_iter().max() {
+    match indices(dir, false).into_iter().max() {
         Some(k) => read(dir, k, fingerprint).map(Some),
         None => Ok(None),
     }
@@ -137,7 +146,7 @@ pub fn write(
     Packing { meta, ..packing }
         .write(&path)
         .map_err(|e| format!("{}: {e}", path.display()))?;
-    for k in indices(dir).into_iter().filter(|&k| k < index) {
+    for k in indices(dir, true).into_iter().filter(|&k| k < index) {
         remove(dir, k);
     }
     read(dir, index, fingerprint)
@@ -145,7 +154,7 @@ pub fn write(
 
 /// Remove every checkpoint in `dir` (the stage is finished).
 pub fn remove_all(dir: &Path) {
-    for k in indices(dir) {
+    for k in indices(dir, true) {
         remove(dir, k);
     }
 }
@@ -250,7 +259,12 @@ mod tests {
             assert_eq!(ck.vel.as_deref(), Some(&vel[..]));
         }
         // only the latest is kept; it belongs to one job; a finished stage removes it
-        assert_eq!(indices(dir.path()), [2]);
+        assert_eq!(indices(dir.path(), false), [2]);
+        // parts a kill left behind are not taken for a checkpoint, and are removed with the rest
+        let orphan = vel_path(dir.path(), 1);
+        std::fs::write(&orphan, "vx,vy,vz\n").unwrap();
+        assert_eq!(indices(dir.path(), false), [2]);
+        assert_eq!(indices(dir.path(), true), [1, 2]);
         assert!(latest(dir.path(), "job B")
             .unwrap_err()
             .contains("another preparation"));
