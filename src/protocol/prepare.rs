@@ -450,9 +450,7 @@ fn gas(job: &PrepareJob) -> Result<System, String> {
 /// Run stage `k` (1 to 4) from the previous stage's packing; returns the state, the steps and the
 /// wall time of earlier, interrupted runs of the stage (resumed from a checkpoint), s.
 fn run_stage(job: &PrepareJob, k: usize, prev: &Packing) -> Result<(System, u64, f64), String> {
-    let mut sys = System::from_packing(prev, &job.material, skin(job));
-    let mut c = law(job);
-    sys.compute_forces(&mut c, 0.0, false);
+    let (mut sys, mut c) = loaded(job, prev);
     let names = stage_names(job.method);
     let bar = stage_bar(job, k, names[k]);
     let s = &job.settings;
@@ -829,13 +827,20 @@ fn checkpoint(
 }
 
 /// The grains, velocities (at rest after a scaling step) and forces of a checkpoint.
+/// (The frictionless Hertz law does not read velocities, so they are set after the forces.)
 fn restore(job: &PrepareJob, sys: &mut System, c: &mut Contacts<Hertz>, ck: &Checkpoint) {
-    *sys = System::from_packing(&ck.packing, &job.material, skin(job));
+    (*sys, *c) = loaded(job, &ck.packing);
     if let Some(v) = &ck.vel {
         sys.vel.clone_from(v);
     }
-    *c = law(job);
-    sys.compute_forces(c, 0.0, false);
+}
+
+/// A packing as a system at rest, with its contacts and forces evaluated.
+fn loaded(job: &PrepareJob, p: &Packing) -> (System, Contacts<Hertz>) {
+    let mut sys = System::from_packing(p, &job.material, skin(job));
+    let mut c = law(job);
+    sys.compute_forces(&mut c, 0.0, false);
+    (sys, c)
 }
 
 /// A line on stderr about the FIRE stage (with `progress`), so a long stage shows where it stands
@@ -933,9 +938,7 @@ fn final_packing(
     last: &Packing,
     stages: &[StageRecord],
 ) -> Result<Packing, String> {
-    let mut sys = System::from_packing(last, &job.material, skin(job));
-    let mut c = law(job);
-    sys.compute_forces(&mut c, 0.0, false);
+    let (sys, c) = loaded(job, last);
     let snap = measure::snapshot(&sys, &c);
     let s = &job.settings;
     let mut meta = Map::new();
