@@ -39,6 +39,17 @@ pub fn sidecar_path(csv: &Path) -> PathBuf {
 }
 
 impl Packing {
+    /// The same grains listed in `order` (a permutation of the indices).
+    pub fn reordered(&self, order: &[usize]) -> Packing {
+        Packing {
+            ids: order.iter().map(|&i| self.ids[i]).collect(),
+            pos: order.iter().map(|&i| self.pos[i]).collect(),
+            radius: order.iter().map(|&i| self.radius[i]).collect(),
+            cell: self.cell,
+            meta: self.meta.clone(),
+        }
+    }
+
     /// Number of grains.
     pub fn len(&self) -> usize {
         self.ids.len()

@@ -11,6 +11,7 @@ use crate::space::Cell;
 use crate::system::{Contacts, System};
 use nalgebra::Vector3;
 use rand::{Rng, SeedableRng};
+use rayon::prelude::*;
 
 /// The paper's bidisperse radii, m: half the grains 0.105 mm, half 0.095 mm.
 pub const PAPER_RADII: [f64; 2] = [0.105e-3, 0.095e-3];
@@ -49,18 +50,22 @@ pub fn random_packing(n: usize, phi: f64, seed: u64, radii: [f64; 2]) -> Packing
 }
 
 /// The stable step of the frictionless law for the current contacts of `sys` (forces current).
+/// A parallel maximum: the same bits on any number of threads.
 pub fn frictionless_dt_crit(sys: &System, c: &Contacts<Hertz>) -> f64 {
-    let mut w: f64 = 0.0;
-    for (k, f) in c.pair_force.iter().enumerate() {
-        if f.norm_squared() > 0.0 {
+    let w = c
+        .pair_force
+        .par_iter()
+        .enumerate()
+        .filter(|(_, f)| f.norm_squared() > 0.0)
+        .map(|(k, _)| {
             let p = sys.nl.pairs[k];
             let (i, j) = (p.i as usize, p.j as usize);
             let (ri, rj) = (sys.radius[i], sys.radius[j]);
             let delta = ri + rj - sys.separation(k).norm();
             let kn = c.law.normal_stiffness(delta, ri * rj / (ri + rj));
-            w = w.max(timestep::contact_omega(kn, 0.0, sys.mass[i], sys.mass[j]));
-        }
-    }
+            timestep::contact_omega(kn, 0.0, sys.mass[i], sys.mass[j])
+        })
+        .reduce(|| 0.0, f64::max);
     if w > 0.0 {
         timestep::critical_step(w)
     } else {

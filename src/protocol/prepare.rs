@@ -15,6 +15,8 @@
 //! the same bits as one that was never stopped. The FIRE stage, hours long at N = 10^5, also
 //! writes checkpoints after each scaling step and inside long relaxations (`fire_checkpoint`) and
 //! goes on from the state read back from each, so it resumes there with the same bits.
+//! Each stage and checkpoint lists the grains in Morton order of the state it starts from (ids
+//! kept), so the files' rows are not in id order.
 
 use crate::dynamics::verlet::{half_kick, kick_drift};
 use crate::dynamics::{relax::find_blowup, Damping, Fire};
@@ -25,6 +27,7 @@ use crate::physics::{timestep, Hertz};
 use crate::protocol::fire_checkpoint::{self, Checkpoint, FireProgress, Relaxing};
 use crate::protocol::jam::{frictionless_dt_crit, PAPER_RADII};
 use crate::protocol::moduli::FIRE_DT_MAX;
+use crate::space::order::morton_order;
 use crate::space::Cell;
 use crate::system::{Contacts, System};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -450,7 +453,7 @@ fn gas(job: &PrepareJob) -> Result<System, String> {
 /// Run stage `k` (1 to 4) from the previous stage's packing; returns the state, the steps and the
 /// wall time of earlier, interrupted runs of the stage (resumed from a checkpoint), s.
 fn run_stage(job: &PrepareJob, k: usize, prev: &Packing) -> Result<(System, u64, f64), String> {
-    let (mut sys, mut c) = loaded(job, prev);
+    let (mut sys, mut c, _) = loaded(job, prev);
     let names = stage_names(job.method);
     let bar = stage_bar(job, k, names[k]);
     let s = &job.settings;
@@ -734,12 +737,43 @@ struct FireRun {
     index: u64,
     t0: Instant,
     earlier_s: f64,
+    /// Neighbour-list builds of the systems replaced at checkpoints in this run.
+    builds_before: u64,
+    beat: Beat,
 }
+
+/// Where the last heartbeat line left the run.
+struct Beat {
+    at: Instant,
+    steps: u64,
+    builds: u64,
+}
+
+/// Seconds between heartbeat lines inside a long relaxation.
+const BEAT_S: f64 = 60.0;
 
 impl FireRun {
     /// Wall time of the stage so far, interrupted runs included, s.
     fn wall_s(&self) -> f64 {
         self.earlier_s + self.t0.elapsed().as_secs_f64()
+    }
+
+    /// Neighbour-list builds and FIRE steps per second since the last heartbeat line, which
+    /// this starts anew; `steps` counts the stage's FIRE steps so far.
+    fn beat(&mut self, sys: &System, steps: u64) -> String {
+        let builds = self.builds_before + sys.nl.builds;
+        let s = self.beat.at.elapsed().as_secs_f64();
+        let line = format!(
+            "{} list builds, {:.0} steps/s since the last line",
+            builds - self.beat.builds,
+            (steps - self.beat.steps) as f64 / s.max(1e-9)
+        );
+        self.beat = Beat {
+            at: Instant::now(),
+            steps,
+            builds,
+        };
+        line
     }
 }
 
@@ -767,6 +801,11 @@ fn fire_relax(
         if imbalance < s.tol_imbalance {
             return Ok((FireEnd::Static, steps));
         }
+        // contacts stiffen as the relaxation goes: FIRE's largest step follows the stable limit
+        // (at N = 1e5 a step fixed at the start reached 3.4x the limit of the stiffest contact,
+        // and single grains oscillated at 10 m/s, rebuilding the neighbour list every step)
+        fire.dt_max = FIRE_DT_MAX * time_step(job, sys, c, job.pressure);
+        fire.dt = fire.dt.min(fire.dt_max);
         if steps % (PRESSURE_EVERY * CHECK_EVERY) == 0 {
             let p = measure::stress_tensor(sys, c).trace() / 3.0;
             if p < s.zero_pressure * job.pressure {
@@ -786,20 +825,30 @@ fn fire_relax(
         }
         steps += CHECK_EVERY;
         guard(sys, run.at.steps + steps)?;
-        if steps % job.checkpoint_every == 0 {
+        let at_checkpoint = steps % job.checkpoint_every == 0;
+        if at_checkpoint {
             run.at.relaxing = Some(Relaxing { steps, fire });
             checkpoint(job, sys, c, run)?;
+            let r = run.at.relaxing.take().expect("a relaxation's checkpoint");
+            (fire, steps) = (r.fire, r.steps);
+        }
+        if job.progress && (at_checkpoint || run.beat.at.elapsed().as_secs_f64() >= BEAT_S) {
+            let beat = run.beat(sys, run.at.steps + steps);
+            let which = if at_checkpoint {
+                format!(" (checkpoint {})", run.index)
+            } else {
+                String::new()
+            };
             say(
                 job,
                 bar,
                 format!(
                     "relaxing after scaling step {}: {steps} FIRE steps, imbalance \
-                     {imbalance:.1e}, {:.0} s (checkpoint {})",
-                    run.at.scalings, run.at.wall_s, run.index
+                     {imbalance:.1e}, {beat}, {:.0} s{which}",
+                    run.at.scalings,
+                    run.wall_s()
                 ),
             );
-            let r = run.at.relaxing.take().expect("a relaxation's checkpoint");
-            (fire, steps) = (r.fire, r.steps);
         }
     }
 }
@@ -813,6 +862,7 @@ fn checkpoint(
 ) -> Result<(), String> {
     run.index += 1;
     run.at.wall_s = run.wall_s();
+    run.builds_before += sys.nl.builds;
     let ck = fire_checkpoint::write(
         &job.dir,
         run.index,
@@ -829,18 +879,22 @@ fn checkpoint(
 /// The grains, velocities (at rest after a scaling step) and forces of a checkpoint.
 /// (The frictionless Hertz law does not read velocities, so they are set after the forces.)
 fn restore(job: &PrepareJob, sys: &mut System, c: &mut Contacts<Hertz>, ck: &Checkpoint) {
-    (*sys, *c) = loaded(job, &ck.packing);
+    let order;
+    (*sys, *c, order) = loaded(job, &ck.packing);
     if let Some(v) = &ck.vel {
-        sys.vel.clone_from(v);
+        sys.vel = order.iter().map(|&i| v[i]).collect();
     }
 }
 
-/// A packing as a system at rest, with its contacts and forces evaluated.
-fn loaded(job: &PrepareJob, p: &Packing) -> (System, Contacts<Hertz>) {
-    let mut sys = System::from_packing(p, &job.material, skin(job));
+/// A packing as a system at rest, with its contacts and forces evaluated, and the order in which
+/// the system lists the packing's grains: Morton order, so that grains near in space are near in
+/// memory (1.4x faster FIRE steps at N = 1e5 than in the order of the random gas).
+fn loaded(job: &PrepareJob, p: &Packing) -> (System, Contacts<Hertz>, Vec<usize>) {
+    let order = morton_order(&p.cell, &p.pos);
+    let mut sys = System::from_packing(&p.reordered(&order), &job.material, skin(job));
     let mut c = law(job);
     sys.compute_forces(&mut c, 0.0, false);
-    (sys, c)
+    (sys, c, order)
 }
 
 /// A line on stderr about the FIRE stage (with `progress`), so a long stage shows where it stands
@@ -881,12 +935,19 @@ fn fire_steps(
         index: 0,
         t0: Instant::now(),
         earlier_s: 0.0,
+        builds_before: 0,
+        beat: Beat {
+            at: Instant::now(),
+            steps: 0,
+            builds: 0,
+        },
     };
     if let Some(ck) = fire_checkpoint::latest(&job.dir, &fingerprint(job, 4))? {
         restore(job, sys, c, &ck);
         run.index = ck.index;
         run.earlier_s = ck.progress.wall_s;
         run.at = ck.progress;
+        run.beat.steps = run.at.steps + run.at.relaxing.as_ref().map_or(0, |r| r.steps);
     }
     loop {
         let (end, n) = fire_relax(job, sys, c, bar, &mut run)?;
@@ -895,13 +956,14 @@ fn fire_steps(
         sys.vel.iter_mut().for_each(|v| v.fill(0.0));
         let w = watch(sys, c);
         show(bar, run.at.steps, &w);
+        let beat = run.beat(sys, run.at.steps);
         let at = &run.at;
         say(
             job,
             bar,
             format!(
-                "scaling step {}, {} FIRE steps (+{n}), {:.0} s: phi {:.5} p {:.4e} Pa Z {:.3} \
-                 imbalance {:.1e}",
+                "scaling step {}, {} FIRE steps (+{n}), {beat}, {:.0} s: phi {:.5} p {:.4e} Pa \
+                 Z {:.3} imbalance {:.1e}",
                 at.scalings, at.steps, at.wall_s, w.phi, w.pressure, w.z, w.imbalance
             ),
         );
@@ -938,7 +1000,7 @@ fn final_packing(
     last: &Packing,
     stages: &[StageRecord],
 ) -> Result<Packing, String> {
-    let (sys, c) = loaded(job, last);
+    let (sys, c, _) = loaded(job, last);
     let snap = measure::snapshot(&sys, &c);
     let s = &job.settings;
     let mut meta = Map::new();

@@ -3,6 +3,7 @@
 pub mod brute_force;
 pub mod cell;
 pub mod neighbors;
+pub mod order;
 
 pub use cell::Cell;
 pub use neighbors::{NeighborList, Pair};
