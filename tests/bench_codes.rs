@@ -114,24 +114,31 @@ fn every_code_runs_the_identical_scene() {
     for stage in ["frictional", "frictionless"] {
         let (dp, ke) = (num(x(stage), "pressure_change"), num(x(stage), "kinetic"));
         assert!(dp.abs() > 1.0 && ke > 0.0, "{stage}: the motion is trivial");
+        let p0 = num(x(stage), "pressure") - dp;
         for code in std::iter::once("crossdem").chain(installed.iter().copied()) {
-            // Frictionless, every code has the same law to the last digits. Frictional, LIGGGHTS
-            // keeps the total tangential displacement (not the increment) and LAMMPS' lever arm
-            // is r (not r - delta/2): small; YADE leapfrogs the spins from a first tangential
-            // increment on the step that creates each contact: 1 % in KE.
-            let (tol_dp, tol_ke) = match (stage, code) {
-                ("frictionless", _) => (1e-4, 1e-5),
-                (_, "yade") => (0.2, 0.03),
-                _ => (0.02, 1e-3),
+            // Frictionless, every code has the same law to the last digits: relative to the
+            // pressure change. Frictional, LIGGGHTS keeps the total tangential displacement (not
+            // the increment) and LAMMPS' lever arm is r (not r - delta/2); YADE leapfrogs the
+            // spins from a first tangential increment on the step that creates each contact
+            // (1 % in KE). Those shift tangential contact forces, which scale with the pressure,
+            // while the net pressure change of 40 steps is a sum of changes of both signs that can
+            // come out near zero (4.3 Pa on one packing, -10.9 Pa on another): so frictional
+            // pressure changes are judged in units of p0. Measured differences: LAMMPS 1.7e-8
+            // and 4.9e-8 p0, LIGGGHTS 6.3e-8 and 7.6e-8 p0, YADE 1.2e-6 and 6.0e-6 p0.
+            let (tol_dp, scale_dp, tol_ke) = match (stage, code) {
+                ("frictionless", _) => (1e-4, dp.abs(), 1e-5),
+                (_, "yade") => (2e-5, p0, 0.03),
+                _ => (5e-7, p0, 1e-3),
             };
             for s in find(code, stage) {
                 let (edp, eke) = (
-                    rel(num(s, "pressure_change"), dp),
+                    (num(s, "pressure_change") - dp).abs() / scale_dp,
                     rel(num(s, "kinetic"), ke),
                 );
                 assert!(
                     edp < tol_dp && eke < tol_ke,
-                    "{code} {stage} p{} t{}: pressure change off by {edp:.2e}, KE by {eke:.2e}",
+                    "{code} {stage} p{} t{}: pressure change off by {edp:.2e} of {scale_dp:.3e} \
+                     Pa, KE by {eke:.2e}",
                     s["procs"],
                     s["threads"]
                 );
