@@ -249,3 +249,33 @@ fn the_stress_test_command_gives_every_case_a_verdict_in_three_tables() {
         assert!(!t.contains("NaN") && !t.contains("inf "), "{t}");
     }
 }
+
+/// FIRE's largest step follows the stable limit of the current stiffest contact, which falls as
+/// a relaxation stiffens the contacts. The cap holds the step at twice that limit at each check
+/// (every 10 steps), and the limit can fall a little between checks: measured up to 2.04 x at
+/// N = 300 and 2.07 x at N = 1000 with the cap, against 2.61 x and 2.91 x with the largest step
+/// fixed at each relaxation's start (which at N = 1e5 reached 3.4 x and rebuilt the neighbour
+/// list every step). The preparation's heartbeat reports the largest ratio per scaling step.
+#[test]
+fn fire_preparation_keeps_its_step_near_the_current_stable_limit() {
+    let out = tempfile::tempdir().unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_crossdem"))
+        .args(["prepare", "--n", "300", "--pressure", "1e6"])
+        .args(["--method", "fire", "--out"])
+        .arg(out.path())
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "prepare failed:\n{err}");
+    let ratios: Vec<f64> = err
+        .split("FIRE step up to ")
+        .skip(1)
+        .map(|s| s.split(' ').next().unwrap().parse().unwrap())
+        .collect();
+    assert!(ratios.len() >= 3, "too few scaling steps reported:\n{err}");
+    let worst = ratios.iter().cloned().fold(0.0, f64::max);
+    assert!(
+        worst > 1.0 && worst < 2.2,
+        "FIRE step up to {worst} x the stable limit of the current stiffest contact:\n{err}"
+    );
+}

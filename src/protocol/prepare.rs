@@ -545,8 +545,12 @@ fn show(bar: &ProgressBar, steps: u64, w: &Watch) {
 /// The stable time step: `dt_factor` of the smaller of the current stiffest contact's limit and
 /// the limit estimated for contacts carrying four times the mean force at the target pressure.
 fn time_step(job: &PrepareJob, sys: &System, c: &Contacts<Hertz>, p: f64) -> f64 {
-    job.settings.dt_factor
-        * frictionless_dt_crit(sys, c).min(estimated_dt_crit_for(p, &job.material, job.radii))
+    step_for(job, frictionless_dt_crit(sys, c), p)
+}
+
+/// The stable time step for a current stable limit `dt_crit` (see `time_step`).
+fn step_for(job: &PrepareJob, dt_crit: f64, p: f64) -> f64 {
+    job.settings.dt_factor * dt_crit.min(estimated_dt_crit_for(p, &job.material, job.radii))
 }
 
 /// The pressure the shared stages size their time step for (they do not know the target), Pa.
@@ -739,6 +743,9 @@ struct FireRun {
     earlier_s: f64,
     /// Neighbour-list builds of the systems replaced at checkpoints in this run.
     builds_before: u64,
+    /// Largest FIRE step over the stable limit of the current stiffest contact at the checks
+    /// since the last scaling step (as the step was before the check capped it).
+    step_over_limit: f64,
     beat: Beat,
 }
 
@@ -804,7 +811,9 @@ fn fire_relax(
         // contacts stiffen as the relaxation goes: FIRE's largest step follows the stable limit
         // (at N = 1e5 a step fixed at the start reached 3.4x the limit of the stiffest contact,
         // and single grains oscillated at 10 m/s, rebuilding the neighbour list every step)
-        fire.dt_max = FIRE_DT_MAX * time_step(job, sys, c, job.pressure);
+        let dt_crit = frictionless_dt_crit(sys, c);
+        run.step_over_limit = run.step_over_limit.max(fire.dt / dt_crit);
+        fire.dt_max = FIRE_DT_MAX * step_for(job, dt_crit, job.pressure);
         fire.dt = fire.dt.min(fire.dt_max);
         if steps % (PRESSURE_EVERY * CHECK_EVERY) == 0 {
             let p = measure::stress_tensor(sys, c).trace() / 3.0;
@@ -936,6 +945,7 @@ fn fire_steps(
         t0: Instant::now(),
         earlier_s: 0.0,
         builds_before: 0,
+        step_over_limit: 0.0,
         beat: Beat {
             at: Instant::now(),
             steps: 0,
@@ -962,11 +972,19 @@ fn fire_steps(
             job,
             bar,
             format!(
-                "scaling step {}, {} FIRE steps (+{n}), {beat}, {:.0} s: phi {:.5} p {:.4e} Pa \
-                 Z {:.3} imbalance {:.1e}",
-                at.scalings, at.steps, at.wall_s, w.phi, w.pressure, w.z, w.imbalance
+                "scaling step {}, {} FIRE steps (+{n}), {beat}, FIRE step up to {:.3} x the \
+                 stable limit, {:.0} s: phi {:.5} p {:.4e} Pa Z {:.3} imbalance {:.1e}",
+                at.scalings,
+                at.steps,
+                run.step_over_limit,
+                at.wall_s,
+                w.phi,
+                w.pressure,
+                w.z,
+                w.imbalance
             ),
         );
+        run.step_over_limit = 0.0;
         if end == FireEnd::Static
             && ((w.pressure - job.pressure) / job.pressure).abs() < s.tol_pressure
         {
