@@ -25,7 +25,7 @@ pub struct FireProgress {
     pub scalings: u64,
     /// FIRE steps done before the current relaxation.
     pub steps: u64,
-    /// The strain of the next unjammed try, doubled at each.
+    /// Twice the strain of the last unjammed try (grown by `unjam_growth` at each).
     pub unjam_strain: f64,
     /// Wall time spent in the stage so far, s.
     pub wall_s: f64,

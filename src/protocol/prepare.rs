@@ -94,7 +94,13 @@ pub struct PrepareSettings {
     pub dt_factor: f64,
     /// Step budget per stage.
     pub max_steps: u64,
+    /// FIRE stage: each unjammed try compresses this many times as far as the last (the first by
+    /// half this many target mean overlaps).
+    pub unjam_growth: f64,
 }
+
+/// The default `unjam_growth`.
+const UNJAM_GROWTH: f64 = 2.0;
 
 impl Default for PrepareSettings {
     fn default() -> Self {
@@ -114,6 +120,7 @@ impl Default for PrepareSettings {
             zero_pressure: 1e-4,
             dt_factor: 0.5,
             max_steps: 5_000_000,
+            unjam_growth: UNJAM_GROWTH,
         }
     }
 }
@@ -142,6 +149,7 @@ impl PrepareSettings {
         check("ke_fraction", self.ke_fraction, 0.0, 1.0)?;
         check("zero_pressure", self.zero_pressure, 0.0, 0.1)?;
         check("dt_factor", self.dt_factor, 0.0, 1.0 + 1e-12)?;
+        check("unjam_growth", self.unjam_growth, 1.0, 100.0)?;
         if self.max_steps == 0 {
             return Err(("max_steps".into(), "must be > 0".into()));
         }
@@ -321,9 +329,18 @@ pub const SHARED_STAGES: usize = 2;
 
 /// A string naming everything that determines stage `k`'s result, stored in its file.
 fn fingerprint(job: &PrepareJob, k: usize) -> String {
+    let mut settings = json!(job.settings);
+    if k < 4 || job.settings.unjam_growth == UNJAM_GROWTH {
+        // a setting of the FIRE stage alone leaves the earlier stages' files valid, and at its
+        // default it leaves the files written before it existed valid
+        settings
+            .as_object_mut()
+            .expect("settings are a JSON object")
+            .remove("unjam_growth");
+    }
     let mut v = json!({
         "n": job.n, "seed": job.seed, "material": job.material, "radii": job.radii,
-        "settings": job.settings,
+        "settings": settings,
     });
     if k > SHARED_STAGES {
         v["pressure"] = json!(job.pressure);
@@ -922,8 +939,8 @@ fn say(job: &PrepareJob, bar: &ProgressBar, what: String) {
 
 /// Quasi-static scaling steps: relax by FIRE, then scale the cell by the strain that would bring
 /// the static pressure to the target affinely (Hertz: p ~ delta^(3/2)), capped at one mean overlap
-/// either way; an unjammed state is compressed by one target mean overlap, doubled at each
-/// further unjammed try. Checkpoints after each scaling step and inside long relaxations
+/// either way; an unjammed state is compressed by half `unjam_growth` target mean overlaps, and
+/// each further unjammed try by `unjam_growth` times the last. Checkpoints after each scaling step and inside long relaxations
 /// (`fire_checkpoint`) let a killed stage resume where it was. Returns the FIRE steps and the wall
 /// time of earlier, interrupted runs of the stage.
 fn fire_steps(
@@ -991,8 +1008,8 @@ fn fire_steps(
             return Ok((run.at.steps, run.earlier_s));
         }
         let strain = if end == FireEnd::Unjammed || w.pressure <= 0.0 {
-            // each unjammed try compresses twice as far as the last
-            run.at.unjam_strain *= 2.0;
+            // each unjammed try compresses `unjam_growth` times as far as the last
+            run.at.unjam_strain *= s.unjam_growth;
             0.5 * run.at.unjam_strain
         } else {
             let r = w.overlap_ratio;
@@ -1066,4 +1083,40 @@ fn final_packing(
         meta,
         ..last.clone()
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn job(settings: PrepareSettings) -> PrepareJob {
+        let mut j = PrepareJob::paper(100, 1e6, 1, Method::Fire, PathBuf::from("unused"));
+        j.settings = settings;
+        j
+    }
+
+    #[test]
+    fn unjam_growth_is_a_setting_of_the_fire_stage_alone() {
+        let plain = job(PrepareSettings::default());
+        let grown = job(PrepareSettings {
+            unjam_growth: 3.0,
+            ..PrepareSettings::default()
+        });
+        for k in 0..4 {
+            assert_eq!(fingerprint(&plain, k), fingerprint(&grown, k), "stage {k}");
+        }
+        assert_ne!(fingerprint(&plain, 4), fingerprint(&grown, 4));
+        // at its default the key is left out, so files written before it existed stay valid
+        assert!(!fingerprint(&plain, 4).contains("unjam_growth"));
+        assert!(serde_json::to_string(&plain.settings)
+            .unwrap()
+            .contains("\"unjam_growth\":2.0"));
+        assert!(fingerprint(&grown, 4).contains("\"unjam_growth\":3.0"));
+        let bad = PrepareSettings {
+            unjam_growth: 1.0,
+            ..PrepareSettings::default()
+        };
+        assert_eq!(bad.validate().unwrap_err().0, "unjam_growth");
+        assert!(grown.settings.validate().is_ok());
+    }
 }

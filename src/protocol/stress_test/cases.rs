@@ -13,7 +13,7 @@ use crate::protocol::elastic_gas::{run_gas, GasSettings};
 use crate::protocol::jam::{random_packing, relax_frictionless};
 use crate::protocol::moduli::{run_moduli, ModuliSettings, RelaxChoice, TestKind};
 use crate::protocol::paper::{label, mu_iso};
-use crate::protocol::prepare::{prepare, Method, PrepareJob};
+use crate::protocol::prepare::{prepare, Method, PrepareJob, PrepareSettings};
 use crate::protocol::strain_search::{contact_events, run_moduli_auto_strain};
 use crate::protocol::survey::survey;
 use nalgebra::Vector3;
@@ -77,8 +77,20 @@ pub fn prepared(
     pressure: f64,
     progress: bool,
 ) -> Result<(Packing, PathBuf, f64), String> {
+    prepared_with(work, n, pressure, progress, PrepareSettings::default())
+}
+
+/// `prepared` with other preparation settings.
+pub fn prepared_with(
+    work: &Path,
+    n: usize,
+    pressure: f64,
+    progress: bool,
+    settings: PrepareSettings,
+) -> Result<(Packing, PathBuf, f64), String> {
     let dir = work.join(format!("n{n}_p{}", label(pressure)));
     let mut job = PrepareJob::paper(n, pressure, 1, Method::Fire, dir);
+    job.settings = settings;
     job.progress = progress;
     let done = prepare(&job)?.ok_or("preparation stopped early")?;
     let wall = done.stages.iter().map(|s| s.wall_s).sum();
@@ -496,7 +508,13 @@ pub fn elastic_gas(steps: u64) -> Result<Outcome, String> {
 
 /// N = 10^5 at 1 MPa: preparation and moduli wall time and peak memory.
 fn large(work: &Path) -> Result<Outcome, String> {
-    let (p, path, prep_s) = prepared(work, 100_000, 1e6, true)?;
+    // compressions across jamming that grow threefold, not twofold, land deeper past it, where
+    // FIRE finds a static state sooner (docs/hard_cases.md, "The long case", sixth session)
+    let prep = PrepareSettings {
+        unjam_growth: 3.0,
+        ..PrepareSettings::default()
+    };
+    let (p, path, prep_s) = prepared_with(work, 100_000, 1e6, true, prep)?;
     let t0 = Instant::now();
     let mut s = settings(&p, 1.0, 1e-8);
     s.linearity = false;
