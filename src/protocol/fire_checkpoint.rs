@@ -25,7 +25,8 @@ pub struct FireProgress {
     pub scalings: u64,
     /// FIRE steps done before the current relaxation.
     pub steps: u64,
-    /// Twice the strain of the last unjammed try (grown by `unjam_growth` at each).
+    /// Twice the strain of the last unjammed try (the target mean overlap before the first);
+    /// grown by `unjam_growth` at each try.
     pub unjam_strain: f64,
     /// Wall time spent in the stage so far, s.
     pub wall_s: f64,

@@ -940,9 +940,9 @@ fn say(job: &PrepareJob, bar: &ProgressBar, what: String) {
 /// Quasi-static scaling steps: relax by FIRE, then scale the cell by the strain that would bring
 /// the static pressure to the target affinely (Hertz: p ~ delta^(3/2)), capped at one mean overlap
 /// either way; an unjammed state is compressed by half `unjam_growth` target mean overlaps, and
-/// each further unjammed try by `unjam_growth` times the last. Checkpoints after each scaling step and inside long relaxations
-/// (`fire_checkpoint`) let a killed stage resume where it was. Returns the FIRE steps and the wall
-/// time of earlier, interrupted runs of the stage.
+/// each further unjammed try by `unjam_growth` times the last. Checkpoints after each scaling
+/// step and inside long relaxations (`fire_checkpoint`) let a killed stage resume where it was.
+/// Returns the FIRE steps and the wall time of earlier, interrupted runs of the stage.
 fn fire_steps(
     job: &PrepareJob,
     sys: &mut System,
