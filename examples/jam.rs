@@ -1,7 +1,8 @@
 //! Make a quick jammed packing: `cargo run --release --example jam -- N PHI SEED OUT.csv`.
 
 use crossdem::material::Material;
-use crossdem::protocol::jam::{random_packing, relax_frictionless, PAPER_RADII};
+use crossdem::material::PAPER_RADII;
+use crossdem::protocol::jam::{random_packing, relax_frictionless};
 
 fn main() {
     let a: Vec<String> = std::env::args().collect();

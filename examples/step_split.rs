@@ -25,13 +25,9 @@ fn run() {
     split(
         "frictional",
         &p,
-        HertzMindlin {
-            e_star: m.e_star(),
-            kt_coef: 8.0 * m.g_star(),
-            friction: 0.3,
-        },
+        HertzMindlin::from_material(&m, 1.0, 0.3),
         dt,
         steps,
     );
-    split("frictionless", &p, Hertz { e_star: m.e_star() }, dt, steps);
+    split("frictionless", &p, Hertz::from_material(&m), dt, steps);
 }

@@ -6,15 +6,10 @@
 
 pub mod cli;
 pub mod codes;
-pub mod dynamics;
 pub mod io;
-pub mod linear;
-pub mod material;
-pub mod measure;
-pub mod parallel;
-pub mod physics;
 pub mod protocol;
-pub mod space;
-pub mod system;
 
 pub use crossdem_compare as compare;
+pub use crossdem_engine::{
+    dynamics, linear, material, measure, parallel, physics, progress, space, system, EngineError,
+};

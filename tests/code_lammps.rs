@@ -264,9 +264,7 @@ fn a_wrong_poisson_ratio_in_the_input_is_caught() {
 /// The contacts of the packing as crossdem finds them (packing indices, lower first, sorted).
 fn crossdem_contacts(p: &Packing, spec: &TestSpec) -> Vec<(usize, usize)> {
     let mut sys = System::from_packing(p, &spec.material, spec.skin);
-    let mut c = Contacts::new(Hertz {
-        e_star: spec.material.e_star(),
-    });
+    let mut c = Contacts::new(Hertz::from_material(&spec.material));
     sys.compute_forces(&mut c, spec.dt, false);
     let mut v: Vec<(usize, usize)> = crossdem::measure::contact_pairs(&sys, &c)
         .into_iter()

@@ -371,9 +371,7 @@ fn crossdem_failures(
 /// The touching pairs of a packing by crossdem's engine, as (i, j) with i < j, sorted.
 fn crossdem_pairs(p: &Packing, spec: &TestSpec) -> Vec<(usize, usize)> {
     let mut sys = System::from_packing(p, &spec.material, spec.skin);
-    let mut c = Contacts::new(Hertz {
-        e_star: spec.material.e_star(),
-    });
+    let mut c = Contacts::new(Hertz::from_material(&spec.material));
     sys.compute_forces(&mut c, 0.0, false);
     let mut pairs: Vec<(usize, usize)> = contact_pairs(&sys, &c)
         .into_iter()

@@ -22,18 +22,12 @@ fn two_spheres(cell: Cell, a: Vector3<f64>, b: Vector3<f64>, r: [f64; 2]) -> Pac
 }
 
 fn hertz() -> Hertz {
-    Hertz {
-        e_star: Material::default().e_star(),
-    }
+    Hertz::from_material(&Material::default())
 }
 
 fn mindlin(alpha: f64, friction: f64) -> HertzMindlin {
     let m = Material::default();
-    HertzMindlin {
-        e_star: m.e_star(),
-        kt_coef: alpha * 8.0 * m.g_star(),
-        friction,
-    }
+    HertzMindlin::from_material(&m, alpha, friction)
 }
 
 /// 2 * integral_0^1 dx / sqrt(1 - x^(5/2)) by the substitution x = 1 - u^2 (removes the endpoint
@@ -285,7 +279,7 @@ fn a_pair_across_a_sheared_boundary_feels_the_unwrapped_force() {
 #[test]
 fn love_weber_stress_is_the_virial_of_unwrapped_pair_forces() {
     let p0 =
-        crossdem::protocol::jam::random_packing(120, 0.70, 5, crossdem::protocol::jam::PAPER_RADII);
+        crossdem::protocol::jam::random_packing(120, 0.70, 5, crossdem::material::PAPER_RADII);
     let mut p = p0.clone();
     p.cell = Cell::from_matrix(
         p0.cell.matrix() * Matrix3::new(1.0, 0.05, 0.0, 0.0, 1.0, 0.02, 0.0, 0.0, 1.0),
@@ -388,7 +382,7 @@ fn one_and_two_threads_give_the_same_bits() {
         300,
         0.66,
         11,
-        crossdem::protocol::jam::PAPER_RADII,
+        crossdem::material::PAPER_RADII,
     );
     let (q, _) =
         crossdem::protocol::jam::relax_frictionless(&p, &Material::default(), 1e-9, 200_000)
@@ -428,7 +422,7 @@ fn one_and_two_threads_give_the_same_bits() {
         300,
         0.66,
         11,
-        crossdem::protocol::jam::PAPER_RADII,
+        crossdem::material::PAPER_RADII,
     );
     assert_eq!(p, p2);
 }
@@ -437,12 +431,12 @@ fn one_and_two_threads_give_the_same_bits() {
 fn a_time_step_far_above_the_stable_limit_stops_with_step_and_grain() {
     use crossdem::dynamics::{relax, RelaxMethod, RelaxSettings};
     let p =
-        crossdem::protocol::jam::random_packing(200, 0.70, 3, crossdem::protocol::jam::PAPER_RADII);
+        crossdem::protocol::jam::random_packing(200, 0.70, 3, crossdem::material::PAPER_RADII);
     let m = Material::default();
     let mut sys = System::from_packing(&p, &m, 1e-5);
     let mut c = Contacts::new(hertz());
     sys.compute_forces(&mut c, 0.0, false);
-    let dt_crit = crossdem::protocol::jam::frictionless_dt_crit(&sys, &c);
+    let dt_crit = crossdem::measure::frictionless_dt_crit(&sys, &c);
     for (factor, blows) in [(0.5, false), (20.0, true)] {
         let mut s2 = sys.clone();
         let mut c2 = c.clone();

@@ -11,7 +11,8 @@ use crossdem::io::Packing;
 use crossdem::linear::{self, assemble, Stiffness};
 use crossdem::material::Material;
 use crossdem::physics::{Hertz, HertzMindlin};
-use crossdem::protocol::jam::{random_packing, relax_frictionless, PAPER_RADII};
+use crossdem::material::PAPER_RADII;
+use crossdem::protocol::jam::{random_packing, relax_frictionless};
 use crossdem::protocol::lattice::fcc;
 use crossdem::protocol::moduli::{run_moduli, ModuliSettings, RelaxChoice};
 use crossdem::protocol::survey::{auto_strain, survey};
@@ -85,15 +86,11 @@ fn stiffness(p: &Packing, alpha: f64) -> Stiffness {
     let m = Material::default();
     let mut sys = System::from_packing(p, &m, 0.1 * p.max_radius());
     if alpha == 0.0 {
-        let mut c = Contacts::new(Hertz { e_star: m.e_star() });
+        let mut c = Contacts::new(Hertz::from_material(&m));
         sys.compute_forces(&mut c, 0.0, false);
         linear::stiffness(&sys, &c).expect("solves")
     } else {
-        let mut c = Contacts::new(HertzMindlin {
-            e_star: m.e_star(),
-            kt_coef: alpha * 8.0 * m.g_star(),
-            friction: 0.3,
-        });
+        let mut c = Contacts::new(HertzMindlin::from_material(&m, alpha, 0.3));
         sys.compute_forces(&mut c, 0.0, false);
         linear::stiffness(&sys, &c).expect("solves")
     }
@@ -267,11 +264,7 @@ fn packings_are_at_the_stated_pressures() {
 fn frictional_state(p: &Packing) -> (System, Contacts<HertzMindlin>) {
     let m = Material::default();
     let mut sys = System::from_packing(p, &m, 0.1 * p.max_radius());
-    let mut c = Contacts::new(HertzMindlin {
-        e_star: m.e_star(),
-        kt_coef: 8.0 * m.g_star(),
-        friction: 0.3,
-    });
+    let mut c = Contacts::new(HertzMindlin::from_material(&m, 1.0, 0.3));
     sys.compute_forces(&mut c, 0.0, false);
     (sys, c)
 }

@@ -21,7 +21,7 @@ fn reevaluate(path: &Path) -> measure::Snapshot {
     let p = Packing::read(path).unwrap();
     let m = Material::default();
     let mut sys = System::from_packing(&p, &m, 0.1 * p.max_radius());
-    let mut c = Contacts::new(Hertz { e_star: m.e_star() });
+    let mut c = Contacts::new(Hertz::from_material(&m));
     sys.compute_forces(&mut c, 0.0, false);
     measure::snapshot(&sys, &c)
 }

@@ -2,7 +2,7 @@
 
 use super::common::{check_law, parse_strain};
 use crate::codes::{by_name, run_code, TestSpec};
-use crate::io::Packing;
+use crate::io::{Packing, PackingFile};
 use crate::material::Material;
 use clap::Args;
 use std::path::PathBuf;

@@ -1,5 +1,6 @@
 //! `crossdem fcc`: write an FCC crystal packing.
 
+use crate::io::PackingFile;
 use super::common::check_range;
 use clap::Args;
 use std::path::PathBuf;

@@ -3,7 +3,7 @@
 use super::common::{check_law, check_range, parse_strain, Failed};
 use crate::codes::TestSpec;
 use crate::dynamics::Damping;
-use crate::io::{InputError, Packing};
+use crate::io::{InputError, Packing, PackingFile};
 use crate::material::Material;
 use crate::physics::timestep::check_step;
 use crate::protocol::moduli::{run_moduli, ModuliSettings, RelaxChoice};

@@ -4,7 +4,7 @@
 use super::common::check_range;
 use crate::material::Material;
 use crate::protocol::fire_checkpoint;
-use crate::protocol::jam::PAPER_RADII;
+use crate::material::PAPER_RADII;
 use crate::protocol::prepare::{prepare, Method, PrepareJob, PrepareSettings};
 use crate::protocol::scene::Scene;
 use clap::Args;

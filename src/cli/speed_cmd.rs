@@ -3,9 +3,10 @@
 
 use super::common::{check_law, parse_strain};
 use crate::codes::{all, by_name, TestSpec};
-use crate::io::{InputError, Packing};
+use crate::io::{InputError, Packing, PackingFile};
 use crate::material::Material;
-use crate::protocol::jam::{random_packing, relax_frictionless, PAPER_RADII};
+use crate::material::PAPER_RADII;
+use crate::protocol::jam::{random_packing, relax_frictionless};
 use crate::protocol::speed::{run_ladder, to_csv, to_markdown, SpeedSettings};
 use crate::protocol::speed_plot::write_plot;
 use clap::Args;

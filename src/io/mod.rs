@@ -9,4 +9,4 @@ pub mod reuse;
 
 pub use atomic::write_atomic;
 pub use error::InputError;
-pub use packing::Packing;
+pub use packing::{Packing, PackingFile};

@@ -9,6 +9,7 @@
 
 use super::{write_atomic, InputError};
 use crate::space::Cell;
+pub use crossdem_engine::packing::Packing;
 use nalgebra::Vector3;
 use serde_json::{Map, Value};
 use std::collections::HashSet;
@@ -18,65 +19,21 @@ use std::path::{Path, PathBuf};
 /// The CSV columns, in the order they are written.
 pub const COLUMNS: [&str; 5] = ["id", "x", "y", "z", "r"];
 
-/// Spheres in a periodic cell, with the sidecar's metadata.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Packing {
-    /// Positive, unique ids.
-    pub ids: Vec<u64>,
-    /// Centres, m (not necessarily wrapped into the cell).
-    pub pos: Vec<Vector3<f64>>,
-    /// Radii, m, all > 0.
-    pub radius: Vec<f64>,
-    /// The periodic cell.
-    pub cell: Cell,
-    /// Sidecar keys other than `L` and `h`.
-    pub meta: Map<String, Value>,
-}
-
 /// The JSON sidecar path of a packing CSV: `NAME.csv` -> `NAME.json`.
 pub fn sidecar_path(csv: &Path) -> PathBuf {
     csv.with_extension("json")
 }
 
-impl Packing {
-    /// The same grains listed in `order` (a permutation of the indices).
-    pub fn reordered(&self, order: &[usize]) -> Packing {
-        Packing {
-            ids: order.iter().map(|&i| self.ids[i]).collect(),
-            pos: order.iter().map(|&i| self.pos[i]).collect(),
-            radius: order.iter().map(|&i| self.radius[i]).collect(),
-            cell: self.cell,
-            meta: self.meta.clone(),
-        }
-    }
-
-    /// Number of grains.
-    pub fn len(&self) -> usize {
-        self.ids.len()
-    }
-
-    /// True when there are no grains.
-    pub fn is_empty(&self) -> bool {
-        self.ids.is_empty()
-    }
-
-    /// Solid volume fraction.
-    pub fn phi(&self) -> f64 {
-        let vs: f64 = self
-            .radius
-            .iter()
-            .map(|r| 4.0 / 3.0 * std::f64::consts::PI * r.powi(3))
-            .sum();
-        vs / self.cell.volume()
-    }
-
-    /// Largest radius.
-    pub fn max_radius(&self) -> f64 {
-        self.radius.iter().cloned().fold(0.0, f64::max)
-    }
-
+/// The packing files (`NAME.csv` + `NAME.json`) of the engine's plain [`Packing`].
+pub trait PackingFile: Sized {
     /// Read `NAME.csv` and its sidecar `NAME.json`.
-    pub fn read(csv_path: &Path) -> Result<Packing, InputError> {
+    fn read(csv_path: &Path) -> Result<Self, InputError>;
+    /// Write `NAME.csv` and `NAME.json` atomically; an orthorhombic cell is written as `L`.
+    fn write(&self, csv_path: &Path) -> std::io::Result<()>;
+}
+
+impl PackingFile for Packing {
+    fn read(csv_path: &Path) -> Result<Packing, InputError> {
         let (ids, pos, radius) = read_csv(csv_path)?;
         let json_path = sidecar_path(csv_path);
         let (cell, meta) = read_sidecar(&json_path)?;
@@ -87,36 +44,11 @@ impl Packing {
             cell,
             meta,
         };
-        p.check_cell(&json_path)?;
+        check_cell(&p, &json_path)?;
         Ok(p)
     }
 
-    /// Refuse a cell thinner than two largest diameters (a grain would touch its own image).
-    pub fn check_cell(&self, json_path: &Path) -> Result<(), InputError> {
-        let d = 2.0 * self.max_radius();
-        let w = self.cell.perpendicular_widths();
-        let key = if self.meta.contains_key("L") || self.cell.is_orthorhombic() {
-            "L"
-        } else {
-            "h"
-        };
-        for (k, wk) in w.iter().enumerate() {
-            if *wk < 2.0 * d {
-                return Err(InputError::field(
-                    json_path,
-                    key,
-                    format!(
-                        "cell width {wk:e} m along cell vector {k} is thinner than two largest diameters ({:e} m)",
-                        2.0 * d
-                    ),
-                ));
-            }
-        }
-        Ok(())
-    }
-
-    /// Write `NAME.csv` and `NAME.json` atomically; an orthorhombic cell is written as `L`.
-    pub fn write(&self, csv_path: &Path) -> std::io::Result<()> {
+    fn write(&self, csv_path: &Path) -> std::io::Result<()> {
         let mut csv = String::with_capacity(64 * self.len() + 16);
         csv.push_str("id,x,y,z,r\n");
         for i in 0..self.len() {
@@ -150,6 +82,30 @@ impl Packing {
         write_atomic(&sidecar_path(csv_path), json.as_bytes())?;
         write_atomic(csv_path, csv.as_bytes())
     }
+}
+
+/// Refuse a cell thinner than two largest diameters (a grain would touch its own image).
+fn check_cell(p: &Packing, json_path: &Path) -> Result<(), InputError> {
+    let d = 2.0 * p.max_radius();
+    let w = p.cell.perpendicular_widths();
+    let key = if p.meta.contains_key("L") || p.cell.is_orthorhombic() {
+        "L"
+    } else {
+        "h"
+    };
+    for (k, wk) in w.iter().enumerate() {
+        if *wk < 2.0 * d {
+            return Err(InputError::field(
+                json_path,
+                key,
+                format!(
+                    "cell width {wk:e} m along cell vector {k} is thinner than two largest diameters ({:e} m)",
+                    2.0 * d
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 type Columns = (Vec<u64>, Vec<Vector3<f64>>, Vec<f64>);

@@ -10,7 +10,8 @@ use crate::io::Packing;
 use crate::material::Material;
 use crate::measure::{kinetic_energy, stress_tensor};
 use crate::physics::{ContactLaw, Hertz, HertzMindlin};
-use crate::protocol::moduli::{RelaxChoice, TestKind, FIRE_DT_MAX};
+use crate::dynamics::fire::FIRE_DT_MAX;
+use crate::protocol::moduli::{RelaxChoice, TestKind};
 use crate::system::{Contacts, System};
 use nalgebra::Vector3;
 use rand::{Rng, SeedableRng};
@@ -188,11 +189,7 @@ fn step_stage<L: ContactLaw>(scene: &BenchScene, law: L, stage: Stage) -> CodeRu
 fn affine_relax_stage(scene: &BenchScene) -> Result<CodeRun, String> {
     let spec = scene.spec_for(Stage::AffineRelax);
     let m = &spec.material;
-    let law = HertzMindlin {
-        e_star: m.e_star(),
-        kt_coef: spec.alpha * 8.0 * m.g_star(),
-        friction: spec.friction,
-    };
+    let law = HertzMindlin::from_material(&m, spec.alpha, spec.friction);
     let mut sys = System::from_packing(&scene.packing, m, spec.skin);
     let mut c = Contacts::new(law);
     sys.compute_forces(&mut c, spec.dt, false);
@@ -228,16 +225,12 @@ pub fn bench_engine(scene: &BenchScene) -> Result<Vec<Measured>, String> {
     let m = &scene.spec.material;
     let threads = rayon::current_num_threads();
     let n = scene.packing.len();
-    let fr = HertzMindlin {
-        e_star: m.e_star(),
-        kt_coef: scene.spec.alpha * 8.0 * m.g_star(),
-        friction: scene.spec.friction,
-    };
+    let fr = HertzMindlin::from_material(&m, scene.spec.alpha, scene.spec.friction);
     let runs = [
         (Stage::Frictional, step_stage(scene, fr, Stage::Frictional)),
         (
             Stage::Frictionless,
-            step_stage(scene, Hertz { e_star: m.e_star() }, Stage::Frictionless),
+            step_stage(scene, Hertz::from_material(&m), Stage::Frictionless),
         ),
         (Stage::AffineRelax, affine_relax_stage(scene)?),
     ];
@@ -314,9 +307,7 @@ pub fn bench_side_by_side(s: &BenchSettings) -> anyhow::Result<BenchReport> {
     }
     let spec = &scene.spec;
     let mut sys = System::from_packing(&scene.packing, &spec.material, spec.skin);
-    let mut c = Contacts::new(Hertz {
-        e_star: spec.material.e_star(),
-    });
+    let mut c = Contacts::new(Hertz::from_material(&spec.material));
     sys.compute_forces(&mut c, spec.dt, false);
     let initial_pressure = stress_tensor(&sys, &c).trace() / 3.0;
     for m in &mut all {

@@ -113,7 +113,7 @@ pub fn run_gas(s: &GasSettings, m: &Material) -> Result<GasRun, String> {
 }
 
 fn run_gas_here(s: &GasSettings, m: &Material) -> Result<GasRun, String> {
-    let radii = crate::protocol::jam::PAPER_RADII;
+    let radii = crate::material::PAPER_RADII;
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(s.seed);
     let p = place(s, radii, &mut rng)?;
     let mut sys = System::from_packing(&p, m, 0.2 * radii[0].max(radii[1]));
@@ -139,7 +139,7 @@ fn run_gas_here(s: &GasSettings, m: &Material) -> Result<GasRun, String> {
     let m_small = m.density * 4.0 / 3.0 * std::f64::consts::PI * r_small.powi(3);
     let t_contact = hertz_contact_time(0.5 * m_small, 0.5 * r_small, m.e_star(), 4.0 * s.speed);
     let dt = t_contact / s.steps_per_contact;
-    let mut c = Contacts::new(Hertz { e_star: m.e_star() });
+    let mut c = Contacts::new(Hertz::from_material(&m));
     sys.compute_forces(&mut c, dt, false);
     let energy = |sys: &System, c: &Contacts<Hertz>| {
         kinetic_energy(sys, false) + normal_elastic_energy(sys, c).0

@@ -5,16 +5,12 @@
 use crate::dynamics::{relax, RelaxMethod, RelaxOutcome, RelaxSettings};
 use crate::io::Packing;
 use crate::material::Material;
-use crate::measure;
-use crate::physics::{timestep, ContactLaw, Hertz};
+use crate::measure::{self, frictionless_dt_crit};
+use crate::physics::Hertz;
 use crate::space::Cell;
 use crate::system::{Contacts, System};
 use nalgebra::Vector3;
 use rand::{Rng, SeedableRng};
-use rayon::prelude::*;
-
-/// The paper's bidisperse radii, m: half the grains 0.105 mm, half 0.095 mm.
-pub const PAPER_RADII: [f64; 2] = [0.105e-3, 0.095e-3];
 
 /// `n` grains (alternating the two radii) at uniformly random positions in a cube sized for packing
 /// fraction `phi`. Seeded: the same seed gives the same bits.
@@ -49,30 +45,6 @@ pub fn random_packing(n: usize, phi: f64, seed: u64, radii: [f64; 2]) -> Packing
     }
 }
 
-/// The stable step of the frictionless law for the current contacts of `sys` (forces current).
-/// A parallel maximum: the same bits on any number of threads.
-pub fn frictionless_dt_crit(sys: &System, c: &Contacts<Hertz>) -> f64 {
-    let w = c
-        .pair_force
-        .par_iter()
-        .enumerate()
-        .filter(|(_, f)| f.norm_squared() > 0.0)
-        .map(|(k, _)| {
-            let p = sys.nl.pairs[k];
-            let (i, j) = (p.i as usize, p.j as usize);
-            let (ri, rj) = (sys.radius[i], sys.radius[j]);
-            let delta = ri + rj - sys.separation(k).norm();
-            let kn = c.law.normal_stiffness(delta, ri * rj / (ri + rj));
-            timestep::contact_omega(kn, 0.0, sys.mass[i], sys.mass[j])
-        })
-        .reduce(|| 0.0, f64::max);
-    if w > 0.0 {
-        timestep::critical_step(w)
-    } else {
-        f64::INFINITY
-    }
-}
-
 /// Relax a packing frictionless by FIRE at fixed cell until the imbalance ratio is below `tol`.
 pub fn relax_frictionless(
     p: &Packing,
@@ -90,7 +62,7 @@ fn relax_here(
     max_steps: u64,
 ) -> Result<(Packing, RelaxOutcome), String> {
     let mut sys = System::from_packing(p, m, 0.1 * p.max_radius());
-    let mut c = Contacts::new(Hertz { e_star: m.e_star() });
+    let mut c = Contacts::new(Hertz::from_material(&m));
     let mut total = RelaxOutcome {
         steps: 0,
         residual: f64::INFINITY,
@@ -108,7 +80,7 @@ fn relax_here(
             tol,
             max_steps: (max_steps - total.steps).min(20_000),
             dt,
-            fire_dt_max: crate::protocol::moduli::FIRE_DT_MAX,
+            fire_dt_max: crate::dynamics::fire::FIRE_DT_MAX,
             check_every: 10,
         };
         let out = relax(&mut sys, &mut c, &s, |_, _, _| {}).map_err(|b| b.to_string())?;

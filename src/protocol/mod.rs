@@ -4,6 +4,7 @@
 pub mod bench;
 pub mod elastic_gas;
 pub mod emt;
+pub mod exact;
 pub mod fire_checkpoint;
 pub mod jam;
 pub mod lattice;

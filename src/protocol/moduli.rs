@@ -8,6 +8,7 @@
 
 use crate::codes::TestSpec;
 use crate::compare::{Moduli, ModuliResult, TestResult, Tests, SCHEMA};
+use crate::dynamics::fire::FIRE_DT_MAX;
 use crate::dynamics::{relax, Damping, RelaxMethod, RelaxSettings};
 use crate::io::Packing;
 use crate::measure::{self, rows, symmetric};
@@ -19,11 +20,6 @@ use rayon::prelude::*;
 use serde_json::{json, Map, Value};
 use std::path::Path;
 use std::time::Instant;
-
-/// FIRE's largest step as a multiple of the base step (half the stable limit): twice the stable
-/// limit of the stiffest contact, which that limit's margin (it assumes 12 such contacts on a
-/// grain) still integrates stably; 10x, the textbook value, blows up a frictionless packing.
-pub const FIRE_DT_MAX: f64 = 4.0;
 
 /// The three tests.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -176,19 +172,13 @@ fn run_moduli_here(
     if s.spec.alpha == 0.0 {
         // alpha = 0 has no tangential force: the frictionless law, no history, no rotations.
         run_with_law(
-            Hertz {
-                e_star: s.spec.material.e_star(),
-            },
+            Hertz::from_material(&s.spec.material),
             packing,
             packing_path,
             s,
         )
     } else {
-        let law = HertzMindlin {
-            e_star: s.spec.material.e_star(),
-            kt_coef: s.spec.alpha * 8.0 * s.spec.material.g_star(),
-            friction: s.spec.friction,
-        };
+        let law = HertzMindlin::from_material(&s.spec.material, s.spec.alpha, s.spec.friction);
         run_with_law(law, packing, packing_path, s)
     }
 }
@@ -200,7 +190,7 @@ fn run_with_law<L: ContactLaw + Copy>(
     s: &ModuliSettings,
 ) -> Result<ModuliRun, String> {
     let Some(method) = s.relax.resolve(L::FRICTIONAL) else {
-        return crate::linear::run_exact(law, packing, packing_path, s);
+        return crate::protocol::exact::run_exact(law, packing, packing_path, s);
     };
     let start = Instant::now();
     let spec = &s.spec;

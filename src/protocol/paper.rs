@@ -8,7 +8,7 @@ use crate::codes::TestSpec;
 use crate::compare::ModuliResult;
 use crate::dynamics::Damping;
 use crate::io::dump::{write_contacts, write_grains, DumpContact};
-use crate::io::{reuse, write_atomic, Packing};
+use crate::io::{Packing, PackingFile, reuse, write_atomic};
 use crate::physics::Hertz;
 use crate::protocol::emt::{emt, emt_paper};
 use crate::protocol::moduli::{run_moduli, ModuliSettings, RelaxChoice, SeriesPoint, TestKind};
@@ -221,9 +221,7 @@ fn write_series(path: &Path, series: &[SeriesPoint]) -> Result<(), String> {
 /// `grains.dump` and `contacts.dump` of a packing in `dir`.
 fn write_dumps(scene: &Scene, p: &Packing, dir: &Path) -> Result<(), String> {
     let mut sys = System::from_packing(p, &scene.material, 0.1 * p.max_radius());
-    let mut c = Contacts::new(Hertz {
-        e_star: scene.material.e_star(),
-    });
+    let mut c = Contacts::new(Hertz::from_material(&scene.material));
     sys.compute_forces(&mut c, 0.0, false);
     let mut contacts = Vec::new();
     for (k, f) in c.pair_force.iter().enumerate() {

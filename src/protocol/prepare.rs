@@ -20,13 +20,14 @@
 
 use crate::dynamics::verlet::{half_kick, kick_drift};
 use crate::dynamics::{relax::find_blowup, Damping, Fire};
-use crate::io::Packing;
+use crate::io::{Packing, PackingFile};
 use crate::material::Material;
 use crate::measure;
 use crate::physics::{timestep, Hertz};
 use crate::protocol::fire_checkpoint::{self, Checkpoint, FireProgress, Relaxing};
-use crate::protocol::jam::{frictionless_dt_crit, PAPER_RADII};
-use crate::protocol::moduli::FIRE_DT_MAX;
+use crate::material::PAPER_RADII;
+use crate::measure::frictionless_dt_crit;
+use crate::dynamics::fire::FIRE_DT_MAX;
 use crate::space::order::morton_order;
 use crate::space::Cell;
 use crate::system::{Contacts, System};
@@ -358,9 +359,7 @@ fn fingerprint(job: &PrepareJob, k: usize) -> String {
 }
 
 fn law(job: &PrepareJob) -> Contacts<Hertz> {
-    Contacts::new(Hertz {
-        e_star: job.material.e_star(),
-    })
+    Contacts::new(Hertz::from_material(&job.material))
 }
 
 fn skin(job: &PrepareJob) -> f64 {
@@ -589,7 +588,7 @@ pub fn estimated_dt_crit_for(p: f64, m: &Material, radii: [f64; 2]) -> f64 {
 fn scale(sys: &mut System, s: f64) -> Result<(), String> {
     let f = Matrix3::identity() * (1.0 - s);
     sys.pos.par_iter_mut().for_each(|x| *x = f * *x);
-    sys.cell.deform(&f)
+    Ok(sys.cell.deform(&f)?)
 }
 
 /// One damped velocity-Verlet step during which the cell (and the grains with it) is scaled by

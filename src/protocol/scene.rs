@@ -4,7 +4,7 @@
 
 use crate::io::InputError;
 use crate::material::Material;
-use crate::protocol::jam::PAPER_RADII;
+use crate::material::PAPER_RADII;
 use crate::protocol::prepare::{Method, PrepareSettings};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -136,7 +136,7 @@ impl Scene {
         let bad = |k: &str, m: String| Err((k.to_string(), m));
         self.material
             .validate()
-            .map_err(|m| ("material".to_string(), m))?;
+            .map_err(|m| ("material".to_string(), m.to_string()))?;
         if self.grains.n < 20 {
             return bad("grains.n", format!("must be >= 20, got {}", self.grains.n));
         }

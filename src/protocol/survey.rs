@@ -23,22 +23,15 @@ pub struct Survey {
 /// Survey a packing for a tangential multiplier `alpha`.
 pub fn survey(p: &Packing, m: &Material, alpha: f64) -> Survey {
     let mut sys = System::from_packing(p, m, 0.1 * p.max_radius());
-    let law = Hertz { e_star: m.e_star() };
+    let law = Hertz::from_material(m);
     let mut c = Contacts::new(law);
     sys.compute_forces(&mut c, 0.0, false);
     let mut omega_max: f64 = 0.0;
     let kt_coef = alpha * 8.0 * m.g_star();
-    for (k, f) in c.pair_force.iter().enumerate() {
-        if f.norm_squared() > 0.0 {
-            let pr = sys.nl.pairs[k];
-            let (i, j) = (pr.i as usize, pr.j as usize);
-            let (ri, rj) = (sys.radius[i], sys.radius[j]);
-            let delta = ri + rj - sys.separation(k).norm();
-            let rs = ri * rj / (ri + rj);
-            let kn = law.normal_stiffness(delta, rs);
-            let kt = kt_coef * (rs * delta).sqrt();
-            omega_max = omega_max.max(timestep::contact_omega(kn, kt, sys.mass[i], sys.mass[j]));
-        }
+    for t in sys.touching(&c) {
+        let kn = law.normal_stiffness(t.delta, t.r_star);
+        let kt = kt_coef * (t.r_star * t.delta).sqrt();
+        omega_max = omega_max.max(timestep::contact_omega(kn, kt, sys.mass[t.i], sys.mass[t.j]));
     }
     let contacts = measure::contact_pairs(&sys, &c).len();
     Survey {

@@ -59,20 +59,14 @@ pub(crate) struct ReferenceStats {
 /// The reference contacts of a packing, from the crossdem engine's own pair loop.
 pub(crate) fn reference_stats(p: &Packing, m: &Material, skin: f64) -> ReferenceStats {
     let mut sys = System::from_packing(p, m, skin);
-    let mut c = Contacts::new(Hertz { e_star: m.e_star() });
+    let mut c = Contacts::new(Hertz::from_material(m));
     sys.compute_forces(&mut c, 0.0, false);
     let (mut n, mut f, mut rd, mut me) = (0usize, 0.0, 0.0, 0.0);
-    for (k, force) in c.pair_force.iter().enumerate() {
-        if force.norm_squared() == 0.0 {
-            continue;
-        }
-        let pr = sys.nl.pairs[k];
-        let (i, j) = (pr.i as usize, pr.j as usize);
-        let (ri, rj) = (sys.radius[i], sys.radius[j]);
-        let delta = ri + rj - sys.separation(k).norm();
+    for t in sys.touching(&c) {
+        let (i, j) = (t.i, t.j);
         n += 1;
-        f += force.norm();
-        rd += ri * rj / (ri + rj) * delta;
+        f += c.pair_force[t.k].norm();
+        rd += t.r_star * t.delta;
         me += sys.mass[i] * sys.mass[j] / (sys.mass[i] + sys.mass[j]);
     }
     let nf = n.max(1) as f64;

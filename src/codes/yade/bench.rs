@@ -4,6 +4,7 @@
 //! initial velocities of `velocities.txt`; `affine_relax` runs the moduli input's uniaxial +e
 //! affine step and relaxation. The timed part is `O.run(n, True)` timed inside the script.
 
+use crate::io::PackingFile;
 use super::input::{functions, py};
 use super::Yade;
 use crate::codes::bench::{BenchCode, BenchScene, CodeTiming, Stage};

@@ -242,7 +242,7 @@ fn time_step(work: &Path, factor: f64) -> Result<Outcome, String> {
     };
     let acc = format!("dt_crit {:.3e} s; {outcome}", run.dt_crit);
     if let Some(reason) = refusal {
-        return Ok((Verdict::Refused(reason), acc));
+        return Ok((Verdict::Refused(reason.to_string()), acc));
     }
     let verdict = match &run.blowup {
         Some(b) => Verdict::Fail(b.clone()),

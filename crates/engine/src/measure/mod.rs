@@ -4,6 +4,10 @@
 //! Stress is compression positive: sigma = (1/V) sum_c f_c (x) d_c, with f_c the force on j from i
 //! and d_c = x_j - x_i the branch vector (current positions, current volume).
 
+pub mod stable_step;
+
+pub use stable_step::frictionless_dt_crit;
+
 use crate::physics::ContactLaw;
 use crate::system::{Contacts, System};
 use nalgebra::Matrix3;
@@ -141,15 +145,10 @@ pub fn kinetic_energy(sys: &System, rotations: bool) -> f64 {
 /// Elastic energy of the normal springs, sum (2/5) F_n delta (Hertz), J; and the number of contacts.
 pub fn normal_elastic_energy<L: ContactLaw>(sys: &System, c: &Contacts<L>) -> (f64, usize) {
     let (mut e, mut k) = (0.0, 0);
-    for (idx, f) in c.pair_force.iter().enumerate() {
-        if f.norm_squared() > 0.0 {
-            let p = &sys.nl.pairs[idx];
-            let d = sys.separation(idx);
-            let delta = sys.radius[p.i as usize] + sys.radius[p.j as usize] - d.norm();
-            let f_n = -f.dot(&d) / d.norm();
-            e += 0.4 * f_n * delta;
-            k += 1;
-        }
+    for t in sys.touching(c) {
+        let f_n = -c.pair_force[t.k].dot(&t.d) / t.dist;
+        e += 0.4 * f_n * t.delta;
+        k += 1;
     }
     (e, k)
 }
@@ -166,13 +165,9 @@ pub fn packing_fraction(sys: &System) -> f64 {
 /// Mean overlap ratio delta / (r_i + r_j) over touching pairs.
 pub fn mean_overlap_ratio<L: ContactLaw>(sys: &System, c: &Contacts<L>) -> f64 {
     let (mut s, mut k) = (0.0, 0usize);
-    for (idx, f) in c.pair_force.iter().enumerate() {
-        if f.norm_squared() > 0.0 {
-            let p = &sys.nl.pairs[idx];
-            let sum = sys.radius[p.i as usize] + sys.radius[p.j as usize];
-            s += (sum - sys.separation(idx).norm()) / sum;
-            k += 1;
-        }
+    for t in sys.touching(c) {
+        s += t.delta / (sys.radius[t.i] + sys.radius[t.j]);
+        k += 1;
     }
     if k == 0 {
         0.0

@@ -1,6 +1,11 @@
 //! Grain material: the paper's elastic constants and the Hertz-Mindlin prefactors derived from them.
 
+use crate::EngineError;
 use serde::{Deserialize, Serialize};
+
+/// The paper's bidisperse radii, m: half the grains 0.105 mm, half 0.095 mm.
+pub const PAPER_RADII: [f64; 2] = [0.105e-3, 0.095e-3];
+
 
 /// Elastic grain material (SI units). Defaults are the paper's glass: G = 29 GPa, nu = 0.2, with a
 /// glass density of 2500 kg/m^3 (the paper gives none; the static moduli do not depend on it).
@@ -47,26 +52,26 @@ impl Material {
         8.0 * self.shear_modulus / (2.0 - self.poisson)
     }
     /// Check the constants are physical: G > 0, -1 < nu < 0.5, rho > 0, all finite.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), EngineError> {
         let finite =
             self.shear_modulus.is_finite() && self.poisson.is_finite() && self.density.is_finite();
         if !finite {
-            return Err("material constants must be finite".into());
+            return Err(EngineError::Material("material constants must be finite".into()));
         }
         if self.shear_modulus <= 0.0 {
-            return Err(format!(
+            return Err(EngineError::Material(format!(
                 "shear_modulus must be > 0, got {}",
                 self.shear_modulus
-            ));
+            )));
         }
         if !(self.poisson > -1.0 && self.poisson < 0.5) {
-            return Err(format!(
+            return Err(EngineError::Material(format!(
                 "poisson must be in (-1, 0.5), got {}",
                 self.poisson
-            ));
+            )));
         }
         if self.density <= 0.0 {
-            return Err(format!("density must be > 0, got {}", self.density));
+            return Err(EngineError::Material(format!("density must be > 0, got {}", self.density)));
         }
         Ok(())
     }

@@ -17,7 +17,7 @@
 
 use crate::measure::rattlers;
 use crate::physics::ContactLaw;
-use crate::system::{Contacts, System};
+use crate::system::{Contacts, System, Touch};
 use faer::sparse::Triplet;
 use nalgebra::{Matrix3, SymmetricEigen, Vector3};
 
@@ -54,18 +54,18 @@ impl Contact {
 /// The touching pairs of a state whose forces are current, in neighbor-list order.
 pub fn contacts<L: ContactLaw>(sys: &System, c: &Contacts<L>) -> Vec<Contact> {
     let mut out = Vec::new();
-    for (k, f) in c.pair_force.iter().enumerate() {
-        if f.norm_squared() == 0.0 {
-            continue;
-        }
-        let p = &sys.nl.pairs[k];
-        let (i, j) = (p.i as usize, p.j as usize);
-        let d = sys.separation(k);
-        let l = d.norm();
-        let n = d / l;
+    for t in sys.touching(c) {
+        let Touch {
+            i,
+            j,
+            d,
+            dist: l,
+            delta,
+            r_star,
+            ..
+        } = t;
+        let n = t.normal();
         let (ri, rj) = (sys.radius[i], sys.radius[j]);
-        let delta = ri + rj - l;
-        let r_star = ri * rj / (ri + rj);
         let f_n = c.law.normal_force(delta, r_star);
         let k_n = c.law.normal_stiffness(delta, r_star);
         let proj = Matrix3::identity() - n * n.transpose();

@@ -7,6 +7,7 @@
 //! isostatic and well conditioned, so CG needs a few hundred iterations where a sparse Cholesky
 //! factor of the 6N unknowns fills in heavily.
 
+use crate::EngineError;
 use faer::sparse::Triplet;
 use nalgebra::{Matrix3, Vector3};
 use rayon::prelude::*;
@@ -122,15 +123,15 @@ pub fn solve(
     scale: &[f64],
     tol: f64,
     max_iter: usize,
-) -> Result<PcgSolution, String> {
+) -> Result<PcgSolution, EngineError> {
     let a = Csr::from_lower(n, lower);
     let inv: Vec<Matrix3<f64>> = (0..n / 3)
         .map(|b| {
             a.block(3 * b).try_inverse().ok_or_else(|| {
-                format!(
+                EngineError::Solve(format!(
                     "the stiffness matrix has a singular 3x3 block at unknown {}",
                     3 * b
-                )
+                ))
             })
         })
         .collect::<Result<_, _>>()?;
@@ -171,9 +172,9 @@ pub fn solve(
             break;
         }
         if it == max_iter {
-            return Err(format!(
+            return Err(EngineError::Solve(format!(
                 "conjugate gradients did not reach {tol:e} in {max_iter} iterations"
-            ));
+            )));
         }
         a.apply(&p, &mut ap);
         let pap = dots(&p, &ap);

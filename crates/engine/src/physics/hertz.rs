@@ -1,6 +1,7 @@
 //! Frictionless Hertz law: F_n = (4/3) E* sqrt(R*) delta^(3/2), the paper's (2/3) C_n R^(1/2) w^(3/2).
 
 use super::{ContactLaw, Geometry};
+use crate::material::Material;
 use nalgebra::Vector3;
 
 /// Hertz normal force only; no history, no torques.
@@ -11,6 +12,11 @@ pub struct Hertz {
 }
 
 impl Hertz {
+    /// The law of a grain material: E* = G / (1 - nu).
+    pub fn from_material(m: &Material) -> Self {
+        Hertz { e_star: m.e_star() }
+    }
+
     /// The normal force magnitude (shared with [`super::HertzMindlin`]).
     #[inline(always)]
     pub fn force(e_star: f64, delta: f64, r_star: f64) -> f64 {

@@ -7,6 +7,8 @@
 //! is `t_crit = 2 / omega_max / sqrt(Z_max)` with Z_max = 12 neighbours, i.e. the step above which
 //! the stiffest local cluster is no longer integrated stably.
 
+use crate::EngineError;
+
 /// Largest oscillator frequency of one contact, rad/s.
 pub fn contact_omega(k_n: f64, k_t: f64, m_i: f64, m_j: f64) -> f64 {
     let m_star = m_i * m_j / (m_i + m_j);
@@ -22,16 +24,16 @@ pub fn critical_step(omega_max: f64) -> f64 {
 }
 
 /// Refuse a time step above the stable limit `dt_crit` of the stiffest contact, with the reason.
-pub fn check_step(dt: f64, dt_crit: f64) -> Result<(), String> {
+pub fn check_step(dt: f64, dt_crit: f64) -> Result<(), EngineError> {
     if !(dt > 0.0 && dt.is_finite()) {
-        return Err(format!("time step {dt:e} s is not a positive number"));
+        return Err(EngineError::Step(format!("time step {dt:e} s is not a positive number")));
     }
     if dt > dt_crit {
-        return Err(format!(
+        return Err(EngineError::Step(format!(
             "time step {dt:e} s is {:.2} x the stable limit {dt_crit:e} s of the stiffest contact: \
              refused (velocity Verlet is unstable above it)",
             dt / dt_crit
-        ));
+        )));
     }
     Ok(())
 }

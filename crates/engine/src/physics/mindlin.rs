@@ -4,6 +4,7 @@
 //! about the normal, so a rigidly rotating pair keeps its force (objectivity).
 
 use super::{ContactLaw, Geometry, Hertz};
+use crate::material::Material;
 use nalgebra::Vector3;
 
 /// Hertz normal force with an incremental Mindlin tangential spring.
@@ -15,6 +16,19 @@ pub struct HertzMindlin {
     pub kt_coef: f64,
     /// Coulomb friction coefficient mu_f.
     pub friction: f64,
+}
+
+impl HertzMindlin {
+    /// The law of a grain material with tangential stiffness ratio `alpha` (1 is Mindlin's,
+    /// 0 no tangential spring) and Coulomb coefficient `friction`: E* = G / (1 - nu),
+    /// k_t = alpha 8 G* sqrt(R* delta) with G* = G / (2 (2 - nu)).
+    pub fn from_material(m: &Material, alpha: f64, friction: f64) -> Self {
+        HertzMindlin {
+            e_star: m.e_star(),
+            kt_coef: alpha * 8.0 * m.g_star(),
+            friction,
+        }
+    }
 }
 
 impl ContactLaw for HertzMindlin {

@@ -7,6 +7,12 @@ use crate::physics::ContactLaw;
 use crate::system::{Contacts, System};
 use rayon::prelude::*;
 
+/// FIRE's largest step as a multiple of the base step (half the stable limit): twice the stable
+/// limit of the stiffest contact, which that limit's margin (it assumes 12 such contacts on a
+/// grain) still integrates stably; 10x, the textbook value, blows up a frictionless packing.
+pub const FIRE_DT_MAX: f64 = 4.0;
+
+
 /// FIRE state and parameters (the paper's defaults); serialisable so a checkpoint can hold it.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Fire {

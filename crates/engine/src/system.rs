@@ -3,8 +3,9 @@
 //! Forces are computed per pair in parallel, stored per pair, then gathered per grain in the fixed
 //! order of the neighbor list's adjacency, so the result is bitwise the same on any thread count.
 
-use crate::io::Packing;
+use crate::EngineError;
 use crate::material::Material;
+use crate::packing::Packing;
 use crate::physics::{ContactLaw, Geometry};
 use crate::space::{Cell, NeighborList};
 use nalgebra::{Matrix3, Vector3};
@@ -55,6 +56,45 @@ pub struct Contacts<L: ContactLaw> {
     pub pair_half_overlap: Vec<f64>,
     /// Contacts that slid in the last force evaluation.
     pub slid: usize,
+}
+
+/// A touching pair of the last force evaluation, with its geometry computed once: the list
+/// index, the grains, the branch vector d = x_j - x_i (nearest image), |d|, the overlap
+/// delta = r_i + r_j - |d| > 0 and R* = r_i r_j / (r_i + r_j).
+#[derive(Debug, Clone, Copy)]
+pub struct Touch {
+    /// Index of the pair in the neighbor list (and in the per-pair arrays of [`Contacts`]).
+    pub k: usize,
+    /// First grain.
+    pub i: usize,
+    /// Second grain.
+    pub j: usize,
+    /// Branch vector from i to j, m.
+    pub d: Vector3<f64>,
+    /// |d|, m.
+    pub dist: f64,
+    /// Overlap, m.
+    pub delta: f64,
+    /// Effective radius, m.
+    pub r_star: f64,
+}
+
+impl Touch {
+    /// Unit normal from i to j.
+    #[inline(always)]
+    pub fn normal(&self) -> Vector3<f64> {
+        self.d / self.dist
+    }
+
+    /// The law's view of the pair.
+    #[inline(always)]
+    pub fn geometry(&self) -> Geometry {
+        Geometry {
+            n: self.normal(),
+            delta: self.delta,
+            r_star: self.r_star,
+        }
+    }
 }
 
 impl<L: ContactLaw> Contacts<L> {
@@ -130,6 +170,38 @@ impl System {
         let h = self.cell.matrix();
         let im = Vector3::new(p.image[0] as f64, p.image[1] as f64, p.image[2] as f64);
         self.pos[p.j as usize] + h * im - self.pos[p.i as usize]
+    }
+
+    /// The geometry of list pair `k` (meaningful when it touches: `delta` > 0).
+    #[inline(always)]
+    pub fn touch(&self, k: usize) -> Touch {
+        let p = &self.nl.pairs[k];
+        let (i, j) = (p.i as usize, p.j as usize);
+        let d = self.separation(k);
+        let dist = d.norm();
+        let (ri, rj) = (self.radius[i], self.radius[j]);
+        Touch {
+            k,
+            i,
+            j,
+            d,
+            dist,
+            delta: ri + rj - dist,
+            r_star: ri * rj / (ri + rj),
+        }
+    }
+
+    /// The pairs that carried a force in the last force evaluation of `c`, in list order: the one
+    /// reader of contact geometry for measurements, surveys, the linear solver and the emitters.
+    pub fn touching<'a, L: ContactLaw>(
+        &'a self,
+        c: &'a Contacts<L>,
+    ) -> impl Iterator<Item = Touch> + 'a {
+        c.pair_force
+            .iter()
+            .enumerate()
+            .filter(|(_, f)| f.norm_squared() > 0.0)
+            .map(move |(k, _)| self.touch(k))
     }
 
     /// Rebuild the neighbor list if needed, carrying each touching pair's history across.
@@ -306,7 +378,7 @@ impl System {
         &mut self,
         contacts: &mut Contacts<L>,
         eps: &Matrix3<f64>,
-    ) -> Result<(), String> {
+    ) -> Result<(), EngineError> {
         let f = Cell::deformation_gradient(eps);
         self.refresh_neighbors(contacts);
         if L::FRICTIONAL {

@@ -4,6 +4,7 @@
 //! (see [`super::pcg`]), which is much faster with friction (6 unknowns per grain fill a Cholesky
 //! factor heavily while the frictional network is well conditioned).
 
+use crate::EngineError;
 use super::assemble::{generalized_force, hessian_lower, voigt_strain, Contact, Dofs};
 use faer::linalg::solvers::Solve;
 use faer::sparse::SparseColMat;
@@ -71,7 +72,7 @@ fn norm(v: &[f64]) -> f64 {
 }
 
 /// Solve for the non-affine response to the six unit strains.
-pub fn solve(cs: &[Contact], dofs: &Dofs, method: Method) -> Result<Solution, String> {
+pub fn solve(cs: &[Contact], dofs: &Dofs, method: Method) -> Result<Solution, EngineError> {
     let t0 = std::time::Instant::now();
     let n = dofs.len;
     let eps: [Matrix3<f64>; 6] = std::array::from_fn(voigt_strain);
@@ -120,15 +121,15 @@ pub fn solve(cs: &[Contact], dofs: &Dofs, method: Method) -> Result<Solution, St
         });
     }
     let h = SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &trip)
-        .map_err(|e| format!("cannot assemble the stiffness matrix: {e:?}"))?;
+        .map_err(|e| EngineError::Solve(format!("cannot assemble the stiffness matrix: {e:?}")))?;
     let nnz = h.compute_nnz();
     drop(trip);
     let llt = h.sp_cholesky(Side::Lower).map_err(|e| {
-        format!(
+        EngineError::Solve(format!(
             "the stiffness matrix is not positive definite after removing rattlers, free \
              rotations and global translation ({e:?}): the packing has a floppy mode or is not \
              in equilibrium"
-        )
+        ))
     })?;
     let factor_s = t0.elapsed().as_secs_f64();
     let mut b = Mat::<f64>::from_fn(n, 6, |i, k| rhs[k][i]);

@@ -12,16 +12,12 @@ pub mod assemble;
 pub mod pcg;
 pub mod solve;
 
-use crate::compare::{ModuliSet, TestResult, Tests};
-use crate::io::Packing;
-use crate::measure::{self, rows};
+use crate::EngineError;
+use crate::measure;
 use crate::physics::ContactLaw;
-use crate::protocol::moduli::{crossdem_result, ModuliRun, ModuliSettings, TestKind};
 use crate::system::{Contacts, System};
 use assemble::{active, contacts, number_dofs, stress_change, voigt_strain, voigt_stress};
 use nalgebra::Matrix3;
-use serde_json::{json, Map, Value};
-use std::path::Path;
 use std::time::Instant;
 
 /// A 6x6 stiffness in Voigt order (xx, yy, zz, yz, xz, xy), tensor shear strain, Pa.
@@ -88,20 +84,9 @@ pub fn shear(c: &Voigt6) -> f64 {
     ((0..6).map(|a| c[a][a]).sum::<f64>() - 3.0 * bulk(c)) / 10.0
 }
 
-/// The paper's four moduli of a stiffness (its tests at unit strain).
-pub fn paper_moduli(c: &Voigt6) -> ModuliSet {
-    let d = |t: TestKind| rows(&apply(c, &t.strain(1.0)));
-    ModuliSet::from_dstress(
-        Some(&d(TestKind::Uniaxial)),
-        Some(&d(TestKind::PureShear)),
-        Some(&d(TestKind::Biaxial)),
-        1.0,
-    )
-}
-
 /// The exact stiffness of a state whose forces are current (tangential springs taken at zero
 /// force, no sliding).
-pub fn stiffness<L: ContactLaw>(sys: &System, c: &Contacts<L>) -> Result<Stiffness, String> {
+pub fn stiffness<L: ContactLaw>(sys: &System, c: &Contacts<L>) -> Result<Stiffness, EngineError> {
     let t0 = Instant::now();
     let cs = contacts(sys, c);
     let dofs = number_dofs(sys.len(), &cs, L::FRICTIONAL);
@@ -145,86 +130,5 @@ pub fn stiffness<L: ContactLaw>(sys: &System, c: &Contacts<L>) -> Result<Stiffne
         refinements: sol.refinements,
         factor_s: sol.factor_s,
         wall_s: t0.elapsed().as_secs_f64(),
-    })
-}
-
-impl Stiffness {
-    /// The `"stiffness"` block of the result JSON.
-    pub fn to_json(&self) -> Value {
-        let set = |c: &Voigt6| {
-            json!({
-                "C": c,
-                "moduli": paper_moduli(c),
-                "K": bulk(c),
-                "G": shear(c),
-            })
-        };
-        json!({
-            "voigt_order": ["xx", "yy", "zz", "yz", "xz", "xy"],
-            "convention": "dsigma_V = C eps_V, eps_V = (e_xx, e_yy, e_zz, e_yz, e_xz, e_xy) tensor \
-                strain, compression positive, Pa; K = sum_ab C_aabb / 9, G = (C_ijij - 3K) / 10",
-            "affine": set(&self.affine),
-            "relaxed": set(&self.relaxed),
-            "residual": self.residual,
-            "unknowns": self.unknowns,
-            "nnz": self.nnz,
-            "contacts": self.contacts,
-            "rattlers": self.rattlers,
-            "rattler_contacts": self.rattler_contacts,
-            "pinned_grains": self.pinned,
-            "free_rotations": self.free_rotations,
-            "solver": self.method,
-            "refinements": self.refinements,
-            "factor_s": self.factor_s,
-            "wall_s": self.wall_s,
-        })
-    }
-}
-
-/// `crossdem moduli --relax exact` with a given law: the schema result of the three tests at the
-/// run's strain from the exact stiffness, with a `"stiffness"` block.
-pub fn run_exact<L: ContactLaw>(
-    law: L,
-    packing: &Packing,
-    packing_path: &Path,
-    s: &ModuliSettings,
-) -> Result<ModuliRun, String> {
-    let start = Instant::now();
-    let spec = &s.spec;
-    let mut base = System::from_packing(packing, &spec.material, spec.skin);
-    let mut c0 = Contacts::new(law);
-    base.compute_forces(&mut c0, spec.dt, false);
-    let snap = measure::snapshot(&base, &c0);
-    let st = stiffness(&base, &c0)?;
-    let e = spec.strain;
-    let test = |t: TestKind| {
-        let eps = t.strain(e);
-        Some(TestResult {
-            affine_dstress: rows(&apply(&st.affine, &eps)),
-            relaxed_dstress: rows(&apply(&st.relaxed, &eps)),
-            relax_steps: 0,
-            residual: st.residual,
-            extra: Map::new(),
-        })
-    };
-    let tests = Tests {
-        uniaxial: test(TestKind::Uniaxial),
-        pure_shear: test(TestKind::PureShear),
-        biaxial: test(TestKind::Biaxial),
-    };
-    let mut extra = Map::new();
-    extra.insert("stiffness".into(), st.to_json());
-    Ok(ModuliRun {
-        result: crossdem_result::<L>(
-            (packing, packing_path),
-            spec,
-            &snap,
-            tests,
-            "exact",
-            extra,
-            start.elapsed().as_secs_f64(),
-        ),
-        series: Vec::new(),
-        unconverged: Vec::new(),
     })
 }

@@ -3,6 +3,7 @@
 //! Cartesian x = h s for fractional s. Strains are compression positive: a strain tensor eps maps
 //! the cell by the deformation gradient F = I - eps.
 
+use crate::EngineError;
 use nalgebra::{Matrix3, Vector3};
 
 /// A periodic parallelepiped cell spanned by the columns of `h`.
@@ -14,17 +15,17 @@ pub struct Cell {
 
 impl Cell {
     /// An orthorhombic cell with edge lengths `l` and a corner at the origin.
-    pub fn orthorhombic(l: [f64; 3]) -> Result<Self, String> {
+    pub fn orthorhombic(l: [f64; 3]) -> Result<Self, EngineError> {
         if l.iter().any(|x| !x.is_finite() || *x <= 0.0) {
-            return Err(format!(
+            return Err(EngineError::Cell(format!(
                 "cell lengths must be positive and finite, got {l:?}"
-            ));
+            )));
         }
         Self::from_matrix(Matrix3::from_diagonal(&Vector3::new(l[0], l[1], l[2])))
     }
 
     /// A cell from three cell vectors (the rows of the packing JSON's `h`).
-    pub fn from_vectors(v: [[f64; 3]; 3]) -> Result<Self, String> {
+    pub fn from_vectors(v: [[f64; 3]; 3]) -> Result<Self, EngineError> {
         let h = Matrix3::from_columns(&[
             Vector3::from(v[0]),
             Vector3::from(v[1]),
@@ -34,18 +35,20 @@ impl Cell {
     }
 
     /// A cell from its matrix of column vectors; refuses non-finite, singular or left-handed cells.
-    pub fn from_matrix(h: Matrix3<f64>) -> Result<Self, String> {
+    pub fn from_matrix(h: Matrix3<f64>) -> Result<Self, EngineError> {
         if h.iter().any(|x| !x.is_finite()) {
-            return Err("cell vectors must be finite".into());
+            return Err(EngineError::Cell("cell vectors must be finite".into()));
         }
         let det = h.determinant();
         let scale = h.column(0).norm() * h.column(1).norm() * h.column(2).norm();
         if det.is_nan() || det <= 1e-12 * scale {
-            return Err(format!(
+            return Err(EngineError::Cell(format!(
                 "cell matrix is singular or left-handed (det = {det:e})"
-            ));
+            )));
         }
-        let h_inv = h.try_inverse().ok_or("cell matrix is singular")?;
+        let h_inv = h
+            .try_inverse()
+            .ok_or_else(|| EngineError::Cell("cell matrix is singular".into()))?;
         Ok(Cell { h, h_inv })
     }
 
@@ -123,7 +126,7 @@ impl Cell {
     }
 
     /// Deform the cell by the gradient F: h -> F h.
-    pub fn deform(&mut self, f: &Matrix3<f64>) -> Result<(), String> {
+    pub fn deform(&mut self, f: &Matrix3<f64>) -> Result<(), EngineError> {
         *self = Cell::from_matrix(f * self.h)?;
         Ok(())
     }
