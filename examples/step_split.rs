@@ -2,14 +2,14 @@
 //!
 //! On the packing with the paper's law (alpha = 1, friction 0.3, dt = half the stable limit) and
 //! on a rayon pool of RAYON_NUM_THREADS threads, prints microseconds per call and nanoseconds per
-//! grain for each part of a step (see `crossdem::protocol::step_split`), frictional and
+//! grain for each part of a step (see `crossdem::harness::step_split`), frictional and
 //! frictionless.
 
-use crossdem::io::Packing;
+use crossdem::io::{Packing, PackingFile};
 use crossdem::material::Material;
 use crossdem::physics::{Hertz, HertzMindlin};
-use crossdem::protocol::step_split::split;
-use crossdem::protocol::survey::survey;
+use crossdem::harness::step_split::split;
+use crossdem::measure::survey::survey;
 
 fn main() {
     crossdem::parallel::in_pool(run);

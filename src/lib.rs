@@ -6,10 +6,12 @@
 
 pub mod cli;
 pub mod codes;
+pub mod harness;
 pub mod io;
 pub mod protocol;
+pub mod spec;
 
 pub use crossdem_compare as compare;
 pub use crossdem_engine::{
-    dynamics, linear, material, measure, parallel, physics, progress, space, system, EngineError,
+    dynamics, lattice, linear, material, measure, parallel, physics, progress, space, system, EngineError,
 };

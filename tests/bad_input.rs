@@ -2,6 +2,7 @@
 //! a panic and without writing anything (a previous result stays as it was); the packing, sidecar
 //! and scene parsers never panic on arbitrary or near-valid bytes.
 
+use crossdem::io::PackingFile;
 use proptest::prelude::*;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -167,7 +168,7 @@ fn out_of_range_flags_are_refused_before_any_work() {
 
 #[test]
 fn an_unwritable_output_is_an_error_with_exit_code_2() {
-    let p = crossdem::protocol::lattice::fcc(3, 1e-4, 1e-4);
+    let p = crossdem::lattice::fcc(3, 1e-4, 1e-4);
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("fcc.csv");
     p.write(&path).unwrap();
@@ -219,7 +220,7 @@ fn scene(dir: &Path, name: &str, edit: impl Fn(String) -> String) -> PathBuf {
     let p = dir.join(name);
     std::fs::write(
         &p,
-        edit(crossdem::protocol::scene::Scene::quick().to_toml()),
+        edit(crossdem::harness::scene::Scene::quick().to_toml()),
     )
     .unwrap();
     p
@@ -347,7 +348,7 @@ fn unwritable_outputs_are_one_line_errors_and_previous_results_stay() {
         &["validate", "--codes", "none", "--out", u],
         "cannot create",
     );
-    let fcc = crossdem::protocol::lattice::fcc(3, 1e-4, 1e-4);
+    let fcc = crossdem::lattice::fcc(3, 1e-4, 1e-4);
     let path = dir.path().join("fcc.csv");
     fcc.write(&path).unwrap();
     expect_error(
@@ -434,7 +435,7 @@ proptest! {
         let dir = tempfile::tempdir().unwrap();
         let p = dir.path().join("s.toml");
         std::fs::write(&p, &bytes).unwrap();
-        let _ = crossdem::protocol::scene::Scene::read(&p);
+        let _ = crossdem::harness::scene::Scene::read(&p);
     }
 
     #[test]
@@ -455,7 +456,7 @@ proptest! {
                 .collect::<Vec<_>>()
                 .join("\n")
         });
-        match crossdem::protocol::scene::Scene::read(&p) {
+        match crossdem::harness::scene::Scene::read(&p) {
             Ok(s) => prop_assert!(s.validate().is_ok()),
             Err(e) => {
                 let text = e.to_string();

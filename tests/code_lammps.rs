@@ -10,7 +10,7 @@ use crossdem::codes::{is_installed, run_code, ReferenceCode, TestSpec};
 use crossdem::compare::schema::Tensor;
 use crossdem::compare::{ModuliResult, ModuliSet};
 use crossdem::dynamics::Damping;
-use crossdem::io::Packing;
+use crossdem::io::{Packing, PackingFile};
 use crossdem::material::Material;
 use crossdem::physics::Hertz;
 use crossdem::protocol::moduli::{run_moduli, ModuliSettings, RelaxChoice};

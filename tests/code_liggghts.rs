@@ -9,7 +9,7 @@
 use crossdem::codes::liggghts::{Liggghts, INPUT};
 use crossdem::codes::{run_code, ReferenceCode, TestSpec};
 use crossdem::compare::ModuliResult;
-use crossdem::io::Packing;
+use crossdem::io::{Packing, PackingFile};
 use crossdem::material::Material;
 use crossdem::protocol::moduli::{run_moduli, ModuliSettings, RelaxChoice};
 use nalgebra::{Matrix3, Vector3};

@@ -11,7 +11,7 @@
 use crossdem::codes::{is_installed, run_code, yade::Yade, ReferenceCode, TestSpec};
 use crossdem::compare::{ModuliResult, ModuliSet};
 use crossdem::dynamics::Damping;
-use crossdem::io::Packing;
+use crossdem::io::{Packing, PackingFile};
 use crossdem::material::Material;
 use crossdem::measure::contact_pairs;
 use crossdem::physics::Hertz;

@@ -3,7 +3,7 @@
 //! sheared cell, the Love-Weber stress as a virial, determinism and objectivity.
 
 use crossdem::dynamics::{verlet_step, Damping};
-use crossdem::io::Packing;
+use crossdem::io::{Packing, PackingFile};
 use crossdem::material::Material;
 use crossdem::measure::{self, stress_tensor, symmetric};
 use crossdem::physics::{Hertz, HertzMindlin};
@@ -209,9 +209,9 @@ fn lattice_affine_dstress(p: &Packing, law: &HertzMindlin, eps: &Matrix3<f64>) -
 
 #[test]
 fn fcc_affine_equals_lattice_sum_and_relaxed_equals_affine() {
-    use crossdem::codes::TestSpec;
+    use crossdem::spec::TestSpec;
     use crossdem::protocol::moduli::{run_moduli, ModuliSettings, RelaxChoice, TestKind};
-    let p = crossdem::protocol::lattice::fcc(3, 1e-4, 1e-4);
+    let p = crossdem::lattice::fcc(3, 1e-4, 1e-4);
     let m = Material::default();
     let mut spec = TestSpec::for_packing(&p, m, 1.0, 0.3, Some(1e-7));
     spec.tol = 1e-12;

@@ -4,7 +4,7 @@
 //! friction), the two solvers against each other, the affine part on its own, and the residual of
 //! the solve.
 
-use crossdem::codes::TestSpec;
+use crossdem::spec::TestSpec;
 use crossdem::compare::{ModuliResult, ModuliSet};
 use crossdem::dynamics::Damping;
 use crossdem::io::Packing;
@@ -13,9 +13,9 @@ use crossdem::material::Material;
 use crossdem::physics::{Hertz, HertzMindlin};
 use crossdem::material::PAPER_RADII;
 use crossdem::protocol::jam::{random_packing, relax_frictionless};
-use crossdem::protocol::lattice::fcc;
+use crossdem::lattice::fcc;
 use crossdem::protocol::moduli::{run_moduli, ModuliSettings, RelaxChoice};
-use crossdem::protocol::survey::{auto_strain, survey};
+use crossdem::measure::survey::{auto_strain, survey};
 use crossdem::space::Cell;
 use crossdem::system::{Contacts, System};
 use nalgebra::Matrix3;

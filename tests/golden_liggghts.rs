@@ -5,7 +5,7 @@
 
 use crossdem::codes::liggghts::Liggghts;
 use crossdem::codes::{ReferenceCode, TestSpec};
-use crossdem::io::Packing;
+use crossdem::io::{Packing, PackingFile};
 use crossdem::material::Material;
 use std::path::Path;
 

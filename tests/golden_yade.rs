@@ -5,7 +5,7 @@
 //! `crossdem emit --code yade --packing reference_inputs/packings/NAME.csv --out reference_inputs/NAME/yade`.
 
 use crossdem::codes::{yade::Yade, ReferenceCode, TestSpec};
-use crossdem::io::Packing;
+use crossdem::io::{Packing, PackingFile};
 use crossdem::material::Material;
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};

@@ -10,14 +10,14 @@ use crossdem::material::Material;
 use crossdem::physics::timestep::check_step;
 use crossdem::protocol::elastic_gas::{run_gas, GasSettings};
 use crossdem::protocol::jam::relax_frictionless;
-use crossdem::protocol::lattice::fcc;
+use crossdem::lattice::fcc;
 use crossdem::protocol::moduli::{run_moduli, RelaxChoice, TestKind};
-use crossdem::protocol::paper::mu_iso;
+use crossdem::harness::paper::mu_iso;
 use crossdem::protocol::strain_search::{contact_events, run_moduli_auto_strain};
-use crossdem::protocol::stress_test::cases::{
+use crossdem::harness::stress_test::cases::{
     alpha_zero_moduli, prepared, settings, sized_packing, Sizes,
 };
-use crossdem::protocol::stress_test::dynamics::{list_after_motion, undamped_run};
+use crossdem::harness::stress_test::dynamics::{list_after_motion, undamped_run};
 use crossdem::space::{brute_force, Cell};
 use nalgebra::Vector3;
 use std::path::Path;
@@ -56,7 +56,7 @@ fn near_jamming_and_high_pressure_moduli_match_the_exact_linear_response() {
     let dir = tempfile::tempdir().unwrap();
     for (pressure, overlap) in [(1e3, (3e-6, 3e-5)), (1e8, (5e-3, 5e-2))] {
         let (p, path, _) = prepared(dir.path(), 250, pressure, false).unwrap();
-        let sv = crossdem::protocol::survey::survey(&p, &Material::default(), 1.0);
+        let sv = crossdem::measure::survey::survey(&p, &Material::default(), 1.0);
         // Hertz: delta/d ~ (p / E*)^(2/3): 1e-5 at 1 kPa, 1e-2 at 100 MPa
         assert!(
             (overlap.0..overlap.1).contains(&sv.mean_overlap_ratio),
@@ -196,7 +196,7 @@ fn the_elastic_gas_conserves_energy_to_1e_6_over_a_million_steps() {
 #[test]
 fn steps_above_the_stable_limit_are_refused_and_a_blow_up_names_step_and_grain() {
     assert!(check_step(0.9, 1.0).is_ok());
-    let why = check_step(1.1, 1.0).unwrap_err();
+    let why = check_step(1.1, 1.0).unwrap_err().to_string();
     assert!(why.contains("1.10 x the stable limit"), "{why}");
     assert!(check_step(f64::NAN, 1.0).is_err());
     let dir = tempfile::tempdir().unwrap();

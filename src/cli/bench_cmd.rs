@@ -5,7 +5,7 @@
 use super::common::check_range;
 use crate::codes::bench::{all, BenchCode};
 use crate::io::{InputError, Packing, PackingFile, write_atomic};
-use crate::protocol::bench::{bench_side_by_side, scene_for, BenchReport, BenchSettings, Measured};
+use crate::harness::bench::{bench_side_by_side, scene_for, BenchReport, BenchSettings, Measured};
 use crate::protocol::prepare::{prepare, Method, PrepareJob};
 use clap::Args;
 use std::path::{Path, PathBuf};

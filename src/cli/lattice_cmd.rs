@@ -35,7 +35,7 @@ pub fn fcc(a: FccArgs) -> anyhow::Result<()> {
         0.1,
         "overlap must be in [1e-12, 0.1]",
     )?;
-    let p = crate::protocol::lattice::fcc(a.cells, a.radius, a.overlap);
+    let p = crate::lattice::fcc(a.cells, a.radius, a.overlap);
     p.write(&a.out)?;
     eprintln!("wrote {} grains to {}", p.len(), a.out.display());
     Ok(())

@@ -1,7 +1,7 @@
 //! `crossdem moduli`: the paper's three small-strain tests on a static packing, as JSON on stdout.
 
 use super::common::{check_law, check_range, parse_strain, Failed};
-use crate::codes::TestSpec;
+use crate::spec::TestSpec;
 use crate::dynamics::Damping;
 use crate::io::{InputError, Packing, PackingFile};
 use crate::material::Material;

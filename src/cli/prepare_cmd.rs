@@ -6,7 +6,7 @@ use crate::material::Material;
 use crate::protocol::fire_checkpoint;
 use crate::material::PAPER_RADII;
 use crate::protocol::prepare::{prepare, Method, PrepareJob, PrepareSettings};
-use crate::protocol::scene::Scene;
+use crate::harness::scene::Scene;
 use clap::Args;
 use std::path::PathBuf;
 

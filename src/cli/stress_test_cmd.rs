@@ -4,7 +4,7 @@
 use super::common::Failed;
 use super::moduli_cmd::set_threads;
 use crate::io::InputError;
-use crate::protocol::stress_test::{report, run_all, StressOptions, Verdict};
+use crate::harness::stress_test::{report, run_all, StressOptions, Verdict};
 use clap::Args;
 use std::path::PathBuf;
 

@@ -6,11 +6,10 @@ pub mod bench;
 pub mod lammps;
 pub mod liggghts;
 pub mod runner;
-pub mod spec;
 pub mod yade;
 
+pub use crate::spec::TestSpec;
 pub use runner::{assemble_result, is_installed, run_code};
-pub use spec::TestSpec;
 
 use crate::compare::ModuliResult;
 use crate::io::{InputError, Packing};

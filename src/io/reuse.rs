@@ -64,6 +64,7 @@ pub fn cached(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::io::PackingFile;
 
     fn result() -> ModuliResult {
         let golden = concat!(

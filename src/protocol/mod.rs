@@ -1,21 +1,12 @@
-//! Protocols composed from the engine: surveying a packing's contacts, the moduli tests, speed
-//! against error.
+//! Protocols composed from the engine: preparing a packing (the paper's compression), the moduli
+//! tests and their exact linear limit, jamming helpers, effective-medium theory, the strain search.
+//! Nothing here knows the reference codes or the command line.
 
-pub mod bench;
 pub mod elastic_gas;
 pub mod emt;
 pub mod exact;
 pub mod fire_checkpoint;
 pub mod jam;
-pub mod lattice;
 pub mod moduli;
-pub mod paper;
-pub mod paper_report;
 pub mod prepare;
-pub mod scene;
-pub mod speed;
-pub mod speed_plot;
-pub mod step_split;
 pub mod strain_search;
-pub mod stress_test;
-pub mod survey;

@@ -6,7 +6,7 @@
 //! Strain is a tensor strain, compression positive (F = I - eps). Stress is the symmetric
 //! Love-Weber stress, compression positive, with current volume and branch vectors.
 
-use crate::codes::TestSpec;
+use crate::spec::TestSpec;
 use crate::compare::{Moduli, ModuliResult, TestResult, Tests, SCHEMA};
 use crate::dynamics::fire::FIRE_DT_MAX;
 use crate::dynamics::{relax, Damping, RelaxMethod, RelaxSettings};

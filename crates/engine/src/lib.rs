@@ -8,6 +8,7 @@
 
 pub mod dynamics;
 pub mod error;
+pub mod lattice;
 pub mod linear;
 pub mod material;
 pub mod measure;

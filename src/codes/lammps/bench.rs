@@ -14,7 +14,7 @@ use crate::codes::bench::{
     mpi_command, mpi_configurations, BenchCode, BenchScene, CodeTiming, Stage,
 };
 use crate::codes::ReferenceCode;
-use crate::protocol::survey::survey;
+use crate::measure::survey::survey;
 use anyhow::{anyhow, Context};
 use std::fmt::Write as _;
 use std::path::Path;

@@ -2,7 +2,7 @@
 //! run with its deformation, the measurement block and the driver `in.moduli` that loops over them.
 
 use super::deform::{Case, LammpsDeformation};
-use crate::codes::TestSpec;
+use crate::spec::TestSpec;
 use crate::io::Packing;
 use std::fmt::Write as _;
 

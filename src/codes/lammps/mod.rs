@@ -17,7 +17,7 @@ use super::{assemble_result, ReferenceCode, TestSpec};
 use crate::compare::{ModuliResult, TestResult, Tests};
 use crate::io::{InputError, Packing};
 use crate::measure::{antisymmetric_max, rows, symmetric};
-use crate::protocol::survey::survey;
+use crate::measure::survey::survey;
 use anyhow::{anyhow, Context};
 use deform::{restricted_form_error, Case, LammpsDeformation, Test};
 use nalgebra::Matrix3;

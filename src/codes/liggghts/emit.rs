@@ -5,7 +5,7 @@
 //! the same inputs give the same bytes.
 
 use super::{Case, CASES, DATA, INPUT, LOG};
-use crate::codes::TestSpec;
+use crate::spec::TestSpec;
 use crate::io::Packing;
 use crate::material::Material;
 use crate::physics::Hertz;

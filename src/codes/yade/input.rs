@@ -2,7 +2,7 @@
 //! procedure (`moduli_body.py`). Deterministic: no timestamps, no absolute paths.
 
 use super::INPUT;
-use crate::codes::TestSpec;
+use crate::spec::TestSpec;
 use crate::io::Packing;
 use anyhow::bail;
 use std::fmt::Write as _;
@@ -170,7 +170,7 @@ mod tests {
 
     #[test]
     fn the_script_carries_the_spec_and_no_paths() {
-        let p = crate::protocol::lattice::fcc(3, 1e-4, 1e-4);
+        let p = crate::lattice::fcc(3, 1e-4, 1e-4);
         let mut spec = TestSpec::for_packing(&p, Material::default(), 0.5, 0.3, Some(1e-7));
         let s = script(&p, "fcc.csv", &spec).unwrap();
         assert!(s.contains("\nALPHA = 0.5  #"));

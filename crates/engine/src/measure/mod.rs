@@ -5,6 +5,7 @@
 //! and d_c = x_j - x_i the branch vector (current positions, current volume).
 
 pub mod stable_step;
+pub mod survey;
 
 pub use stable_step::frictionless_dt_crit;
 

@@ -3,7 +3,7 @@
 
 use crate::io::Packing;
 use crate::material::Material;
-use crate::protocol::survey::{auto_strain, survey};
+use crate::measure::survey::{auto_strain, survey};
 
 /// The tests to run on one packing, shared by crossdem and the reference codes.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -4,7 +4,7 @@
 //! EMT; tables, dumps, figures and a report. Every packing and moduli run is kept in the output
 //! folder and reused when the study is run again there (a killed study resumes).
 
-use crate::codes::TestSpec;
+use crate::spec::TestSpec;
 use crate::compare::ModuliResult;
 use crate::dynamics::Damping;
 use crate::io::dump::{write_contacts, write_grains, DumpContact};
@@ -15,7 +15,7 @@ use crate::protocol::moduli::{run_moduli, ModuliSettings, RelaxChoice, SeriesPoi
 use crate::protocol::prepare::{
     prepare, stage_names, stage_path, PrepareJob, StageRecord, SHARED_STAGES,
 };
-use crate::protocol::scene::Scene;
+use crate::harness::scene::Scene;
 use crate::system::{Contacts, System};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};

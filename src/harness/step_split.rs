@@ -11,7 +11,7 @@ use crate::dynamics::{verlet_step, Damping};
 use crate::io::Packing;
 use crate::material::Material;
 use crate::physics::ContactLaw;
-use crate::protocol::bench::initial_velocities;
+use crate::harness::bench::initial_velocities;
 use crate::system::{Contacts, System};
 use std::time::Instant;
 

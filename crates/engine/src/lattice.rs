@@ -1,7 +1,7 @@
 //! Crystal packings with known answers: a face-centred cubic crystal of equal spheres, slightly
 //! compressed, whose moduli follow from a lattice sum over its twelve contact directions.
 
-use crate::io::Packing;
+use crate::packing::Packing;
 use crate::space::Cell;
 use nalgebra::Vector3;
 

@@ -1,7 +1,7 @@
 //! A survey of a packing's contacts under the frictionless Hertz law: how many, how deep, how stiff.
 //! It sets the strain amplitude (`--strain auto`) and the time step for every code.
 
-use crate::io::Packing;
+use crate::packing::Packing;
 use crate::material::Material;
 use crate::measure;
 use crate::physics::{timestep, ContactLaw, Hertz};

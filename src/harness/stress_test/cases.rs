@@ -4,7 +4,7 @@
 
 use super::dynamics::{list_after_motion, undamped_run};
 use super::{peak_memory_mib, Outcome, StressOptions, Verdict};
-use crate::codes::TestSpec;
+use crate::spec::TestSpec;
 use crate::compare::ModuliResult;
 use crate::io::Packing;
 use crate::material::Material;
@@ -12,10 +12,10 @@ use crate::physics::timestep::check_step;
 use crate::protocol::elastic_gas::{run_gas, GasSettings};
 use crate::protocol::jam::{random_packing, relax_frictionless};
 use crate::protocol::moduli::{run_moduli, ModuliSettings, RelaxChoice, TestKind};
-use crate::protocol::paper::{label, mu_iso};
+use crate::harness::paper::{label, mu_iso};
 use crate::protocol::prepare::{prepare, Method, PrepareJob, PrepareSettings};
 use crate::protocol::strain_search::{contact_events, run_moduli_auto_strain};
-use crate::protocol::survey::survey;
+use crate::measure::survey::survey;
 use nalgebra::Vector3;
 use rand::{Rng, SeedableRng};
 use serde_json::Map;

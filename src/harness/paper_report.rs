@@ -3,8 +3,8 @@
 
 use crate::compare::plot::{font_available, label, render, Res};
 use crate::protocol::emt::{emt, emt_paper, fit_z, z_eq2, PowerFit};
-use crate::protocol::paper::{moduli_of, mu_iso, PaperResult};
-use crate::protocol::scene::Scene;
+use crate::harness::paper::{moduli_of, mu_iso, PaperResult};
+use crate::harness::scene::Scene;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::HPos;
@@ -329,7 +329,7 @@ pub fn write_figures(scene: &Scene, r: &PaperResult, out: &Path) -> anyhow::Resu
     ));
     let series_path = out.join(format!(
         "relaxation_p{}.csv",
-        crate::protocol::paper::label(ap)
+        crate::harness::paper::label(ap)
     ));
     let relax = read_series(&series_path)?;
     figs.push((
