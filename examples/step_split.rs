@@ -5,11 +5,11 @@
 //! grain for each part of a step (see `crossdem::harness::step_split`), frictional and
 //! frictionless.
 
+use crossdem::harness::step_split::split;
 use crossdem::io::{Packing, PackingFile};
 use crossdem::material::Material;
-use crossdem::physics::{Hertz, HertzMindlin};
-use crossdem::harness::step_split::split;
 use crossdem::measure::survey::survey;
+use crossdem::physics::{Hertz, HertzMindlin};
 
 fn main() {
     crossdem::parallel::in_pool(run);

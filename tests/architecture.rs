@@ -45,9 +45,20 @@ fn imports_of(dir: &str, forbidden: &[&str]) -> Vec<String> {
 #[test]
 fn layers_import_only_downward() {
     let rules: [(&str, &[&str]); 4] = [
-        ("src/codes", &["crate::protocol", "crate::harness", "crate::cli"]),
+        (
+            "src/codes",
+            &["crate::protocol", "crate::harness", "crate::cli"],
+        ),
         ("src/protocol", &["crate::harness", "crate::cli"]),
-        ("src/io", &["crate::protocol", "crate::harness", "crate::cli", "crate::codes"]),
+        (
+            "src/io",
+            &[
+                "crate::protocol",
+                "crate::harness",
+                "crate::cli",
+                "crate::codes",
+            ],
+        ),
         ("src/harness", &["crate::cli"]),
     ];
     let mut hits = Vec::new();
@@ -65,7 +76,11 @@ fn the_engine_crate_depends_on_no_other_crate_of_the_project() {
         "crates/engine/Cargo.toml has a path dependency:\n{manifest}"
     );
     let hits = imports_of("crates/engine/src", &["crossdem::", "crossdem_compare"]);
-    assert!(hits.is_empty(), "the engine names the harness:\n{}", hits.join("\n"));
+    assert!(
+        hits.is_empty(),
+        "the engine names the harness:\n{}",
+        hits.join("\n")
+    );
 }
 
 /// Functions longer than `limit` lines in `text`: a `fn` line, then up to the line where its

@@ -218,11 +218,7 @@ proptest! {
 /// A scene TOML (the quick preset) with `edit` applied to its text.
 fn scene(dir: &Path, name: &str, edit: impl Fn(String) -> String) -> PathBuf {
     let p = dir.join(name);
-    std::fs::write(
-        &p,
-        edit(crossdem::harness::scene::Scene::quick().to_toml()),
-    )
-    .unwrap();
+    std::fs::write(&p, edit(crossdem::harness::scene::Scene::quick().to_toml())).unwrap();
     p
 }
 

@@ -209,8 +209,8 @@ fn lattice_affine_dstress(p: &Packing, law: &HertzMindlin, eps: &Matrix3<f64>) -
 
 #[test]
 fn fcc_affine_equals_lattice_sum_and_relaxed_equals_affine() {
-    use crossdem::spec::TestSpec;
     use crossdem::protocol::moduli::{run_moduli, ModuliSettings, RelaxChoice, TestKind};
+    use crossdem::spec::TestSpec;
     let p = crossdem::lattice::fcc(3, 1e-4, 1e-4);
     let m = Material::default();
     let mut spec = TestSpec::for_packing(&p, m, 1.0, 0.3, Some(1e-7));
@@ -278,8 +278,7 @@ fn a_pair_across_a_sheared_boundary_feels_the_unwrapped_force() {
 
 #[test]
 fn love_weber_stress_is_the_virial_of_unwrapped_pair_forces() {
-    let p0 =
-        crossdem::protocol::jam::random_packing(120, 0.70, 5, crossdem::material::PAPER_RADII);
+    let p0 = crossdem::protocol::jam::random_packing(120, 0.70, 5, crossdem::material::PAPER_RADII);
     let mut p = p0.clone();
     p.cell = Cell::from_matrix(
         p0.cell.matrix() * Matrix3::new(1.0, 0.05, 0.0, 0.0, 1.0, 0.02, 0.0, 0.0, 1.0),
@@ -378,12 +377,7 @@ fn a_rigidly_rotating_pair_keeps_its_tangential_force() {
 #[test]
 fn one_and_two_threads_give_the_same_bits() {
     let dir = tempfile::tempdir().unwrap();
-    let p = crossdem::protocol::jam::random_packing(
-        300,
-        0.66,
-        11,
-        crossdem::material::PAPER_RADII,
-    );
+    let p = crossdem::protocol::jam::random_packing(300, 0.66, 11, crossdem::material::PAPER_RADII);
     let (q, _) =
         crossdem::protocol::jam::relax_frictionless(&p, &Material::default(), 1e-9, 200_000)
             .unwrap();
@@ -418,20 +412,15 @@ fn one_and_two_threads_give_the_same_bits() {
     let (a, b) = (run("1"), run("2"));
     assert_eq!(a, b);
     // and the packing writer itself is deterministic
-    let p2 = crossdem::protocol::jam::random_packing(
-        300,
-        0.66,
-        11,
-        crossdem::material::PAPER_RADII,
-    );
+    let p2 =
+        crossdem::protocol::jam::random_packing(300, 0.66, 11, crossdem::material::PAPER_RADII);
     assert_eq!(p, p2);
 }
 
 #[test]
 fn a_time_step_far_above_the_stable_limit_stops_with_step_and_grain() {
     use crossdem::dynamics::{relax, RelaxMethod, RelaxSettings};
-    let p =
-        crossdem::protocol::jam::random_packing(200, 0.70, 3, crossdem::material::PAPER_RADII);
+    let p = crossdem::protocol::jam::random_packing(200, 0.70, 3, crossdem::material::PAPER_RADII);
     let m = Material::default();
     let mut sys = System::from_packing(&p, &m, 1e-5);
     let mut c = Contacts::new(hertz());

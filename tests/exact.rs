@@ -4,19 +4,19 @@
 //! friction), the two solvers against each other, the affine part on its own, and the residual of
 //! the solve.
 
-use crossdem::spec::TestSpec;
 use crossdem::compare::{ModuliResult, ModuliSet};
 use crossdem::dynamics::Damping;
 use crossdem::io::Packing;
+use crossdem::lattice::fcc;
 use crossdem::linear::{self, assemble, Stiffness};
 use crossdem::material::Material;
-use crossdem::physics::{Hertz, HertzMindlin};
 use crossdem::material::PAPER_RADII;
-use crossdem::protocol::jam::{random_packing, relax_frictionless};
-use crossdem::lattice::fcc;
-use crossdem::protocol::moduli::{run_moduli, ModuliSettings, RelaxChoice};
 use crossdem::measure::survey::{auto_strain, survey};
+use crossdem::physics::{Hertz, HertzMindlin};
+use crossdem::protocol::jam::{random_packing, relax_frictionless};
+use crossdem::protocol::moduli::{run_moduli, ModuliSettings, RelaxChoice};
 use crossdem::space::Cell;
+use crossdem::spec::TestSpec;
 use crossdem::system::{Contacts, System};
 use nalgebra::Matrix3;
 use std::path::Path;

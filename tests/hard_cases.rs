@@ -5,19 +5,19 @@
 //! gas; the time-step guard; and the command's table itself.
 
 use crossdem::compare::ModuliResult;
-use crossdem::io::Packing;
-use crossdem::material::Material;
-use crossdem::physics::timestep::check_step;
-use crossdem::protocol::elastic_gas::{run_gas, GasSettings};
-use crossdem::protocol::jam::relax_frictionless;
-use crossdem::lattice::fcc;
-use crossdem::protocol::moduli::{run_moduli, RelaxChoice, TestKind};
 use crossdem::harness::paper::mu_iso;
-use crossdem::protocol::strain_search::{contact_events, run_moduli_auto_strain};
 use crossdem::harness::stress_test::cases::{
     alpha_zero_moduli, prepared, settings, sized_packing, Sizes,
 };
 use crossdem::harness::stress_test::dynamics::{list_after_motion, undamped_run};
+use crossdem::io::Packing;
+use crossdem::lattice::fcc;
+use crossdem::material::Material;
+use crossdem::physics::timestep::check_step;
+use crossdem::protocol::elastic_gas::{run_gas, GasSettings};
+use crossdem::protocol::jam::relax_frictionless;
+use crossdem::protocol::moduli::{run_moduli, RelaxChoice, TestKind};
+use crossdem::protocol::strain_search::{contact_events, run_moduli_auto_strain};
 use crossdem::space::{brute_force, Cell};
 use nalgebra::Vector3;
 use std::path::Path;

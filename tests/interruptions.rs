@@ -3,8 +3,8 @@
 //! so only `.NAME.PID.tmp` temporaries may be partial), and the rerun reuses every stage that had
 //! finished (its file's modification time is unchanged) instead of recomputing it.
 
-use crossdem::io::{Packing, PackingFile};
 use crossdem::harness::scene::Scene;
+use crossdem::io::{Packing, PackingFile};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};

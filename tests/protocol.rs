@@ -1,14 +1,14 @@
 //! The preparation protocol and the study: relaxation below RCP, the servo's static end state,
 //! isostaticity, resumption, and every output file of `paper`.
 
+use crossdem::harness::paper::{run_paper, RESULTS_COLUMNS};
+use crossdem::harness::paper_report::{write_figures, write_report};
+use crossdem::harness::scene::Scene;
 use crossdem::io::{Packing, PackingFile};
 use crossdem::material::Material;
 use crossdem::measure;
 use crossdem::physics::Hertz;
-use crossdem::harness::paper::{run_paper, RESULTS_COLUMNS};
-use crossdem::harness::paper_report::{write_figures, write_report};
 use crossdem::protocol::prepare::{prepare, stage_path, Method, PrepareJob};
-use crossdem::harness::scene::Scene;
 use crossdem::system::{Contacts, System};
 use std::path::Path;
 

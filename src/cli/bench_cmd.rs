@@ -4,8 +4,8 @@
 
 use super::common::check_range;
 use crate::codes::bench::{all, BenchCode};
-use crate::io::{InputError, Packing, PackingFile, write_atomic};
 use crate::harness::bench::{bench_side_by_side, scene_for, BenchReport, BenchSettings, Measured};
+use crate::io::{write_atomic, InputError, Packing, PackingFile};
 use crate::protocol::prepare::{prepare, Method, PrepareJob};
 use clap::Args;
 use std::path::{Path, PathBuf};

@@ -1,7 +1,7 @@
 //! `crossdem fcc`: write an FCC crystal packing.
 
-use crate::io::PackingFile;
 use super::common::check_range;
+use crate::io::PackingFile;
 use clap::Args;
 use std::path::PathBuf;
 

@@ -1,13 +1,13 @@
 //! `crossdem moduli`: the paper's three small-strain tests on a static packing, as JSON on stdout.
 
 use super::common::{check_law, check_range, parse_strain, Failed};
-use crate::spec::TestSpec;
 use crate::dynamics::Damping;
 use crate::io::{InputError, Packing, PackingFile};
 use crate::material::Material;
 use crate::physics::timestep::check_step;
 use crate::protocol::moduli::{run_moduli, ModuliSettings, RelaxChoice};
 use crate::protocol::strain_search::run_moduli_auto_strain;
+use crate::spec::TestSpec;
 use clap::Args;
 use std::path::{Path, PathBuf};
 

@@ -1,9 +1,9 @@
 //! `crossdem paper`: the paper's whole study from a scene (`--quick`, `--full` or `--config`).
 
-use crate::io::InputError;
 use crate::harness::paper::run_paper;
 use crate::harness::paper_report::{write_figures, write_report};
 use crate::harness::scene::Scene;
+use crate::io::InputError;
 use clap::Args;
 use std::path::PathBuf;
 

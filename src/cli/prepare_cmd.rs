@@ -2,11 +2,11 @@
 //! by FIRE scaling steps, written as DIR/packing.csv + packing.json (stages in DIR/stages/).
 
 use super::common::check_range;
-use crate::material::Material;
-use crate::protocol::fire_checkpoint;
-use crate::material::PAPER_RADII;
-use crate::protocol::prepare::{prepare, Method, PrepareJob, PrepareSettings};
 use crate::harness::scene::Scene;
+use crate::material::Material;
+use crate::material::PAPER_RADII;
+use crate::protocol::fire_checkpoint;
+use crate::protocol::prepare::{prepare, Method, PrepareJob, PrepareSettings};
 use clap::Args;
 use std::path::PathBuf;
 

@@ -3,12 +3,12 @@
 
 use super::common::{check_law, parse_strain};
 use crate::codes::{all, by_name, TestSpec};
+use crate::harness::speed::{run_ladder, to_csv, to_markdown, SpeedSettings};
+use crate::harness::speed_plot::write_plot;
 use crate::io::{InputError, Packing, PackingFile};
 use crate::material::Material;
 use crate::material::PAPER_RADII;
 use crate::protocol::jam::{random_packing, relax_frictionless};
-use crate::harness::speed::{run_ladder, to_csv, to_markdown, SpeedSettings};
-use crate::harness::speed_plot::write_plot;
 use clap::Args;
 use std::path::PathBuf;
 use std::time::Duration;

@@ -3,8 +3,8 @@
 
 use super::common::Failed;
 use super::moduli_cmd::set_threads;
-use crate::io::InputError;
 use crate::harness::stress_test::{report, run_all, StressOptions, Verdict};
+use crate::io::InputError;
 use clap::Args;
 use std::path::PathBuf;
 

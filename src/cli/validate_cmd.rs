@@ -7,7 +7,7 @@
 use super::common::{check_law, parse_strain, Failed};
 use crate::codes::{self, is_installed, run_code, ReferenceCode, TestSpec};
 use crate::compare::{self, ModuliResult, Run};
-use crate::io::{InputError, Packing, PackingFile, reuse, write_atomic};
+use crate::io::{reuse, write_atomic, InputError, Packing, PackingFile};
 use crate::material::Material;
 use crate::protocol::moduli::{run_moduli, ModuliSettings, RelaxChoice};
 use crate::protocol::prepare::{prepare, Method, PrepareJob};

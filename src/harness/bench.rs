@@ -5,12 +5,12 @@
 
 use crate::codes::bench::{run_bench, BenchCode, BenchScene, CodeRun, Stage};
 use crate::codes::{is_installed, TestSpec};
+use crate::dynamics::fire::FIRE_DT_MAX;
 use crate::dynamics::{relax, verlet_step, Damping, RelaxSettings};
 use crate::io::Packing;
 use crate::material::Material;
 use crate::measure::{kinetic_energy, stress_tensor};
 use crate::physics::{ContactLaw, Hertz, HertzMindlin};
-use crate::dynamics::fire::FIRE_DT_MAX;
 use crate::protocol::moduli::{RelaxChoice, TestKind};
 use crate::system::{Contacts, System};
 use nalgebra::Vector3;

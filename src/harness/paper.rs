@@ -4,18 +4,18 @@
 //! EMT; tables, dumps, figures and a report. Every packing and moduli run is kept in the output
 //! folder and reused when the study is run again there (a killed study resumes).
 
-use crate::spec::TestSpec;
 use crate::compare::ModuliResult;
 use crate::dynamics::Damping;
+use crate::harness::scene::Scene;
 use crate::io::dump::{write_contacts, write_grains, DumpContact};
-use crate::io::{Packing, PackingFile, reuse, write_atomic};
+use crate::io::{reuse, write_atomic, Packing, PackingFile};
 use crate::physics::Hertz;
 use crate::protocol::emt::{emt, emt_paper};
 use crate::protocol::moduli::{run_moduli, ModuliSettings, RelaxChoice, SeriesPoint, TestKind};
 use crate::protocol::prepare::{
     prepare, stage_names, stage_path, PrepareJob, StageRecord, SHARED_STAGES,
 };
-use crate::harness::scene::Scene;
+use crate::spec::TestSpec;
 use crate::system::{Contacts, System};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};

@@ -2,9 +2,9 @@
 //! and its report, which sets each headline number beside the paper's.
 
 use crate::compare::plot::{font_available, label, render, Res};
-use crate::protocol::emt::{emt, emt_paper, fit_z, z_eq2, PowerFit};
 use crate::harness::paper::{moduli_of, mu_iso, PaperResult};
 use crate::harness::scene::Scene;
+use crate::protocol::emt::{emt, emt_paper, fit_z, z_eq2, PowerFit};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::HPos;

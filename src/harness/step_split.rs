@@ -8,10 +8,10 @@
 
 use crate::dynamics::verlet::{half_kick, kick_drift};
 use crate::dynamics::{verlet_step, Damping};
+use crate::harness::bench::initial_velocities;
 use crate::io::Packing;
 use crate::material::Material;
 use crate::physics::ContactLaw;
-use crate::harness::bench::initial_velocities;
 use crate::system::{Contacts, System};
 use std::time::Instant;
 

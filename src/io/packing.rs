@@ -110,20 +110,8 @@ fn check_cell(p: &Packing, json_path: &Path) -> Result<(), InputError> {
 
 type Columns = (Vec<u64>, Vec<Vector3<f64>>, Vec<f64>);
 
-fn read_csv(path: &Path) -> Result<Columns, InputError> {
-    let text =
-        std::fs::read(path).map_err(|e| InputError::file(path, format!("cannot read: {e}")))?;
-    if text.iter().all(|b| b.is_ascii_whitespace()) {
-        return Err(InputError::file(
-            path,
-            "empty file: expected the header id,x,y,z,r",
-        ));
-    }
-    let mut rdr = csv::ReaderBuilder::new()
-        .has_headers(true)
-        .flexible(true)
-        .trim(csv::Trim::All)
-        .from_reader(text.as_slice());
+/// The position of each of [`COLUMNS`] in the header (line 1), every one present exactly once.
+fn header_columns(path: &Path, rdr: &mut csv::Reader<&[u8]>) -> Result<[usize; 5], InputError> {
     let header = rdr
         .headers()
         .map_err(|e| InputError::at(path, 1, "header", format!("unreadable header: {e}")))?
@@ -151,6 +139,24 @@ fn read_csv(path: &Path) -> Result<Columns, InputError> {
             "missing column: the header must be id,x,y,z,r",
         ));
     }
+    Ok(col)
+}
+
+fn read_csv(path: &Path) -> Result<Columns, InputError> {
+    let text =
+        std::fs::read(path).map_err(|e| InputError::file(path, format!("cannot read: {e}")))?;
+    if text.iter().all(|b| b.is_ascii_whitespace()) {
+        return Err(InputError::file(
+            path,
+            "empty file: expected the header id,x,y,z,r",
+        ));
+    }
+    let mut rdr = csv::ReaderBuilder::new()
+        .has_headers(true)
+        .flexible(true)
+        .trim(csv::Trim::All)
+        .from_reader(text.as_slice());
+    let col = header_columns(path, &mut rdr)?;
     let (mut ids, mut pos, mut rad) = (Vec::new(), Vec::new(), Vec::new());
     let mut seen = HashSet::new();
     for rec in rdr.records() {
@@ -191,7 +197,7 @@ fn read_csv(path: &Path) -> Result<Columns, InputError> {
             Ok(v)
         };
         let id_s = &rec[col[0]];
-        let id: u64 = match id_s.parse::<u64>() {
+        let id = match id_s.parse::<u64>() {
             Ok(v) if v > 0 => v,
             _ => {
                 return Err(InputError::at(

@@ -8,7 +8,7 @@
 //! bits as a run never stopped.
 
 use crate::dynamics::Fire;
-use crate::io::{Packing, PackingFile, packing::sidecar_path, write_atomic};
+use crate::io::{packing::sidecar_path, write_atomic, Packing, PackingFile};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value};

@@ -6,13 +6,13 @@
 //! Strain is a tensor strain, compression positive (F = I - eps). Stress is the symmetric
 //! Love-Weber stress, compression positive, with current volume and branch vectors.
 
-use crate::spec::TestSpec;
 use crate::compare::{Moduli, ModuliResult, TestResult, Tests, SCHEMA};
 use crate::dynamics::fire::FIRE_DT_MAX;
 use crate::dynamics::{relax, Damping, RelaxMethod, RelaxSettings};
 use crate::io::Packing;
 use crate::measure::{self, rows, symmetric};
 use crate::physics::{ContactLaw, Hertz, HertzMindlin};
+use crate::spec::TestSpec;
 use crate::system::{Contacts, System};
 use indicatif::{ProgressBar, ProgressStyle};
 use nalgebra::Matrix3;

@@ -18,16 +18,16 @@
 //! Each stage and checkpoint lists the grains in Morton order of the state it starts from (ids
 //! kept), so the files' rows are not in id order.
 
+use crate::dynamics::fire::FIRE_DT_MAX;
 use crate::dynamics::verlet::{half_kick, kick_drift};
 use crate::dynamics::{relax::find_blowup, Damping, Fire};
 use crate::io::{Packing, PackingFile};
 use crate::material::Material;
+use crate::material::PAPER_RADII;
 use crate::measure;
+use crate::measure::frictionless_dt_crit;
 use crate::physics::{timestep, Hertz};
 use crate::protocol::fire_checkpoint::{self, Checkpoint, FireProgress, Relaxing};
-use crate::material::PAPER_RADII;
-use crate::measure::frictionless_dt_crit;
-use crate::dynamics::fire::FIRE_DT_MAX;
 use crate::space::order::morton_order;
 use crate::space::Cell;
 use crate::system::{Contacts, System};

@@ -6,7 +6,6 @@ use serde::{Deserialize, Serialize};
 /// The paper's bidisperse radii, m: half the grains 0.105 mm, half 0.095 mm.
 pub const PAPER_RADII: [f64; 2] = [0.105e-3, 0.095e-3];
 
-
 /// Elastic grain material (SI units). Defaults are the paper's glass: G = 29 GPa, nu = 0.2, with a
 /// glass density of 2500 kg/m^3 (the paper gives none; the static moduli do not depend on it).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -56,7 +55,9 @@ impl Material {
         let finite =
             self.shear_modulus.is_finite() && self.poisson.is_finite() && self.density.is_finite();
         if !finite {
-            return Err(EngineError::Material("material constants must be finite".into()));
+            return Err(EngineError::Material(
+                "material constants must be finite".into(),
+            ));
         }
         if self.shear_modulus <= 0.0 {
             return Err(EngineError::Material(format!(
@@ -71,7 +72,10 @@ impl Material {
             )));
         }
         if self.density <= 0.0 {
-            return Err(EngineError::Material(format!("density must be > 0, got {}", self.density)));
+            return Err(EngineError::Material(format!(
+                "density must be > 0, got {}",
+                self.density
+            )));
         }
         Ok(())
     }

@@ -56,5 +56,4 @@ impl Packing {
     pub fn max_radius(&self) -> f64 {
         self.radius.iter().cloned().fold(0.0, f64::max)
     }
-
 }

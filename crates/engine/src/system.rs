@@ -3,11 +3,11 @@
 //! Forces are computed per pair in parallel, stored per pair, then gathered per grain in the fixed
 //! order of the neighbor list's adjacency, so the result is bitwise the same on any thread count.
 
-use crate::EngineError;
 use crate::material::Material;
 use crate::packing::Packing;
 use crate::physics::{ContactLaw, Geometry};
 use crate::space::{Cell, NeighborList};
+use crate::EngineError;
 use nalgebra::{Matrix3, Vector3};
 use rayon::prelude::*;
 

@@ -2,8 +2,8 @@
 //! run with its deformation, the measurement block and the driver `in.moduli` that loops over them.
 
 use super::deform::{Case, LammpsDeformation};
-use crate::spec::TestSpec;
 use crate::io::Packing;
+use crate::spec::TestSpec;
 use std::fmt::Write as _;
 
 /// Steps between two checks of the stopping rule.
@@ -338,11 +338,9 @@ unfix           integrate
     )
 }
 
-/// `in.moduli`: the driver.
-pub fn driver_file(p: &Packing, source: &str, spec: &TestSpec) -> String {
-    let m = &spec.material;
-    let names: Vec<String> = Case::all().iter().map(Case::name).collect();
-    let relax_doc = if frictionless(spec) {
+/// The driver's comment on the relaxation (FIRE without tangential forces, damped dynamics with).
+fn relax_doc(p: &Packing, spec: &TestSpec) -> String {
+    if frictionless(spec) {
         format!(
             "\
 # Relaxation: FIRE (min_style fire, valid here since the law has no tangential force: alpha = 0
@@ -362,8 +360,13 @@ pub fn driver_file(p: &Packing, source: &str, spec: &TestSpec) -> String {
             num(DRAG_PER_DT_CRIT),
             CHECK_EVERY
         )
-    };
-    let tangential_doc = if frictionless(spec) {
+    }
+}
+
+/// The driver's comment on the tangential law.
+fn tangential_doc(spec: &TestSpec) -> String {
+    let m = &spec.material;
+    if frictionless(spec) {
         format!(
             "# Tangential: none (alpha = {}, friction = {}): tangential linear_nohistory 0 0.",
             num(spec.alpha),
@@ -381,7 +384,15 @@ pub fn driver_file(p: &Packing, source: &str, spec: &TestSpec) -> String {
             num(spec.alpha * 8.0 * m.g_star()),
             num(spec.friction)
         )
-    };
+    }
+}
+
+/// `in.moduli`: the driver.
+pub fn driver_file(p: &Packing, source: &str, spec: &TestSpec) -> String {
+    let m = &spec.material;
+    let names: Vec<String> = Case::all().iter().map(Case::name).collect();
+    let relax_doc = relax_doc(p, spec);
+    let tangential_doc = tangential_doc(spec);
     format!(
         "\
 # crossdem moduli protocol (Makse, Gland, Johnson & Schwartz, PRL 83, 5070 (1999)) for LAMMPS

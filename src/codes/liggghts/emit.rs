@@ -5,10 +5,10 @@
 //! the same inputs give the same bytes.
 
 use super::{Case, CASES, DATA, INPUT, LOG};
-use crate::spec::TestSpec;
 use crate::io::Packing;
 use crate::material::Material;
 use crate::physics::Hertz;
+use crate::spec::TestSpec;
 use crate::system::{Contacts, System};
 use anyhow::{bail, Context};
 use std::fmt::Write as _;
@@ -196,35 +196,13 @@ fn contact_dump(id: &str, file: &str) -> String {
     )
 }
 
-fn input_script(
-    p: &Packing,
-    name: &str,
-    spec: &TestSpec,
-    st: &ReferenceStats,
-    cases: &[Case],
-) -> String {
+/// The input's header comment: the law, the protocol and the output, with this packing's numbers.
+fn script_header(p: &Packing, name: &str, spec: &TestSpec, st: &ReferenceStats) -> String {
     let m = &spec.material;
     let e_young = m.youngs();
     let y_star = e_young / (2.0 * (1.0 - m.poisson * m.poisson));
     let g_star = e_young / (4.0 * (2.0 - m.poisson) * (1.0 + m.poisson));
-    let fric = frictional(spec);
-    let mu = if spec.alpha > 0.0 { spec.friction } else { 0.0 };
-    let names: Vec<&str> = cases.iter().map(|c| c.name).collect();
-    let comp = |k: usize| -> String {
-        cases
-            .iter()
-            .map(|c: &Case| num(c.strain[k]))
-            .collect::<Vec<_>>()
-            .join(" ")
-    };
-    let affine: Vec<&str> = cases
-        .iter()
-        .map(|c| if c.test.is_some() { "1" } else { "0" })
-        .collect();
-    let mut s = String::new();
-    let w = &mut s;
-    let _ = write!(
-        w,
+    format!(
         r#"# crossdem moduli tests of {name} ({n} grains, orthorhombic periodic cell) for
 # LIGGGHTS-PUBLIC 3.8 (pair_style gran). Run: liggghts -in {INPUT} -log {LOG}
 # (or mpirun --allow-run-as-root -np N liggghts -in {INPUT} -log {LOG}); see README.md.
@@ -276,7 +254,42 @@ fn input_script(
 # per grain), NAME.status (relaxation steps, imbalance, lx ly lz), reference.contacts; the log
 # marks each pass with "crossdem case NAME begin/end".
 
-# ---- material and law (SI)
+"#,
+        chk = CHECK_EVERY,
+        dt = spec.dt,
+        dtc = spec.dt_crit,
+        e = spec.strain,
+        maxs = spec.max_steps,
+        me = st.mean_meff,
+        n = p.len(),
+        na = spec.affine_steps,
+        rd = st.mean_rdelta,
+        skin = spec.skin,
+        tol = spec.tol,
+        zn = num(DAMPING_RATIOS[0]),
+        zt = num(DAMPING_RATIOS[1]),
+    )
+}
+
+/// The input's variables (material, law, damping, protocol), the list of passes and the set-up of
+/// each pass up to the stopping rule's inputs.
+fn script_settings(spec: &TestSpec, st: &ReferenceStats, cases: &[Case]) -> String {
+    let m = &spec.material;
+    let mu = if spec.alpha > 0.0 { spec.friction } else { 0.0 };
+    let names: Vec<&str> = cases.iter().map(|c| c.name).collect();
+    let comp = |k: usize| -> String {
+        cases
+            .iter()
+            .map(|c: &Case| num(c.strain[k]))
+            .collect::<Vec<_>>()
+            .join(" ")
+    };
+    let affine: Vec<&str> = cases
+        .iter()
+        .map(|c| if c.test.is_some() { "1" } else { "0" })
+        .collect();
+    format!(
+        r#"# ---- material and law (SI)
 variable        G equal {g}
 variable        nu equal {nu}
 variable        alpha equal {alpha}
@@ -338,47 +351,34 @@ compute         tnet all reduce sum v_tnet
 variable        fimb equal c_fnet/(atoms*${{fc_ref}})
 variable        timb equal c_tnet/(atoms*${{fc_ref}}*${{r_mean}})
 "#,
-        n = p.len(),
-        preamble = PREAMBLE,
-        zn = num(DAMPING_RATIOS[0]),
-        zt = num(DAMPING_RATIOS[1]),
-        rd = st.mean_rdelta,
-        me = st.mean_meff,
-        dt = spec.dt,
-        dtc = spec.dt_crit,
-        skin = spec.skin,
-        e = spec.strain,
-        na = spec.affine_steps,
-        tol = spec.tol,
-        chk = CHECK_EVERY,
-        maxs = spec.max_steps,
-        g = num(m.shear_modulus),
-        nu = num(m.poisson),
+        aff = affine.join(" "),
         alpha = num(spec.alpha),
-        mu = num(mu),
-        me_s = num(st.mean_meff),
-        rd_s = num(st.mean_rdelta),
-        e_s = num(spec.strain),
+        chk = CHECK_EVERY,
         dt_s = num(spec.dt),
-        skin_s = num(spec.skin),
-        tol_s = num(spec.tol),
+        e_s = num(spec.strain),
         fc_s = num(st.mean_force),
-        rm_s = num(st.mean_radius),
+        g = num(m.shear_modulus),
+        maxs = spec.max_steps,
+        me_s = num(st.mean_meff),
+        mu = num(mu),
+        na = spec.affine_steps,
         names = names.join(" "),
+        nu = num(m.poisson),
+        preamble = PREAMBLE,
+        rd_s = num(st.mean_rdelta),
+        rm_s = num(st.mean_radius),
+        skin_s = num(spec.skin),
         sx = comp(0),
         sy = comp(1),
-        aff = affine.join(" "),
-    );
-    if fric {
-        let _ = writeln!(
-            w,
-            "variable        imbalance equal 0.5*(v_fimb+v_timb+abs(v_fimb-v_timb))"
-        );
-    } else {
-        let _ = writeln!(w, "variable        imbalance equal v_fimb");
-    }
-    let _ = write!(
-        w,
+        tol_s = num(spec.tol),
+        zn = num(DAMPING_RATIOS[0]),
+        zt = num(DAMPING_RATIOS[1]),
+    )
+}
+
+/// The input's passes: the affine step, the relaxation at fixed cell and the reference state.
+fn script_passes() -> String {
+    format!(
         r#"variable        steps equal step
 variable        Lx equal lx
 variable        Ly equal ly
@@ -436,7 +436,28 @@ print           "crossdem all cases done"
         affine_dump = contact_dump("affine", "${case}.affine.contacts"),
         relaxed_dump = contact_dump("relaxed", "${case}.relaxed.contacts"),
         reference_dump = contact_dump("reference", "reference.contacts"),
-    );
+    )
+}
+
+fn input_script(
+    p: &Packing,
+    name: &str,
+    spec: &TestSpec,
+    st: &ReferenceStats,
+    cases: &[Case],
+) -> String {
+    let mut s = script_header(p, name, spec, st);
+    s += &script_settings(spec, st, cases);
+    let w = &mut s;
+    if frictional(spec) {
+        let _ = writeln!(
+            w,
+            "variable        imbalance equal 0.5*(v_fimb+v_timb+abs(v_fimb-v_timb))"
+        );
+    } else {
+        let _ = writeln!(w, "variable        imbalance equal v_fimb");
+    }
+    s += &script_passes();
     s
 }
 

@@ -4,12 +4,12 @@
 //! initial velocities of `velocities.txt`; `affine_relax` runs the moduli input's uniaxial +e
 //! affine step and relaxation. The timed part is `O.run(n, True)` timed inside the script.
 
-use crate::io::PackingFile;
 use super::input::{functions, py};
 use super::Yade;
 use crate::codes::bench::{BenchCode, BenchScene, CodeTiming, Stage};
 use crate::codes::ReferenceCode;
 use crate::io::write_atomic;
+use crate::io::PackingFile;
 use anyhow::Context;
 use std::fmt::Write as _;
 use std::path::Path;

@@ -2,8 +2,8 @@
 //! procedure (`moduli_body.py`). Deterministic: no timestamps, no absolute paths.
 
 use super::INPUT;
-use crate::spec::TestSpec;
 use crate::io::Packing;
+use crate::spec::TestSpec;
 use anyhow::bail;
 use std::fmt::Write as _;
 

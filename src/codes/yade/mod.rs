@@ -13,7 +13,7 @@ mod output;
 
 use super::{ReferenceCode, TestSpec};
 use crate::compare::ModuliResult;
-use crate::io::{Packing, PackingFile, write_atomic};
+use crate::io::{write_atomic, Packing, PackingFile};
 use anyhow::Context;
 use std::path::Path;
 use std::process::Command;

@@ -4,18 +4,18 @@
 
 use super::dynamics::{list_after_motion, undamped_run};
 use super::{peak_memory_mib, Outcome, StressOptions, Verdict};
-use crate::spec::TestSpec;
 use crate::compare::ModuliResult;
+use crate::harness::paper::{label, mu_iso};
 use crate::io::Packing;
 use crate::material::Material;
+use crate::measure::survey::survey;
 use crate::physics::timestep::check_step;
 use crate::protocol::elastic_gas::{run_gas, GasSettings};
 use crate::protocol::jam::{random_packing, relax_frictionless};
 use crate::protocol::moduli::{run_moduli, ModuliSettings, RelaxChoice, TestKind};
-use crate::harness::paper::{label, mu_iso};
 use crate::protocol::prepare::{prepare, Method, PrepareJob, PrepareSettings};
 use crate::protocol::strain_search::{contact_events, run_moduli_auto_strain};
-use crate::measure::survey::survey;
+use crate::spec::TestSpec;
 use nalgebra::Vector3;
 use rand::{Rng, SeedableRng};
 use serde_json::Map;

@@ -1,13 +1,13 @@
 //! The stress test's dynamical checks: undamped runs around the stable time step, and the cell
 //! list and its skin against a brute-force contact search after grains have moved.
 
+use crate::dynamics::fire::FIRE_DT_MAX;
 use crate::dynamics::{relax, Damping, RelaxMethod, RelaxSettings};
 use crate::io::Packing;
 use crate::material::Material;
+use crate::measure::frictionless_dt_crit;
 use crate::measure::{self, kinetic_energy, normal_elastic_energy};
 use crate::physics::Hertz;
-use crate::measure::frictionless_dt_crit;
-use crate::dynamics::fire::FIRE_DT_MAX;
 use crate::space::brute_force;
 use crate::system::{Contacts, System};
 use nalgebra::{Matrix3, Vector3};

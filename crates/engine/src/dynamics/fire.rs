@@ -12,7 +12,6 @@ use rayon::prelude::*;
 /// grain) still integrates stably; 10x, the textbook value, blows up a frictionless packing.
 pub const FIRE_DT_MAX: f64 = 4.0;
 
-
 /// FIRE state and parameters (the paper's defaults); serialisable so a checkpoint can hold it.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Fire {

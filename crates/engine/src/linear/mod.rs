@@ -12,10 +12,10 @@ pub mod assemble;
 pub mod pcg;
 pub mod solve;
 
-use crate::EngineError;
 use crate::measure;
 use crate::physics::ContactLaw;
 use crate::system::{Contacts, System};
+use crate::EngineError;
 use assemble::{active, contacts, number_dofs, stress_change, voigt_strain, voigt_stress};
 use nalgebra::Matrix3;
 use std::time::Instant;

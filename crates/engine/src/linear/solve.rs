@@ -4,8 +4,8 @@
 //! (see [`super::pcg`]), which is much faster with friction (6 unknowns per grain fill a Cholesky
 //! factor heavily while the frictional network is well conditioned).
 
-use crate::EngineError;
 use super::assemble::{generalized_force, hessian_lower, voigt_strain, Contact, Dofs};
+use crate::EngineError;
 use faer::linalg::solvers::Solve;
 use faer::sparse::SparseColMat;
 use faer::{Mat, Side};

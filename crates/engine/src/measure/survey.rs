@@ -1,9 +1,9 @@
 //! A survey of a packing's contacts under the frictionless Hertz law: how many, how deep, how stiff.
 //! It sets the strain amplitude (`--strain auto`) and the time step for every code.
 
-use crate::packing::Packing;
 use crate::material::Material;
 use crate::measure;
+use crate::packing::Packing;
 use crate::physics::{timestep, ContactLaw, Hertz};
 use crate::system::{Contacts, System};
 
@@ -31,7 +31,12 @@ pub fn survey(p: &Packing, m: &Material, alpha: f64) -> Survey {
     for t in sys.touching(&c) {
         let kn = law.normal_stiffness(t.delta, t.r_star);
         let kt = kt_coef * (t.r_star * t.delta).sqrt();
-        omega_max = omega_max.max(timestep::contact_omega(kn, kt, sys.mass[t.i], sys.mass[t.j]));
+        omega_max = omega_max.max(timestep::contact_omega(
+            kn,
+            kt,
+            sys.mass[t.i],
+            sys.mass[t.j],
+        ));
     }
     let contacts = measure::contact_pairs(&sys, &c).len();
     Survey {

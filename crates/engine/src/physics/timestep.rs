@@ -26,7 +26,9 @@ pub fn critical_step(omega_max: f64) -> f64 {
 /// Refuse a time step above the stable limit `dt_crit` of the stiffest contact, with the reason.
 pub fn check_step(dt: f64, dt_crit: f64) -> Result<(), EngineError> {
     if !(dt > 0.0 && dt.is_finite()) {
-        return Err(EngineError::Step(format!("time step {dt:e} s is not a positive number")));
+        return Err(EngineError::Step(format!(
+            "time step {dt:e} s is not a positive number"
+        )));
     }
     if dt > dt_crit {
         return Err(EngineError::Step(format!(
