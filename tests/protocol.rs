@@ -7,7 +7,7 @@ use crossdem::measure;
 use crossdem::physics::Hertz;
 use crossdem::protocol::paper::{run_paper, RESULTS_COLUMNS};
 use crossdem::protocol::paper_report::{write_figures, write_report};
-use crossdem::protocol::prepare::{prepare, stage_path, Method, PrepareJob};
+use crossdem::protocol::prepare::{prepare, stage_path, Method, PrepareJob, Stage};
 use crossdem::protocol::scene::Scene;
 use crossdem::system::{Contacts, System};
 use std::path::Path;
@@ -80,7 +80,7 @@ fn a_stopped_run_resumes_without_redoing_its_stages() {
         .unwrap()
         .unwrap();
     let mut first = job(200, 1e6, Method::Fire, b.path());
-    first.stop_after = Some(1);
+    first.stop_after = Some(Stage::Compress);
     assert!(prepare(&first).unwrap().is_none());
     assert!(!stage_path(b.path(), 2, "relax_below_rcp").exists());
     let resumed = prepare(&job(200, 1e6, Method::Fire, b.path()))

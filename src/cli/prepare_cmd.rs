@@ -3,8 +3,8 @@
 
 use super::common::check_range;
 use crate::material::Material;
-use crate::protocol::fire_checkpoint;
 use crate::protocol::jam::PAPER_RADII;
+use crate::protocol::prepare::checkpoint;
 use crate::protocol::prepare::{prepare, Method, PrepareJob, PrepareSettings};
 use crate::protocol::scene::Scene;
 use clap::Args;
@@ -33,7 +33,7 @@ pub struct PrepareArgs {
     pub config: Option<PathBuf>,
     /// FIRE steps between checkpoints inside one relaxation of the FIRE stage (a killed run
     /// resumes from the last one; a value other than the default gives other last bits).
-    #[arg(long, default_value_t = fire_checkpoint::EVERY)]
+    #[arg(long, default_value_t = checkpoint::EVERY)]
     pub checkpoint_every: u64,
 }
 

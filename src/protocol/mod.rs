@@ -4,7 +4,6 @@
 pub mod bench;
 pub mod elastic_gas;
 pub mod emt;
-pub mod fire_checkpoint;
 pub mod jam;
 pub mod lattice;
 pub mod moduli;

@@ -89,7 +89,7 @@ pub fn run_paper(scene: &Scene, out: &Path, progress: bool) -> Result<PaperResul
             dir: dir.clone(),
             progress,
             stop_after: None,
-            checkpoint_every: crate::protocol::fire_checkpoint::EVERY,
+            checkpoint_every: crate::protocol::prepare::checkpoint::EVERY,
         };
         let prep = prepare(&job)?.ok_or("preparation stopped early")?;
         write_dumps(scene, &prep.packing, &dir)?;

@@ -7,8 +7,14 @@
 //! goes on from the state read back from its checkpoint, so a run resumed from one gives the same
 //! bits as a run never stopped.
 
+use super::fire::FireRun;
+use super::settings::fingerprint;
+use super::state::loaded;
+use super::{PrepareJob, Stage};
 use crate::dynamics::Fire;
 use crate::io::{packing::sidecar_path, write_atomic, Packing};
+use crate::physics::Hertz;
+use crate::system::{Contacts, System};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value};
@@ -212,6 +218,44 @@ fn read_vel(path: &Path, n: usize) -> Result<Vec<Vector3<f64>>, String> {
         ));
     }
     Ok(vel)
+}
+
+/// Write the next checkpoint and go on from it as read back (progress included).
+pub(super) fn take(
+    job: &PrepareJob,
+    sys: &mut System,
+    c: &mut Contacts<Hertz>,
+    run: &mut FireRun,
+) -> Result<(), String> {
+    run.index += 1;
+    run.at.wall_s = run.wall_s();
+    run.builds_before += sys.nl.builds;
+    let ck = write(
+        &job.dir,
+        run.index,
+        &fingerprint(job, Stage::Target),
+        sys.to_packing(Map::new()),
+        &sys.vel,
+        &run.at,
+    )?;
+    restore(job, sys, c, &ck);
+    run.at = ck.progress;
+    Ok(())
+}
+
+/// The grains, velocities (at rest after a scaling step) and forces of a checkpoint.
+/// (The frictionless Hertz law does not read velocities, so they are set after the forces.)
+pub(super) fn restore(
+    job: &PrepareJob,
+    sys: &mut System,
+    c: &mut Contacts<Hertz>,
+    ck: &Checkpoint,
+) {
+    let order;
+    (*sys, *c, order) = loaded(job, &ck.packing);
+    if let Some(v) = &ck.vel {
+        sys.vel = order.iter().map(|&i| v[i]).collect();
+    }
 }
 
 #[cfg(test)]

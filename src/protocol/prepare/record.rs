@@ -1,0 +1,126 @@
+//! What a preparation records: each stage's record in its file, and the final packing's metadata
+//! (protocol, measured state, stages).
+
+use super::state::{law, loaded};
+use super::PrepareJob;
+use crate::io::Packing;
+use crate::measure;
+use crate::system::System;
+use serde::{Deserialize, Serialize};
+use serde_json::{json, Map};
+use std::path::Path;
+
+/// What one stage did.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StageRecord {
+    /// Stage name.
+    pub name: String,
+    /// Steps taken.
+    pub steps: u64,
+    /// Wall time, s.
+    pub wall_s: f64,
+    /// Packing fraction at its end.
+    pub phi: f64,
+    /// Pressure at its end (grains at rest, forces re-evaluated), Pa.
+    pub pressure: f64,
+    /// Coordination number at its end.
+    pub z: f64,
+    /// Force-imbalance ratio at its end (none with no contacts).
+    pub imbalance: Option<f64>,
+    /// Whether this run read it from a finished stage file instead of running it.
+    pub resumed: bool,
+}
+
+/// Stop the grains, re-evaluate forces, write the stage file and read it back.
+pub(super) fn finish_stage(
+    job: &PrepareJob,
+    sys: &System,
+    name: &str,
+    steps: u64,
+    wall_s: f64,
+    fingerprint: &str,
+    path: &Path,
+) -> Result<(Packing, StageRecord), String> {
+    let mut sys = sys.clone();
+    let mut c = law(job);
+    sys.vel.iter_mut().for_each(|v| v.fill(0.0));
+    sys.compute_forces(&mut c, 0.0, false);
+    let snap = measure::snapshot(&sys, &c);
+    let rec = StageRecord {
+        name: name.to_string(),
+        steps,
+        wall_s,
+        phi: snap.phi,
+        pressure: snap.pressure,
+        z: snap.z,
+        imbalance: Some(snap.imbalance).filter(|x| x.is_finite()),
+        resumed: false,
+    };
+    let mut meta = Map::new();
+    meta.insert("job".into(), fingerprint.into());
+    meta.insert(
+        "stage".into(),
+        serde_json::to_value(&rec).map_err(|e| e.to_string())?,
+    );
+    sys.to_packing(meta)
+        .write(path)
+        .map_err(|e| format!("{}: {e}", path.display()))?;
+    let back = Packing::read(path).map_err(|e| e.to_string())?;
+    Ok((back, rec))
+}
+
+/// The final packing with its sidecar: protocol, measured state and stages.
+pub(super) fn final_packing(
+    job: &PrepareJob,
+    last: &Packing,
+    stages: &[StageRecord],
+) -> Result<Packing, String> {
+    let (sys, c, _) = loaded(job, last);
+    let snap = measure::snapshot(&sys, &c);
+    let s = &job.settings;
+    let mut meta = Map::new();
+    meta.insert(
+        "protocol".into(),
+        json!(format!(
+            "crossdem prepare: frictionless Hertz gas at phi {} compressed at {} 1/s to phi {} \
+             (below RCP), relaxed, compressed at {} 1/s past RCP to {} of the target, then {} \
+             to p = {:e} Pa (viscous damping gamma = {:e} 1/s)",
+            s.phi_gas,
+            s.gas_rate,
+            s.phi_stop,
+            s.jam_rate,
+            s.handoff,
+            job.method.name(),
+            job.pressure,
+            s.gamma
+        )),
+    );
+    meta.insert("method".into(), json!(job.method));
+    meta.insert("n".into(), json!(job.n));
+    meta.insert("seed".into(), json!(job.seed));
+    meta.insert("radii".into(), json!(job.radii));
+    meta.insert("material".into(), json!(job.material));
+    meta.insert("target_pressure".into(), json!(job.pressure));
+    meta.insert("settings".into(), json!(s));
+    meta.insert("phi".into(), json!(snap.phi));
+    meta.insert("z".into(), json!(snap.z));
+    meta.insert("z_no_rattlers".into(), json!(snap.z_no_rattlers));
+    meta.insert("rattlers".into(), json!(snap.rattlers));
+    meta.insert("contacts".into(), json!(snap.contacts));
+    meta.insert("pressure".into(), json!(snap.pressure));
+    meta.insert("stress".into(), json!(measure::rows(&snap.stress)));
+    meta.insert("imbalance".into(), json!(snap.imbalance));
+    meta.insert("stages".into(), json!(stages));
+    meta.insert(
+        "steps_total".into(),
+        json!(stages.iter().map(|s| s.steps).sum::<u64>()),
+    );
+    meta.insert(
+        "wall_s".into(),
+        json!(stages.iter().map(|s| s.wall_s).sum::<f64>()),
+    );
+    Ok(Packing {
+        meta,
+        ..last.clone()
+    })
+}
