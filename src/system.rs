@@ -348,3 +348,108 @@ impl System {
 fn image(n: [i8; 3]) -> Vector3<f64> {
     Vector3::new(n[0] as f64, n[1] as f64, n[2] as f64)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::physics::{Hertz, HertzMindlin};
+
+    const R: [f64; 3] = [1.05e-4, 0.95e-4, 1e-4];
+
+    /// Grains at `pos` (radii `R`) in a cubic cell of side 1 mm, at rest.
+    fn system(pos: &[Vector3<f64>]) -> System {
+        let n = pos.len();
+        let p = Packing {
+            ids: (1..=n as u64).collect(),
+            pos: pos.to_vec(),
+            radius: R[..n].to_vec(),
+            cell: Cell::orthorhombic([1e-3; 3]).unwrap(),
+            meta: Default::default(),
+        };
+        System::from_packing(&p, &Material::default(), 1e-5)
+    }
+
+    fn mindlin() -> HertzMindlin {
+        let m = Material::default();
+        HertzMindlin {
+            e_star: m.e_star(),
+            kt_coef: 8.0 * m.g_star(),
+            friction: 0.3,
+        }
+    }
+
+    #[test]
+    fn a_pair_across_the_periodic_boundary_feels_the_hertz_force_equal_and_opposite() {
+        // grain 2 sits left of grain 1 through the x boundary, overlap delta
+        let delta = 2e-7;
+        let a = Vector3::new(5e-5, 5e-4, 5e-4);
+        let b = a - Vector3::new(R[0] + R[1] - delta, 0.0, 0.0) + Vector3::new(1e-3, 0.0, 0.0);
+        let mut sys = system(&[a, b]);
+        let e_star = Material::default().e_star();
+        let mut c = Contacts::new(Hertz { e_star });
+        sys.compute_forces(&mut c, 0.0, false);
+        let r_star = R[0] * R[1] / (R[0] + R[1]);
+        let f_n = 4.0 / 3.0 * e_star * r_star.sqrt() * delta.powf(1.5);
+        // separation vectors only carry rounding of the positions: relative 1e-9 of the overlap
+        let want = Vector3::new(f_n, 0.0, 0.0);
+        assert!(
+            (sys.force[0] - want).norm() < 1e-8 * f_n,
+            "{}",
+            sys.force[0]
+        );
+        assert_eq!(sys.force[1], -sys.force[0]);
+    }
+
+    #[test]
+    fn a_sliding_step_gives_mindlin_force_and_torques_from_the_contact_point() {
+        let delta = 2e-7;
+        let a = Vector3::new(4e-4, 5e-4, 5e-4);
+        let b = a + Vector3::new(R[0] + R[1] - delta, 0.0, 0.0);
+        let mut sys = system(&[a, b]);
+        let law = mindlin();
+        let mut c = Contacts::new(law);
+        sys.compute_forces(&mut c, 0.0, false);
+        // grain 2 moves along y at v for one increment dt: the spring takes k_t v dt
+        let (v, dt) = (1e-3, 1e-9);
+        sys.vel[1] = Vector3::new(0.0, v, 0.0);
+        sys.compute_forces(&mut c, dt, true);
+        let r_star = R[0] * R[1] / (R[0] + R[1]);
+        let k_t = law.kt_coef * (r_star * delta).sqrt();
+        let ft = k_t * v * dt;
+        assert!(
+            (sys.force[0].y / ft - 1.0).abs() < 1e-12,
+            "{}",
+            sys.force[0]
+        );
+        assert_eq!(sys.force[1], -sys.force[0]);
+        // each grain's torque is its lever (r - delta/2) times n x F_t: along +z (n = x, F_t = y)
+        for (g, r) in [(0, R[0]), (1, R[1])] {
+            let want = Vector3::new(0.0, 0.0, (r - 0.5 * delta) * ft);
+            assert!((sys.torque[g] - want).norm() < 1e-12 * want.norm(), "{g}");
+        }
+        assert_eq!(c.slid, 0);
+    }
+
+    #[test]
+    fn tangential_history_survives_a_neighbour_list_rebuild() {
+        let delta = 2e-7;
+        let a = Vector3::new(4e-4, 5e-4, 5e-4);
+        let b = a + Vector3::new(R[0] + R[1] - delta, 0.0, 0.0);
+        let far = Vector3::new(1e-4, 1e-4, 1e-4);
+        let mut sys = system(&[a, b, far]);
+        let mut c = Contacts::new(mindlin());
+        sys.compute_forces(&mut c, 0.0, false);
+        sys.vel[1] = Vector3::new(0.0, 1e-3, 0.0);
+        sys.compute_forces(&mut c, 1e-9, true);
+        let loaded = sys.force[0];
+        assert!(loaded.y > 0.0);
+        // moving the far grain by more than the skin forces a rebuild; the pair keeps its spring
+        let builds = sys.nl.builds;
+        sys.pos[2].x += 2e-5;
+        sys.compute_forces(&mut c, 0.0, false);
+        assert_eq!(sys.nl.builds, builds + 1);
+        // the spring is carried bit for bit; the normal force sees the positions wrapped anew
+        assert_eq!(sys.force[0].y, loaded.y);
+        assert!((sys.force[0] - loaded).norm() < 1e-12 * loaded.norm());
+    }
+}

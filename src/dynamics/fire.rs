@@ -99,3 +99,61 @@ fn mix(v: &mut [nalgebra::Vector3<f64>], f: &[nalgebra::Vector3<f64>], a: f64) {
         .zip(f.par_iter())
         .for_each(|(x, g)| *x = *x * (1.0 - a) + g * scale);
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::io::Packing;
+    use crate::material::Material;
+    use crate::physics::Hertz;
+    use crate::space::Cell;
+    use nalgebra::Vector3;
+
+    #[test]
+    fn fire_reaches_the_known_minimum_of_a_ring_of_hertz_contacts() {
+        // n grains on a periodic line of length n (2r - delta0): the Hertz energy, a convex sum
+        // of delta_i^(5/2) with sum delta_i fixed, is least at equal spacing, every overlap
+        // delta0; the forces sum to zero, so the centre of mass stays where it started
+        let (n, r) = (6, 1e-4);
+        let delta0 = 1e-3 * r;
+        let l = n as f64 * (2.0 * r - delta0);
+        let start: Vec<Vector3<f64>> = (0..n)
+            .map(|i| {
+                let x = (i as f64 + 0.5) * l / n as f64 + 0.2 * delta0 * (1.7 * i as f64).sin();
+                Vector3::new(x, 5e-4, 5e-4)
+            })
+            .collect();
+        let mean = start.iter().map(|x| x.x).sum::<f64>() / n as f64;
+        let p = Packing {
+            ids: (1..=n as u64).collect(),
+            pos: start,
+            radius: vec![r; n],
+            cell: Cell::orthorhombic([l, 1e-3, 1e-3]).unwrap(),
+            meta: Default::default(),
+        };
+        let mut sys = System::from_packing(&p, &Material::default(), 0.1 * r);
+        let e_star = Material::default().e_star();
+        let mut c = Contacts::new(Hertz { e_star });
+        sys.compute_forces(&mut c, 0.0, false);
+        // the stiffness at the minimum, 2 E* sqrt(R* delta0), sets the step
+        let k = 2.0 * e_star * (0.5 * r * delta0).sqrt();
+        let dt = 0.1 * (sys.mass[0] / k).sqrt();
+        let mut fire = Fire::new(dt, 10.0 * dt);
+        let f_scale = k * delta0;
+        let mut steps = 0;
+        while sys.force.iter().map(|f| f.norm()).fold(0.0, f64::max) > 1e-9 * f_scale {
+            fire.step(&mut sys, &mut c);
+            steps += 1;
+            assert!(steps < 20_000, "FIRE did not converge");
+        }
+        for i in 0..n {
+            let want = Vector3::new(
+                mean + (i as f64 - 0.5 * (n as f64 - 1.0)) * l / n as f64,
+                5e-4,
+                5e-4,
+            );
+            let off = sys.cell.min_image(&(sys.pos[i] - want));
+            assert!(off.norm() < 1e-6 * delta0, "grain {i} off by {off}");
+        }
+    }
+}

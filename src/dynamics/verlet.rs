@@ -103,3 +103,73 @@ pub fn verlet_step<L: ContactLaw>(
     sys.compute_forces(c, dt, true);
     half_kick::<L>(sys, dt, damping);
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::io::Packing;
+    use crate::material::Material;
+    use crate::physics::Hertz;
+    use crate::space::Cell;
+
+    /// An undamped head-on Hertz collision of two grains (grain 2 comes in at 0.1 m/s) with the
+    /// step `dt_fraction` of the contact time; returns the largest relative error of the total
+    /// energy (kinetic plus 8/15 E* sqrt(R*) delta^(5/2)) over the run and the rebound speed over
+    /// the approach speed.
+    fn collision(dt_fraction: f64) -> (f64, f64) {
+        let m = Material::default();
+        let (r1, r2, v) = (1.05e-4, 0.95e-4, 0.1);
+        let a = Vector3::new(4e-4, 5e-4, 5e-4);
+        let b = a + Vector3::new(r1 + r2 + 1e-6, 0.0, 0.0);
+        let p = Packing {
+            ids: vec![1, 2],
+            pos: vec![a, b],
+            radius: vec![r1, r2],
+            cell: Cell::orthorhombic([1.5e-3; 3]).unwrap(),
+            meta: Default::default(),
+        };
+        let mut sys = System::from_packing(&p, &m, 2e-5);
+        sys.vel[1] = Vector3::new(-v, 0.0, 0.0);
+        let e_star = m.e_star();
+        let mut c = Contacts::new(Hertz { e_star });
+        sys.compute_forces(&mut c, 0.0, false);
+        let r_star = r1 * r2 / (r1 + r2);
+        let m_star = sys.mass[0] * sys.mass[1] / (sys.mass[0] + sys.mass[1]);
+        // Hertz contact time 2.87 (m*^2 / (R* E*^2 v))^(1/5)
+        let t_c = 2.87 * (m_star * m_star / (r_star * e_star * e_star * v)).powf(0.2);
+        let dt = dt_fraction * t_c;
+        let energy = |sys: &System| {
+            let ke: f64 = (0..2)
+                .map(|i| 0.5 * sys.mass[i] * sys.vel[i].norm_squared())
+                .sum();
+            let delta = (r1 + r2 - (sys.pos[1] - sys.pos[0]).norm()).max(0.0);
+            ke + 8.0 / 15.0 * e_star * r_star.sqrt() * delta.powf(2.5)
+        };
+        let e0 = energy(&sys);
+        let mut worst: f64 = 0.0;
+        // the grains meet after 1e-6 / v = 1e-5 s and part one contact time later
+        let steps = ((2e-5 + 2.0 * t_c) / dt) as usize;
+        for _ in 0..steps {
+            verlet_step(&mut sys, &mut c, dt, Damping::None);
+            worst = worst.max((energy(&sys) / e0 - 1.0).abs());
+        }
+        assert!(
+            c.pair_force.iter().all(|f| *f == Vector3::zeros()),
+            "still touching"
+        );
+        let rebound = (sys.vel[1] - sys.vel[0]).x / v;
+        (worst, rebound)
+    }
+
+    #[test]
+    fn an_undamped_hertz_collision_keeps_its_energy_to_second_order_in_the_step() {
+        let (fine, rebound) = collision(1e-3);
+        let (coarse, _) = collision(2e-3);
+        eprintln!("energy error {fine:e} at t_c/1000, {coarse:e} at t_c/500");
+        assert!(fine < 1e-5, "{fine:e}");
+        assert!((rebound - 1.0).abs() < 1e-5, "rebound {rebound}");
+        // velocity Verlet: twice the step, four times the error
+        let order = (coarse / fine).log2();
+        assert!((order - 2.0).abs() < 0.3, "order {order}");
+    }
+}
