@@ -4,10 +4,12 @@
 //! a planted wrong Poisson ratio that both sets of checks must catch. LAMMPS must be installed
 //! (apt-get install -y lammps): these tests fail, not skip, without it.
 
+mod common;
+
+use common::fcc::LatticeSum;
 use crossdem::codes::lammps::output::read_contacts;
 use crossdem::codes::lammps::Lammps;
 use crossdem::codes::{is_installed, run_code, ReferenceCode, TestSpec};
-use crossdem::compare::schema::Tensor;
 use crossdem::compare::{ModuliResult, ModuliSet};
 use crossdem::dynamics::Damping;
 use crossdem::io::Packing;
@@ -15,7 +17,6 @@ use crossdem::material::Material;
 use crossdem::physics::Hertz;
 use crossdem::protocol::moduli::{run_moduli, ModuliSettings, RelaxChoice};
 use crossdem::system::{Contacts, System};
-use nalgebra::{Matrix3, Vector3};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::process::Stdio;
@@ -38,82 +39,6 @@ fn require_lammps() {
     );
 }
 
-/// The FCC stress and affine stress changes from the lattice sum over the twelve contact
-/// directions, including the geometric terms (rotation of the normal, change of branch vector
-/// and of volume), for the crystal written by `crossdem fcc`.
-struct Lattice {
-    n: usize,
-    d: f64,
-    volume: f64,
-    f_n: f64,
-    k_n: f64,
-    k_t: f64,
-}
-
-impl Lattice {
-    fn of(p: &Packing, m: &Material, alpha: f64) -> Lattice {
-        let r = p.radius[0];
-        let a = p.cell.matrix()[(0, 0)] / 3.0;
-        let d = a / 2f64.sqrt();
-        let delta = 2.0 * r - d;
-        let rs = r / 2.0;
-        let c = (rs * delta).sqrt();
-        Lattice {
-            n: p.len(),
-            d,
-            volume: p.cell.volume(),
-            f_n: 4.0 / 3.0 * m.e_star() * rs.sqrt() * delta.powf(1.5),
-            k_n: 2.0 * m.e_star() * c,
-            k_t: alpha * 8.0 * m.g_star() * c,
-        }
-    }
-    fn directions() -> Vec<Vector3<f64>> {
-        let mut v = Vec::new();
-        for x in [-1.0f64, 0.0, 1.0] {
-            for y in [-1.0f64, 0.0, 1.0] {
-                for z in [-1.0f64, 0.0, 1.0] {
-                    if x.abs() + y.abs() + z.abs() == 2.0 {
-                        v.push(Vector3::new(x, y, z) / 2f64.sqrt());
-                    }
-                }
-            }
-        }
-        assert_eq!(v.len(), 12);
-        v
-    }
-    fn stress(&self) -> Matrix3<f64> {
-        let s: Matrix3<f64> = Self::directions()
-            .iter()
-            .map(|n| n * n.transpose() * (self.f_n * self.d))
-            .sum();
-        s * (0.5 * self.n as f64 / self.volume)
-    }
-    /// The symmetric affine stress change for strain `eps` (compression positive, F = I - eps).
-    fn affine(&self, eps: &Matrix3<f64>) -> Matrix3<f64> {
-        let dd = self.d * self.d;
-        let mut s = Matrix3::zeros();
-        for n in Self::directions() {
-            let en = eps * n;
-            let nen = n.dot(&en);
-            let ent = en - n * nen;
-            s += n * n.transpose() * (self.k_n * dd * nen) + ent * n.transpose() * (self.k_t * dd)
-                - ent * n.transpose() * (self.f_n * self.d)
-                - n * en.transpose() * (self.f_n * self.d);
-        }
-        let s = s * (0.5 * self.n as f64 / self.volume) + self.stress() * eps.trace();
-        (s + s.transpose()) * 0.5
-    }
-    fn moduli(&self, e: f64) -> ModuliSet {
-        let t = |m: Matrix3<f64>| -> Tensor {
-            std::array::from_fn(|i| std::array::from_fn(|j| m[(i, j)]))
-        };
-        let uni = t(self.affine(&Matrix3::from_diagonal(&Vector3::new(e, 0.0, 0.0))));
-        let ps = t(self.affine(&Matrix3::new(0.0, e, 0.0, e, 0.0, 0.0, 0.0, 0.0, 0.0)));
-        let bi = t(self.affine(&Matrix3::from_diagonal(&Vector3::new(-e, e, 0.0))));
-        ModuliSet::from_dstress(Some(&uni), Some(&ps), Some(&bi), e)
-    }
-}
-
 /// `x <= limit`, false when either is NaN (so a missing number fails a check).
 fn within(x: f64, limit: f64) -> bool {
     x <= limit
@@ -131,7 +56,7 @@ fn pairs(m: &ModuliSet) -> [(&'static str, Option<f64>); 4] {
 /// Every way a LAMMPS result on the FCC crystal differs from the lattice sum (empty: none).
 fn fcc_failures(r: &ModuliResult, p: &Packing, alpha: f64) -> Vec<String> {
     let mut bad = Vec::new();
-    let lat = Lattice::of(p, &Material::default(), alpha);
+    let lat = LatticeSum::of(p, &Material::default(), alpha);
     if r.contacts != 648 || r.z != 12.0 {
         bad.push(format!(
             "contacts {} (z {}), expected 648 (z 12)",
@@ -151,7 +76,7 @@ fn fcc_failures(r: &ModuliResult, p: &Packing, alpha: f64) -> Vec<String> {
             "stress differs from the lattice value by {worst:e} of p"
         ));
     }
-    let want = lat.moduli(r.strain);
+    let want = lat.affine_moduli(r.strain);
     for ((name, got), (_, exp)) in pairs(&r.moduli.affine).into_iter().zip(pairs(&want)) {
         let (g, x) = (got.unwrap_or(f64::NAN), exp.unwrap());
         // the lattice sum is exact to first order: LAMMPS agrees far better than the 1e-3 asked

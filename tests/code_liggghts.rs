@@ -2,10 +2,13 @@
 //! is not on PATH they fail (install it with `apt-get install -y liggghts`), they never skip.
 //!
 //! On the FCC crystal every answer is known: the stress and the affine stress changes follow from
-//! a lattice sum over the crystal's contacts (written here from the law, first order in the
-//! strain with the geometric terms of the Cauchy stress), and FCC is centro-symmetric, so the
+//! a lattice sum over the crystal's contacts (`tests/common/fcc.rs`: from the law, first order in
+//! the strain with the geometric terms of the Cauchy stress), and FCC is centro-symmetric, so the
 //! relaxed response equals the affine one.
 
+mod common;
+
+use common::fcc::LatticeSum;
 use crossdem::codes::liggghts::{Liggghts, INPUT};
 use crossdem::codes::{run_code, ReferenceCode, TestSpec};
 use crossdem::compare::ModuliResult;
@@ -38,69 +41,6 @@ fn run(p: &Packing, spec: &TestSpec, dir: &Path, np: usize) -> ModuliResult {
     .unwrap_or_else(|e| panic!("LIGGGHTS run failed: {e:#}"))
 }
 
-/// Reference stress and affine stress change per unit strain of the crystal, from the law.
-struct Lattice {
-    contacts: usize,
-    stress: Matrix3<f64>,
-    uniaxial: Matrix3<f64>,
-    biaxial: Matrix3<f64>,
-}
-
-/// Sum over every touching pair (minimum image; the cell is wider than two diameters) of
-/// F_n = 4/3 E* sqrt(R*) delta^1.5 along n, and of the first-order change under F = I - e eps:
-/// dsigma/e = sigma tr(eps) + (1/V) sum |d| { k_n |d| (n.eps.n) n(x)n
-///            + F_n [(n.eps.n) n(x)n - (eps n)(x)n - n(x)(eps n)] + k_t |d| (eps n - (n.eps.n) n)(x)n }
-/// with k_n = 2 E* sqrt(R* delta), k_t = alpha 8 G* sqrt(R* delta).
-fn lattice(p: &Packing, m: &Material, alpha: f64) -> Lattice {
-    let h = p.cell.matrix();
-    let l = [h[(0, 0)], h[(1, 1)], h[(2, 2)]];
-    let vol = l[0] * l[1] * l[2];
-    let (es, gs) = (m.e_star(), m.g_star());
-    let uni = Matrix3::from_diagonal(&Vector3::new(1.0, 0.0, 0.0));
-    let bi = Matrix3::from_diagonal(&Vector3::new(-1.0, 1.0, 0.0));
-    let mut contacts = 0;
-    let mut s0 = Matrix3::zeros();
-    let mut ds = [Matrix3::zeros(), Matrix3::zeros()];
-    for i in 0..p.len() {
-        for j in i + 1..p.len() {
-            let mut d = p.pos[j] - p.pos[i];
-            for k in 0..3 {
-                d[k] -= l[k] * (d[k] / l[k]).round();
-            }
-            let dist = d.norm();
-            let (ri, rj) = (p.radius[i], p.radius[j]);
-            let delta = ri + rj - dist;
-            if delta <= 0.0 {
-                continue;
-            }
-            contacts += 1;
-            let n = d / dist;
-            let rs = ri * rj / (ri + rj);
-            let a = (rs * delta).sqrt();
-            let f_n = 4.0 / 3.0 * es * a * delta;
-            let (k_n, k_t) = (2.0 * es * a, alpha * 8.0 * gs * a);
-            let nn = n * n.transpose();
-            s0 += nn * (f_n * dist);
-            for (out, eps) in ds.iter_mut().zip([&uni, &bi]) {
-                let en = eps * n;
-                let nen = n.dot(&en);
-                *out += (nn * (k_n * dist * nen)
-                    + (nn * nen - en * n.transpose() - n * en.transpose()) * f_n
-                    + (en - n * nen) * n.transpose() * (k_t * dist))
-                    * dist;
-            }
-        }
-    }
-    let s0 = s0 / vol;
-    let [u, b] = ds.map(|x| x / vol);
-    Lattice {
-        contacts,
-        stress: s0,
-        uniaxial: s0 * uni.trace() + u,
-        biaxial: s0 * bi.trace() + b,
-    }
-}
-
 fn sym(m: &Matrix3<f64>) -> Matrix3<f64> {
     (m + m.transpose()) * 0.5
 }
@@ -111,23 +51,31 @@ fn mat(t: &[[f64; 3]; 3]) -> Matrix3<f64> {
 
 /// Every FCC check of the issue; the failures, empty when all pass.
 fn fcc_failures(r: &ModuliResult, p: &Packing, alpha: f64) -> Vec<String> {
-    let lat = lattice(p, &Material::default(), alpha);
+    let lat = LatticeSum::of(p, &Material::default(), alpha);
     let mut bad = Vec::new();
-    if r.contacts != 648 || lat.contacts != 648 {
+    if r.contacts != 648 || lat.contacts() != 648 {
         bad.push(format!(
             "contacts: LIGGGHTS {}, lattice {}, expected 648",
-            r.contacts, lat.contacts
+            r.contacts,
+            lat.contacts()
         ));
     }
-    let p0 = lat.stress.trace() / 3.0;
-    let dev = (mat(&r.stress) - lat.stress).abs().max() / p0;
+    let stress = lat.stress();
+    let p0 = stress.trace() / 3.0;
+    let dev = (mat(&r.stress) - stress).abs().max() / p0;
     eprintln!("stress: p = {p0:e} Pa, largest deviation {dev:e} of p");
     if dev > 1e-9 {
         bad.push(format!(
             "stress differs from the lattice value by {dev:e} of p"
         ));
     }
-    let (u, b) = (sym(&lat.uniaxial), sym(&lat.biaxial));
+    // per unit strain: the lattice sum is linear in the strain
+    let uni = Matrix3::from_diagonal(&Vector3::new(1.0, 0.0, 0.0));
+    let bi = Matrix3::from_diagonal(&Vector3::new(-1.0, 1.0, 0.0));
+    let (u, b) = (
+        sym(&lat.affine_dstress(&uni)),
+        sym(&lat.affine_dstress(&bi)),
+    );
     let want = [
         ("M", u[(0, 0)], r.moduli.affine.m),
         ("K", u.trace() / 3.0, r.moduli.affine.k),

@@ -8,6 +8,9 @@
 //! YADE must be installed (`apt-get install -y yade`): these tests fail, they do not skip.
 //! The runs are serialised: every `yade -x` opens the local ports 9000 and 21000.
 
+mod common;
+
+use common::fcc::LatticeSum;
 use crossdem::codes::{is_installed, run_code, yade::Yade, ReferenceCode, TestSpec};
 use crossdem::compare::{ModuliResult, ModuliSet};
 use crossdem::dynamics::Damping;
@@ -94,8 +97,8 @@ fn crossdem(p: &Packing, path: &Path, spec: &TestSpec) -> ModuliResult {
         .result
 }
 
-/// The lattice sums of the FCC crystal of `crossdem fcc`: every grain has 12 contacts of overlap
-/// delta along the (110) directions.
+/// What the lattice sums (`tests/common/fcc.rs`) say of the FCC crystal of `crossdem fcc`: every
+/// grain has 12 contacts of overlap delta along the (110) directions.
 struct Lattice {
     pressure: f64,
     affine: ModuliSet,
@@ -106,65 +109,17 @@ struct Lattice {
 
 fn lattice(p: &Packing, spec: &TestSpec) -> Lattice {
     let m = &spec.material;
-    let n = p.len() as f64;
-    let cells = (n / 4.0).cbrt().round();
-    let big_l = p.cell.matrix()[(0, 0)];
-    let l = big_l / cells / 2f64.sqrt();
-    let r = p.radius[0];
-    let delta = 2.0 * r - l;
-    let rs = r / 2.0;
-    let fn_ = 4.0 / 3.0 * m.e_star() * rs.sqrt() * delta.powf(1.5);
-    let kn = 2.0 * m.e_star() * (rs * delta).sqrt();
-    let kt = spec.alpha * 8.0 * m.g_star() * (rs * delta).sqrt();
-    let v = big_l.powi(3);
-    let mut dirs = Vec::new();
-    for (a, b) in [(0, 1), (0, 2), (1, 2)] {
-        for (sa, sb) in [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)] {
-            let mut d = [0.0; 3];
-            d[a] = sa / 2f64.sqrt();
-            d[b] = sb / 2f64.sqrt();
-            dirs.push(d);
-        }
-    }
-    // Each contact is shared by two grains: n / 2 times the sum over the 12 directions.
-    let w = n / (2.0 * v);
-    let pressure = w * dirs.len() as f64 * fn_ * l / 3.0;
-    let dstress = |eps: [[f64; 3]; 3], kn: f64, kt: f64| {
-        let mut s = [[0.0; 3]; 3];
-        for d in &dirs {
-            let en: Vec<f64> = (0..3)
-                .map(|i| (0..3).map(|j| eps[i][j] * d[j]).sum())
-                .collect();
-            let nen: f64 = (0..3).map(|i| d[i] * en[i]).sum();
-            // Force change on j: normal spring along d, tangential spring on the rest of eps.d.
-            let f: Vec<f64> = (0..3)
-                .map(|i| kn * nen * d[i] + kt * (en[i] - nen * d[i]))
-                .collect();
-            for i in 0..3 {
-                for j in 0..3 {
-                    s[i][j] += w * l * l * 0.5 * (f[i] * d[j] + f[j] * d[i]);
-                }
-            }
-        }
-        s
-    };
-    let e = spec.strain;
-    let uni = [[e, 0.0, 0.0], [0.0; 3], [0.0; 3]];
-    let ps = [[0.0, e, 0.0], [e, 0.0, 0.0], [0.0; 3]];
-    let bi = [[-e, 0.0, 0.0], [0.0, e, 0.0], [0.0; 3]];
-    let affine = ModuliSet::from_dstress(
-        Some(&dstress(uni, kn, kt)),
-        Some(&dstress(ps, kn, kt)),
-        Some(&dstress(bi, kn, kt)),
-        e,
-    );
-    let normal_only_m = dstress(uni, kn, 0.0)[0][0] / e;
-    let tangential_m = dstress(uni, 0.0, kt)[0][0] / e;
+    let sum = LatticeSum::of(p, m, spec.alpha);
+    let affine = sum.affine_moduli(spec.strain);
+    let normal_only_m = LatticeSum::of(p, m, 0.0)
+        .affine_moduli(spec.strain)
+        .m
+        .unwrap();
     Lattice {
-        pressure,
+        pressure: sum.stress().trace() / 3.0,
+        tangential_m: affine.m.unwrap() - normal_only_m,
         affine,
         normal_only_m,
-        tangential_m,
     }
 }
 
@@ -251,7 +206,6 @@ fn fcc_matches_the_lattice_sums() {
     let lat = lattice(&p, &s);
     let bad = fcc_failures(&r, &lat);
     assert!(bad.is_empty(), "YADE on FCC: {bad:#?}");
-    // The lattice sums leave out the p x strain terms (1e-4); crossdem has them, as YADE does.
     let c = crossdem(&p, &fcc_path(), &s);
     let bad = crossdem_failures(&r, &c, 1e-6, false);
     assert!(bad.is_empty(), "YADE against crossdem on FCC: {bad:#?}");

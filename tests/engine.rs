@@ -2,6 +2,9 @@
 //! Hertz collision time, Mindlin loading and sliding, FCC lattice sums, periodic images in a
 //! sheared cell, the Love-Weber stress as a virial, determinism and objectivity.
 
+mod common;
+
+use common::fcc::LatticeSum;
 use crossdem::dynamics::{verlet_step, Damping};
 use crossdem::io::Packing;
 use crossdem::material::Material;
@@ -182,37 +185,6 @@ fn mindlin_loading_then_sliding_at_fixed_overlap() {
     }
 }
 
-/// First-order affine stress change of a lattice: each contact's branch d moves by -eps d, the
-/// normal force follows k_n, the normal turns (F_n / l), the tangential spring takes k_t, and the
-/// volume changes by -tr(eps) (compression positive).
-fn lattice_affine_dstress(p: &Packing, law: &HertzMindlin, eps: &Matrix3<f64>) -> Matrix3<f64> {
-    let n = p.len();
-    let v = p.cell.volume();
-    let mut sigma = Matrix3::zeros();
-    let mut ds = Matrix3::zeros();
-    for i in 0..n {
-        for j in i + 1..n {
-            let d = p.cell.min_image(&(p.pos[j] - p.pos[i]));
-            let l = d.norm();
-            let delta = p.radius[i] + p.radius[j] - l;
-            if delta <= 0.0 {
-                continue;
-            }
-            let rs = p.radius[i] * p.radius[j] / (p.radius[i] + p.radius[j]);
-            let nn = d / l;
-            let f_n = 4.0 / 3.0 * law.e_star * (rs * delta).sqrt() * delta;
-            let k_n = 2.0 * law.e_star * (rs * delta).sqrt();
-            let k_t = law.kt_coef * (rs * delta).sqrt();
-            let dd = -(eps * d);
-            let dd_t = dd - nn * nn.dot(&dd);
-            let df = -nn * (k_n * nn.dot(&dd)) + dd_t * (f_n / l - k_t);
-            sigma += nn * f_n * d.transpose();
-            ds += df * d.transpose() + nn * f_n * dd.transpose();
-        }
-    }
-    (ds + sigma * eps.trace()) / v
-}
-
 #[test]
 fn fcc_affine_equals_lattice_sum_and_relaxed_equals_affine() {
     use crossdem::codes::TestSpec;
@@ -231,6 +203,7 @@ fn fcc_affine_equals_lattice_sum_and_relaxed_equals_affine() {
     let run = run_moduli(&p, std::path::Path::new("fcc"), &s).unwrap();
     assert_eq!(run.result.contacts, 6 * p.len());
     let law = mindlin(1.0, 0.3);
+    let lattice = LatticeSum::new(&p, law.e_star, law.kt_coef);
     for t in TestKind::ALL {
         let tr = match t {
             TestKind::Uniaxial => run.result.tests.uniaxial.as_ref(),
@@ -238,7 +211,7 @@ fn fcc_affine_equals_lattice_sum_and_relaxed_equals_affine() {
             TestKind::Biaxial => run.result.tests.biaxial.as_ref(),
         }
         .unwrap();
-        let lat = lattice_affine_dstress(&p, &law, &t.strain(1e-7));
+        let lat = lattice.affine_dstress(&t.strain(1e-7));
         let scale = lat.iter().fold(0.0f64, |a, x| a.max(x.abs()));
         for i in 0..3 {
             for j in 0..3 {
