@@ -1,6 +1,7 @@
 //! Make a quick jammed packing: `cargo run --release --example jam -- N PHI SEED OUT.csv`.
 
 use crossdem::material::Material;
+use crossdem::io::PackingFile;
 use crossdem::material::PAPER_RADII;
 use crossdem::protocol::jam::{random_packing, relax_frictionless};
 

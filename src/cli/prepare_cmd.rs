@@ -5,7 +5,7 @@ use super::common::check_range;
 use crate::harness::scene::Scene;
 use crate::material::Material;
 use crate::material::PAPER_RADII;
-use crate::protocol::fire_checkpoint;
+use crate::protocol::prepare::checkpoint;
 use crate::protocol::prepare::{prepare, Method, PrepareJob, PrepareSettings};
 use clap::Args;
 use std::path::PathBuf;
@@ -33,7 +33,7 @@ pub struct PrepareArgs {
     pub config: Option<PathBuf>,
     /// FIRE steps between checkpoints inside one relaxation of the FIRE stage (a killed run
     /// resumes from the last one; a value other than the default gives other last bits).
-    #[arg(long, default_value_t = fire_checkpoint::EVERY)]
+    #[arg(long, default_value_t = checkpoint::EVERY)]
     pub checkpoint_every: u64,
 }
 

@@ -5,7 +5,6 @@
 pub mod elastic_gas;
 pub mod emt;
 pub mod exact;
-pub mod fire_checkpoint;
 pub mod jam;
 pub mod moduli;
 pub mod prepare;
