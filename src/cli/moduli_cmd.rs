@@ -165,6 +165,7 @@ pub fn moduli(a: ModuliArgs) -> anyhow::Result<()> {
         crate::io::write_atomic(out, json.as_bytes()).map_err(out_error)?;
     }
     println!("{json}");
+    let mut why = Vec::new();
     if !run.unconverged.is_empty() {
         let list: Vec<String> = run
             .unconverged
@@ -173,13 +174,20 @@ pub fn moduli(a: ModuliArgs) -> anyhow::Result<()> {
                 format!("{t} at strain {e:e}: residual {r:.3e} after {steps} steps")
             })
             .collect();
+        why.push(format!(
+            "relaxation did not reach tol {:e}: {}",
+            a.tol,
+            list.join("; ")
+        ));
+    }
+    let failures = crate::protocol::relax_check::failures(&run.result);
+    if !failures.is_empty() {
+        why.push(format!("not converged: {}", failures.join("; ")));
+    }
+    if !why.is_empty() {
         return Err(Failed {
             code: 1,
-            message: format!(
-                "relaxation did not reach tol {:e}: {}",
-                a.tol,
-                list.join("; ")
-            ),
+            message: why.join("; "),
         }
         .into());
     }

@@ -5,6 +5,7 @@ use super::{ReferenceCode, TestSpec};
 use crate::compare::{Moduli, ModuliResult, Tests, SCHEMA};
 use crate::io::Packing;
 use crate::measure::coordination;
+use crate::protocol::relax_check::record_verdict;
 use anyhow::{bail, Context};
 use serde_json::{Map, Value};
 use std::path::Path;
@@ -140,7 +141,8 @@ pub fn assemble_result(
 ) -> ModuliResult {
     let (z, z_nr, rattlers) = coordination(packing.len(), contact_pairs);
     let moduli = Moduli::from_tests(&tests, spec.strain);
-    ModuliResult {
+    let reached = reached_tolerance(&tests, &extra, spec.tol);
+    let mut r = ModuliResult {
         schema: SCHEMA.into(),
         code: code.into(),
         code_version,
@@ -161,5 +163,24 @@ pub fn assemble_result(
         wall_s: 0.0,
         unavailable,
         extra,
+    };
+    record_verdict(&mut r, reached, Vec::new());
+    r
+}
+
+/// Whether a code's relaxations reached `tol`: its own top-level `converged` where it gives one,
+/// else every test's `converged`, else every test's residual below `tol`.
+fn reached_tolerance(tests: &Tests, extra: &Map<String, Value>, tol: f64) -> bool {
+    if let Some(c) = extra.get("converged").and_then(|v| v.as_bool()) {
+        return c;
     }
+    [&tests.uniaxial, &tests.pure_shear, &tests.biaxial]
+        .iter()
+        .filter_map(|t| t.as_ref())
+        .all(
+            |t| match t.extra.get("converged").and_then(|v| v.as_bool()) {
+                Some(c) => c,
+                None => t.residual < tol,
+            },
+        )
 }

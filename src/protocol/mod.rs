@@ -11,6 +11,7 @@ pub mod moduli;
 pub mod paper;
 pub mod paper_report;
 pub mod prepare;
+pub mod relax_check;
 pub mod scene;
 pub mod speed;
 pub mod speed_plot;

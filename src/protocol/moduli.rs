@@ -12,6 +12,7 @@ use crate::dynamics::{relax, Damping, RelaxMethod, RelaxSettings};
 use crate::io::Packing;
 use crate::measure::{self, rows, symmetric};
 use crate::physics::{ContactLaw, Hertz, HertzMindlin};
+use crate::protocol::relax_check::{record_verdict, Watch};
 use crate::system::{Contacts, System};
 use indicatif::{ProgressBar, ProgressStyle};
 use nalgebra::Matrix3;
@@ -24,6 +25,25 @@ use std::time::Instant;
 /// limit of the stiffest contact, which that limit's margin (it assumes 12 such contacts on a
 /// grain) still integrates stably; 10x, the textbook value, blows up a frictionless packing.
 pub const FIRE_DT_MAX: f64 = 4.0;
+
+/// FIRE's largest step with friction, as a multiple of the stable limit `dt_crit` (not of the base
+/// step). The tangential springs acting on the spins (I = 2/5 m r^2) make the fastest mode of a
+/// frictional packing faster than the frictionless one: the true limit of velocity Verlet,
+/// 2 / omega_max of the assembled stiffness, measured 1.61-1.69 dt_crit at alpha = 1 on packings
+/// prepared at 0.1, 1 and 10 MPa (3.0-3.1 dt_crit frictionless). At FIRE_DT_MAX (2 dt_crit) a spin
+/// mode grows until FIRE's power test catches it, by when contacts have slid and opened, and
+/// friction keeps that: the relaxation ends in another state (`docs/fire_friction.md`).
+pub const FIRE_DT_MAX_FRICTIONAL: f64 = 1.0;
+
+/// FIRE's largest step as a multiple of the base step `spec.dt`: [`FIRE_DT_MAX`] without
+/// friction, [`FIRE_DT_MAX_FRICTIONAL`] x the stable limit with it (never below the base step).
+pub fn fire_dt_max(frictional: bool, spec: &TestSpec) -> f64 {
+    if frictional {
+        (FIRE_DT_MAX_FRICTIONAL * spec.dt_crit / spec.dt).max(1.0)
+    } else {
+        FIRE_DT_MAX
+    }
+}
 
 /// The three tests.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -152,6 +172,7 @@ struct Probe {
     steps: u64,
     residual: f64,
     converged: bool,
+    drift: Option<String>,
     opened: usize,
     closed: usize,
     sliding: usize,
@@ -200,7 +221,9 @@ fn run_with_law<L: ContactLaw + Copy>(
     s: &ModuliSettings,
 ) -> Result<ModuliRun, String> {
     let Some(method) = s.relax.resolve(L::FRICTIONAL) else {
-        return crate::linear::run_exact(law, packing, packing_path, s);
+        let mut run = crate::linear::run_exact(law, packing, packing_path, s)?;
+        record_verdict(&mut run.result, true, Vec::new());
+        return Ok(run);
     };
     let start = Instant::now();
     let spec = &s.spec;
@@ -285,6 +308,7 @@ fn run_with_law<L: ContactLaw + Copy>(
         biaxial: None,
     };
     let mut unconverged = Vec::new();
+    let mut drifts = Vec::new();
     let mut series = Vec::new();
     for t in TestKind::ALL {
         let (p, m) = (find(t, e, 1.0), find(t, e, -1.0));
@@ -312,6 +336,9 @@ fn run_with_law<L: ContactLaw + Copy>(
             if !pr.converged {
                 unconverged.push((t.key().to_string(), j.1 * j.2, pr.steps, pr.residual));
             }
+            if let Some(why) = &pr.drift {
+                drifts.push(format!("{} at strain {:e}: {why}", t.key(), j.1 * j.2));
+            }
         }
         let base_stress = symmetric(&snap.stress);
         extra.insert(
@@ -328,7 +355,10 @@ fn run_with_law<L: ContactLaw + Copy>(
         );
         extra.insert("relax_steps_each".into(), json!([p.steps, m.steps]));
         extra.insert("residual_each".into(), json!([p.residual, m.residual]));
-        extra.insert("converged".into(), json!(runs.iter().all(|r| r.converged)));
+        extra.insert(
+            "converged".into(),
+            json!(runs.iter().all(|r| r.converged && r.drift.is_none())),
+        );
         extra.insert(
             "contacts_opened".into(),
             json!(runs.iter().map(|r| r.opened).max().unwrap_or(0)),
@@ -365,7 +395,7 @@ fn run_with_law<L: ContactLaw + Copy>(
     extra.insert("tol".into(), json!(spec.tol));
     extra.insert("dt".into(), json!(spec.dt));
     extra.insert("dt_crit".into(), json!(spec.dt_crit));
-    let result = crossdem_result::<L>(
+    let mut result = crossdem_result::<L>(
         (packing, packing_path),
         spec,
         &snap,
@@ -374,6 +404,7 @@ fn run_with_law<L: ContactLaw + Copy>(
         extra,
         start.elapsed().as_secs_f64(),
     );
+    record_verdict(&mut result, unconverged.is_empty(), drifts);
     Ok(ModuliRun {
         result,
         series,
@@ -458,6 +489,7 @@ fn probe<L: ContactLaw + Copy>(
     let mut sys = base.clone();
     let mut c = Contacts::new(law);
     sys.compute_forces(&mut c, spec.dt, false);
+    let base_stress = symmetric(&measure::stress_tensor(&sys, &c));
     sys.affine_strain(&mut c, eps)?;
     sys.compute_forces(&mut c, spec.dt, false);
     let affine = symmetric(&measure::stress_tensor(&sys, &c));
@@ -467,11 +499,13 @@ fn probe<L: ContactLaw + Copy>(
         tol: spec.tol,
         max_steps: spec.max_steps,
         dt: spec.dt,
-        fire_dt_max: FIRE_DT_MAX,
+        fire_dt_max: fire_dt_max(L::FRICTIONAL, spec),
         check_every: 10,
     };
     let mut series = Vec::new();
+    let mut watch = Watch::new(base_pairs);
     let out = relax(&mut sys, &mut c, &settings, |step, sys, c| {
+        watch.observe(sys, c);
         if record {
             series.push(SeriesPoint {
                 step,
@@ -482,14 +516,9 @@ fn probe<L: ContactLaw + Copy>(
     })
     .map_err(|b| b.to_string())?;
     let relaxed = symmetric(&measure::stress_tensor(&sys, &c));
-    let now: std::collections::HashSet<(usize, usize)> =
-        measure::contact_pairs(&sys, &c).into_iter().collect();
-    let before: std::collections::HashSet<(usize, usize)> = base_pairs.iter().copied().collect();
-    let sliding = if L::FRICTIONAL {
-        sliding_contacts(&sys, &c)
-    } else {
-        0
-    };
+    // the affine step's second-order work, 1/2 eps : (sigma_affine - sigma_0) V: what the
+    // relaxation has at most to release (stress compression positive, F = I - eps)
+    let work = 0.5 * (affine - base_stress).component_mul(eps).sum() * sys.cell.volume();
     Ok(Probe {
         affine,
         relaxed,
@@ -497,28 +526,11 @@ fn probe<L: ContactLaw + Copy>(
         steps: out.steps,
         residual: out.residual,
         converged: out.converged,
-        opened: before.difference(&now).count(),
-        closed: now.difference(&before).count(),
-        sliding,
+        drift: watch.drift(work),
+        opened: watch.opened(),
+        closed: watch.closed(),
+        sliding: watch.slid(),
         wall_s: t0.elapsed().as_secs_f64(),
         series,
     })
-}
-
-/// Contacts whose tangential force sits at the Coulomb cap (to 1e-9 relative).
-fn sliding_contacts<L: ContactLaw>(sys: &System, c: &Contacts<L>) -> usize {
-    let mut n = 0;
-    for (k, f) in c.pair_force.iter().enumerate() {
-        if f.norm_squared() == 0.0 {
-            continue;
-        }
-        let d = sys.separation(k);
-        let nrm = d / d.norm();
-        let f_n = -f.dot(&nrm);
-        let f_t = (f + nrm * f_n).norm();
-        if f_t > 0.0 && f_t >= (1.0 - 1e-9) * c.law.friction_cap(f_n) {
-            n += 1;
-        }
-    }
-    n
 }

@@ -78,8 +78,11 @@ pub struct SpeedReport {
     pub mu_exact: f64,
     /// Wall time of the exact solve (whole `--relax exact` run), s.
     pub exact_wall_s: f64,
-    /// The runs.
+    /// The runs that converged to what their tolerance can give: the points of the curves.
     pub points: Vec<Point>,
+    /// Failed routes: runs that did not converge, or said so with an error far above what their
+    /// tolerance can give (not plotted), each with the reason.
+    pub failed: Vec<(Point, String)>,
     /// Codes or runs that failed: (what, why).
     pub skipped: Vec<(String, String)>,
 }
@@ -104,17 +107,76 @@ fn crossdem(
     run_moduli(packing, path, &s).map(|r| r.result)
 }
 
-fn converged(r: &ModuliResult) -> bool {
+/// A converged row whose error is above this many times the relaxation error its residual allows
+/// (plus [`STRAIN_ALLOWANCE`]) is a failed route.
+pub const ERROR_FACTOR: f64 = 10.0;
+
+/// What the finite strain of the dynamical tests may cost against the exact linear response
+/// (measured below 1.2e-4 on the prepared N = 500 packings at 0.1-10 MPa, `docs/fire_friction.md`).
+pub const STRAIN_ALLOWANCE: f64 = 1e-3;
+
+/// Whether a result says it converged: its `converged` key (tolerance reached, no drift, physical
+/// moduli; `protocol::relax_check`), else every residual below `tol`.
+fn converged(r: &ModuliResult, tol: f64) -> bool {
+    if let Some(c) = r.extra.get("converged").and_then(|v| v.as_bool()) {
+        return c;
+    }
     [&r.tests.uniaxial, &r.tests.pure_shear, &r.tests.biaxial]
         .iter()
         .filter_map(|t| t.as_ref())
-        .all(|t| {
-            t.residual
-                < r.extra
-                    .get("tol")
-                    .and_then(|v| v.as_f64())
-                    .unwrap_or(f64::INFINITY)
-        })
+        .all(|t| t.residual < tol)
+}
+
+/// The relative error of the relaxed moduli a result's residuals allow: per test the smaller of
+/// residual / initial imbalance x |affine - relaxed| / |relaxed| and residual x pressure /
+/// |relaxed dstress| (the estimates of `crossdem compare`), the largest over the tests.
+pub fn relaxation_error(r: &ModuliResult) -> f64 {
+    let mut worst: f64 = 0.0;
+    for t in [&r.tests.uniaxial, &r.tests.pure_shear, &r.tests.biaxial]
+        .into_iter()
+        .flatten()
+    {
+        let big = |m: &[[f64; 3]; 3]| m.iter().flatten().fold(0.0f64, |a, x| a.max(x.abs()));
+        let scale = big(&t.relaxed_dstress);
+        if !(scale > 0.0 && t.residual.is_finite()) {
+            return f64::INFINITY;
+        }
+        let mut diff = t.affine_dstress;
+        for (row, rel) in diff.iter_mut().zip(&t.relaxed_dstress) {
+            for (x, y) in row.iter_mut().zip(rel) {
+                *x -= y;
+            }
+        }
+        let by_stress = t.residual * r.pressure.abs() / scale;
+        let by_fraction = t
+            .extra
+            .get("initial_imbalance")
+            .and_then(|v| v.as_f64())
+            .filter(|v| *v > 0.0)
+            .map(|imb0| (t.residual / imb0).min(1.0) * big(&diff) / scale)
+            .unwrap_or(f64::INFINITY);
+        worst = worst.max(by_stress.min(by_fraction));
+    }
+    worst
+}
+
+/// Why a run is a failed route, if it is: it did not converge, or its error is far above what
+/// its residuals allow.
+fn failure(p: &Point, r: &ModuliResult) -> Option<String> {
+    if !p.converged {
+        let mut why = crate::protocol::relax_check::failures(r);
+        if why.is_empty() {
+            why.push("did not reach its tolerance".into());
+        }
+        return Some(format!("not converged: {}", why.join("; ")));
+    }
+    let allowed = ERROR_FACTOR * relaxation_error(r) + STRAIN_ALLOWANCE;
+    (p.error() > allowed).then(|| {
+        format!(
+            "says converged, but its error {:.2e} is above the {allowed:.2e} its tolerance can give",
+            p.error()
+        )
+    })
 }
 
 /// Run the ladders. `progress` gets one line per finished run.
@@ -136,9 +198,10 @@ pub fn run_ladder(
         mu_exact,
         exact_wall_s: exact.wall_s,
         points: Vec::new(),
+        failed: Vec::new(),
         skipped: Vec::new(),
     };
-    let point = |code: &str, method: &str, tol: f64, f: f64, r: &ModuliResult, conv: bool| {
+    let point = |code: &str, method: &str, tol: f64, f: f64, r: &ModuliResult| {
         k_mu(&r.moduli.relaxed).map(|(k, mu)| Point {
             code: code.into(),
             method: method.into(),
@@ -149,8 +212,28 @@ pub fn run_ladder(
             mu,
             err_k: (k / k_exact - 1.0).abs(),
             err_mu: (mu / mu_exact - 1.0).abs(),
-            converged: conv,
+            converged: converged(r, tol),
         })
+    };
+    // a point of the curves, or a failed route with its reason; the line to show
+    let file = |rep: &mut SpeedReport, p: Point, r: &ModuliResult| {
+        let why = failure(&p, r);
+        let line = format!(
+            "{} tol {:e}: {:.3} s, error K {:.2e} mu {:.2e}{}",
+            p.curve(),
+            p.tol,
+            p.wall_s,
+            p.err_k,
+            p.err_mu,
+            why.as_deref()
+                .map(|w| format!(": failed route: {w}"))
+                .unwrap_or_default()
+        );
+        match why {
+            Some(w) => rep.failed.push((p, w)),
+            None => rep.points.push(p),
+        }
+        line
     };
     let methods = [
         (
@@ -167,15 +250,8 @@ pub fn run_ladder(
             for (name, relax) in methods {
                 match crossdem(packing, path, &spec, relax) {
                     Ok(r) => {
-                        if let Some(p) = point("crossdem", name, tol, f, &r, converged(&r)) {
-                            progress(&format!(
-                                "{} tol {tol:e}: {:.3} s, error K {:.2e} mu {:.2e}",
-                                p.curve(),
-                                p.wall_s,
-                                p.err_k,
-                                p.err_mu
-                            ));
-                            rep.points.push(p);
+                        if let Some(p) = point("crossdem", name, tol, f, &r) {
+                            progress(&file(&mut rep, p, &r));
                         }
                     }
                     Err(e) => rep
@@ -189,28 +265,12 @@ pub fn run_ladder(
                 }
                 let dir = s.work_dir.join(format!("{}-dt{f}-tol{tol:e}", code.name()));
                 match run_code(*code, packing, path, &spec, &dir, s.timeout, s.np) {
-                    Ok(r) => {
-                        let conv = [&r.tests.uniaxial, &r.tests.pure_shear, &r.tests.biaxial]
-                            .iter()
-                            .filter_map(|t| t.as_ref())
-                            .all(|t| t.residual < tol);
-                        match point(code.name(), "relax", tol, f, &r, conv) {
-                            Some(p) => {
-                                progress(&format!(
-                                    "{} tol {tol:e}: {:.3} s, error K {:.2e} mu {:.2e}",
-                                    p.curve(),
-                                    p.wall_s,
-                                    p.err_k,
-                                    p.err_mu
-                                ));
-                                rep.points.push(p);
-                            }
-                            None => rep.skipped.push((
-                                code.name().to_string(),
-                                "its result has no K or mu".into(),
-                            )),
-                        }
-                    }
+                    Ok(r) => match point(code.name(), "relax", tol, f, &r) {
+                        Some(p) => progress(&file(&mut rep, p, &r)),
+                        None => rep
+                            .skipped
+                            .push((code.name().to_string(), "its result has no K or mu".into())),
+                    },
                     Err(e) => {
                         let line = format!("{e:#}").lines().next().unwrap_or("").to_string();
                         progress(&format!("{}: skipped: {line}", code.name()));
@@ -307,6 +367,23 @@ pub fn to_markdown(r: &SpeedReport, title: &str, plot_note: &str) -> String {
             cell(fastest(&r.points, c, 1e-3))
         );
     }
+    if !r.failed.is_empty() {
+        s.push_str(
+            "\n## Failed routes (not plotted)\n\n| route | tol | wall s | err K | err mu | why |\n",
+        );
+        s.push_str("| --- | --- | --- | --- | --- | --- |\n");
+        for (p, why) in &r.failed {
+            let _ = writeln!(
+                s,
+                "| {} | {:e} | {:.3} | {:.2e} | {:.2e} | {why} |",
+                p.curve(),
+                p.tol,
+                p.wall_s,
+                p.err_k,
+                p.err_mu
+            );
+        }
+    }
     if !r.skipped.is_empty() {
         s.push_str("\n## Skipped\n\n");
         for (what, why) in &r.skipped {
@@ -366,6 +443,7 @@ mod tests {
             mu_exact: 1.0,
             exact_wall_s: 0.1,
             points: pts,
+            failed: Vec::new(),
             skipped: vec![("yade".into(), "yade is not installed".into())],
         };
         let md = to_markdown(&rep, "t", "");

@@ -231,6 +231,7 @@ mod tests {
             mu_exact: 1.0,
             exact_wall_s: 0.03,
             points: vec![point("fire", 1e-4, 1e-3), point("fire", 1e-6, 1e-5)],
+            failed: Vec::new(),
             skipped: Vec::new(),
         };
         let mut svg = String::new();
