@@ -220,4 +220,25 @@ mod tests {
         let why = w.drift(1e-3).expect("a rise of half a joule is drift");
         assert!(why.contains("energy rose"), "{why}");
     }
+
+    #[test]
+    fn relaxed_above_affine_or_negative_with_friction_fails_the_verdict() {
+        let text = include_str!("../../reference_inputs/golden/fcc.json");
+        let good = ModuliResult::from_json(text).unwrap();
+        assert!(physical_failures(&good).is_empty());
+        let mut r = good.clone();
+        r.moduli.relaxed.k = Some(2.0 * good.moduli.affine.k.unwrap());
+        r.moduli.relaxed.mu_biaxial = Some(-1e8);
+        record_verdict(&mut r, true, Vec::new());
+        assert_eq!(r.extra["converged"], false);
+        let why = failures(&r).join("; ");
+        assert!(
+            why.contains("relaxed K") && why.contains("above its affine"),
+            "{why}"
+        );
+        assert!(
+            why.contains("mu_biaxial") && why.contains("negative"),
+            "{why}"
+        );
+    }
 }

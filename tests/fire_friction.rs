@@ -1,0 +1,123 @@
+//! FIRE with friction (issue 22) on a packing made by `crossdem prepare` at 1 MPa (N = 500): every
+//! converged FIRE and damped relaxation at tol <= 1e-6 gives the exact moduli to 1e-3, and a
+//! planted drift (FIRE at its old largest step, twice the stable limit, which ends in another
+//! state) is reported as not converged. See `docs/fire_friction.md`.
+
+use crossdem::codes::TestSpec;
+use crossdem::compare::{ModuliResult, ModuliSet};
+use crossdem::dynamics::{relax, Damping, RelaxMethod, RelaxSettings};
+use crossdem::io::Packing;
+use crossdem::material::Material;
+use crossdem::measure::{self, symmetric};
+use crossdem::physics::HertzMindlin;
+use crossdem::protocol::moduli::{
+    fire_dt_max, run_moduli, ModuliSettings, RelaxChoice, TestKind, FIRE_DT_MAX,
+};
+use crossdem::protocol::prepare::{prepare, Method, PrepareJob};
+use crossdem::protocol::relax_check::Watch;
+use crossdem::system::{Contacts, System};
+use std::path::Path;
+use std::sync::OnceLock;
+
+/// `crossdem prepare --n 500 --pressure 1e6 --method fire` (the defaults: seed 1, imbalance 1e-6).
+fn packing() -> &'static Packing {
+    static P: OnceLock<Packing> = OnceLock::new();
+    P.get_or_init(|| {
+        let dir = tempfile::tempdir().unwrap();
+        let job = PrepareJob::paper(500, 1e6, 1, Method::Fire, dir.path().join("p"));
+        prepare(&job).expect("prepares").expect("finished").packing
+    })
+}
+
+fn run(relax: RelaxChoice, tol: f64) -> ModuliResult {
+    let p = packing();
+    let mut spec = TestSpec::for_packing(p, Material::default(), 1.0, 0.3, None);
+    spec.tol = tol;
+    let s = ModuliSettings {
+        spec,
+        relax,
+        linearity: false,
+        record: None,
+        progress: false,
+    };
+    run_moduli(p, Path::new("p.csv"), &s).expect("runs").result
+}
+
+fn worst(a: &ModuliSet, b: &ModuliSet) -> f64 {
+    let v = |m: &ModuliSet| [m.m, m.k, m.mu_pure_shear, m.mu_biaxial].map(|x| x.unwrap());
+    v(a).iter()
+        .zip(v(b))
+        .map(|(x, y)| ((x - y) / y).abs())
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn converged_fire_and_damped_give_the_exact_moduli_at_1_mpa() {
+    let exact = run(RelaxChoice::Exact, 1e-10);
+    for tol in [1e-6, 1e-8] {
+        for (name, relax) in [
+            ("fire", RelaxChoice::Fire),
+            (
+                "damped",
+                RelaxChoice::Damped(Damping::Local { coefficient: 0.7 }),
+            ),
+        ] {
+            let r = run(relax, tol);
+            let d = worst(&r.moduli.relaxed, &exact.moduli.relaxed);
+            eprintln!(
+                "{name} tol {tol:e}: {d:e} from exact, {:?}",
+                r.extra["failures"]
+            );
+            // the route must converge here (a refusal would make the test vacuous)
+            assert_eq!(r.extra["converged"], true, "{name} tol {tol:e}");
+            assert!(d < 1e-3, "{name} tol {tol:e}: {d:e} from exact");
+        }
+    }
+}
+
+/// The uniaxial run at +e relaxed by FIRE with largest step `dt_max` (a multiple of the base
+/// step): whether the watch saw the relaxation drift, and the relaxed signal over the affine one.
+fn uniaxial_fire(dt_max: impl Fn(&TestSpec) -> f64) -> (Option<String>, f64) {
+    let p = packing();
+    let spec = TestSpec::for_packing(p, Material::default(), 1.0, 0.3, None);
+    let m = spec.material;
+    let law = HertzMindlin {
+        e_star: m.e_star(),
+        kt_coef: 8.0 * m.g_star(),
+        friction: 0.3,
+    };
+    let mut sys = System::from_packing(p, &m, spec.skin);
+    let mut c = Contacts::new(law);
+    sys.compute_forces(&mut c, spec.dt, false);
+    let s0 = symmetric(&measure::stress_tensor(&sys, &c));
+    let mut watch = Watch::new(&measure::contact_pairs(&sys, &c));
+    let eps = TestKind::Uniaxial.strain(spec.strain);
+    sys.affine_strain(&mut c, &eps).unwrap();
+    sys.compute_forces(&mut c, spec.dt, false);
+    let affine = symmetric(&measure::stress_tensor(&sys, &c));
+    let settings = RelaxSettings {
+        method: RelaxMethod::Fire,
+        tol: 1e-6,
+        max_steps: 200_000,
+        dt: spec.dt,
+        fire_dt_max: dt_max(&spec),
+        check_every: 10,
+    };
+    relax(&mut sys, &mut c, &settings, |_, s, c| watch.observe(s, c)).expect("no blow-up");
+    let relaxed = symmetric(&measure::stress_tensor(&sys, &c));
+    let work = 0.5 * (affine - s0).component_mul(&eps).sum() * sys.cell.volume();
+    let ratio = (relaxed - s0).trace() / (affine - s0).trace();
+    (watch.drift(work), ratio)
+}
+
+#[test]
+fn a_planted_drift_is_not_converged_and_the_capped_step_does_not_drift() {
+    // planted: FIRE_DT_MAX x the base step = 2 x the stable limit, above the spin modes' limit
+    let (drift, ratio) = uniaxial_fire(|_| FIRE_DT_MAX);
+    eprintln!("old step: relaxed / affine {ratio:.4}: {drift:?}");
+    assert!(drift.is_some(), "relaxed / affine {ratio}: no drift seen");
+    let (drift, ratio) = uniaxial_fire(|s| fire_dt_max(true, s));
+    eprintln!("capped step: relaxed / affine {ratio:.4}");
+    assert!(drift.is_none(), "{drift:?}");
+    assert!(ratio > 0.5 && ratio < 1.0, "relaxed / affine {ratio}");
+}
