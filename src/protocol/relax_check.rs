@@ -41,12 +41,15 @@ pub fn mechanical_energy<L: ContactLaw>(sys: &System, c: &Contacts<L>) -> f64 {
     e
 }
 
+/// A pair of grain indices.
+type Pair = (usize, usize);
+
 /// Touching pairs and, of them, those whose tangential force sits at the Coulomb cap (to 1e-9
 /// relative).
 fn touching_and_sliding<L: ContactLaw>(
     sys: &System,
     c: &Contacts<L>,
-) -> (HashSet<(usize, usize)>, Vec<(usize, usize)>) {
+) -> (HashSet<Pair>, Vec<Pair>) {
     let (mut touching, mut sliding) = (HashSet::new(), Vec::new());
     for (k, f) in c.pair_force.iter().enumerate() {
         if f.norm_squared() == 0.0 {
@@ -71,10 +74,10 @@ fn touching_and_sliding<L: ContactLaw>(
 /// Contact events and the energy over one relaxation, fed at every check.
 #[derive(Debug, Clone)]
 pub struct Watch {
-    base: HashSet<(usize, usize)>,
-    opened: HashSet<(usize, usize)>,
-    closed: HashSet<(usize, usize)>,
-    slid: HashSet<(usize, usize)>,
+    base: HashSet<Pair>,
+    opened: HashSet<Pair>,
+    closed: HashSet<Pair>,
+    slid: HashSet<Pair>,
     energy0: Option<f64>,
     energy_now: f64,
     rise: f64,
@@ -82,7 +85,7 @@ pub struct Watch {
 
 impl Watch {
     /// A watch against the reference state's touching pairs.
-    pub fn new(base_pairs: &[(usize, usize)]) -> Self {
+    pub fn new(base_pairs: &[Pair]) -> Self {
         Watch {
             base: base_pairs.iter().copied().collect(),
             opened: HashSet::new(),

@@ -428,6 +428,19 @@ mod tests {
     }
 
     #[test]
+    fn a_converged_row_far_from_exact_is_a_failed_route() {
+        let text = include_str!("../../reference_inputs/golden/fcc.json");
+        let r = ModuliResult::from_json(text).unwrap();
+        assert!(relaxation_error(&r) < 1e-6);
+        assert!(failure(&p("crossdem", "fire", 1.0, 1e-4), &r).is_none());
+        let why = failure(&p("crossdem", "fire", 1.0, 0.14), &r).expect("14 % is far");
+        assert!(why.contains("says converged"), "{why}");
+        let mut q = p("crossdem", "fire", 1.0, 1e-4);
+        q.converged = false;
+        assert!(failure(&q, &r).unwrap().starts_with("not converged"));
+    }
+
+    #[test]
     fn fastest_picks_the_quickest_run_under_the_threshold() {
         let pts = vec![
             p("crossdem", "fire", 1.0, 5e-3),
