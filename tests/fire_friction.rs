@@ -121,3 +121,57 @@ fn a_planted_drift_is_not_converged_and_the_capped_step_does_not_drift() {
     assert!(drift.is_none(), "{drift:?}");
     assert!(ratio > 0.5 && ratio < 1.0, "relaxed / affine {ratio}");
 }
+
+#[test]
+fn speed_vs_error_rows_at_tight_tolerances_are_converged_and_exact_to_1e_3() {
+    // the command, on a packing made by the `prepare` command itself
+    let dir = tempfile::tempdir().unwrap();
+    let bin = env!("CARGO_BIN_EXE_crossdem");
+    let prepared = dir.path().join("p");
+    let ok = std::process::Command::new(bin)
+        .args([
+            "prepare",
+            "--n",
+            "500",
+            "--pressure",
+            "1e6",
+            "--method",
+            "fire",
+        ])
+        .arg("--out")
+        .arg(&prepared)
+        .output()
+        .unwrap();
+    assert!(
+        ok.status.success(),
+        "{}",
+        String::from_utf8_lossy(&ok.stderr)
+    );
+    let out = dir.path().join("speed");
+    let o = std::process::Command::new(bin)
+        .args(["speed-vs-error", "--codes", "", "--tols", "1e-6,1e-8"])
+        .args(["--dt-factors", "0.5", "--packing"])
+        .arg(prepared.join("packing.csv"))
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let csv = std::fs::read_to_string(out.join("speed_vs_error.csv")).unwrap();
+    let md = std::fs::read_to_string(out.join("speed_vs_error.md")).unwrap();
+    assert!(!md.contains("Failed routes"), "{md}");
+    let rows: Vec<Vec<&str>> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
+    // code,method,tol,dt_factor,wall_s,K,mu,err_K,err_mu,converged
+    for m in ["fire", "damped"] {
+        assert_eq!(rows.iter().filter(|r| r[1] == m).count(), 2, "{csv}");
+    }
+    for r in &rows {
+        let (ek, em): (f64, f64) = (r[7].parse().unwrap(), r[8].parse().unwrap());
+        assert_eq!(r[9], "true", "{csv}");
+        assert!(ek < 1e-3 && em < 1e-3, "{csv}");
+    }
+}
