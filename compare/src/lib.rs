@@ -16,6 +16,7 @@ pub mod schema;
 #[cfg(test)]
 mod synthetic;
 pub mod tolerance;
+pub mod verdict;
 
 pub use catalogue::Catalogue;
 pub use check::{compare, regression, Check, Comparison, Run, Verdict};

@@ -12,6 +12,15 @@ use rayon::prelude::*;
 /// grain) still integrates stably; 10x, the textbook value, blows up a frictionless packing.
 pub const FIRE_DT_MAX: f64 = 4.0;
 
+/// FIRE's largest step with friction, as a multiple of the stable limit `dt_crit` (not of the base
+/// step). The tangential springs acting on the spins (I = 2/5 m r^2) make the fastest mode of a
+/// frictional packing faster than the frictionless one: the true limit of velocity Verlet,
+/// 2 / omega_max of the assembled stiffness, measured 1.61-1.69 dt_crit at alpha = 1 on packings
+/// prepared at 0.1, 1 and 10 MPa (3.0-3.1 dt_crit frictionless). At FIRE_DT_MAX (2 dt_crit) a spin
+/// mode grows until FIRE's power test catches it, by when contacts have slid and opened, and
+/// friction keeps that: the relaxation ends in another state (`docs/fire_friction.md`).
+pub const FIRE_DT_MAX_FRICTIONAL: f64 = 1.0;
+
 /// FIRE state and parameters (the paper's defaults); serialisable so a checkpoint can hold it.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Fire {
@@ -108,7 +117,7 @@ fn mix(v: &mut [nalgebra::Vector3<f64>], f: &[nalgebra::Vector3<f64>], a: f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::io::Packing;
+    use crate::packing::Packing;
     use crate::material::Material;
     use crate::physics::Hertz;
     use crate::space::Cell;

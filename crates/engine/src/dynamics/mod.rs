@@ -4,6 +4,7 @@
 pub mod fire;
 pub mod relax;
 pub mod verlet;
+pub mod watch;
 
 pub use fire::Fire;
 pub use relax::{relax, RelaxMethod, RelaxOutcome, RelaxSettings};

@@ -107,7 +107,7 @@ pub fn verlet_step<L: ContactLaw>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::io::Packing;
+    use crate::packing::Packing;
     use crate::material::Material;
     use crate::physics::Hertz;
     use crate::space::Cell;
