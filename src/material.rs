@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 /// Elastic grain material (SI units). Defaults are the paper's glass: G = 29 GPa, nu = 0.2, with a
 /// glass density of 2500 kg/m^3 (the paper gives none; the static moduli do not depend on it).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 pub struct Material {
     /// Shear modulus G of the grain material, Pa.
     pub shear_modulus: f64,

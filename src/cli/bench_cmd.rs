@@ -2,8 +2,8 @@
 //! reference code (LAMMPS and LIGGGHTS serial and under `mpirun -np T`, YADE with 1..T threads):
 //! particle-steps per second, crossdem's speed-up and peak memory, as a table and `bench.csv`.
 
-use super::common::check_range;
-use crate::codes::bench::{all, BenchCode};
+use super::common::{check_range, parse_codes, Executables};
+use crate::codes::bench::all;
 use crate::io::{write_atomic, InputError, Packing};
 use crate::protocol::bench::{bench_side_by_side, scene_for, BenchReport, BenchSettings, Measured};
 use crate::protocol::prepare::{prepare, Method, PrepareJob};
@@ -24,8 +24,8 @@ pub struct BenchArgs {
     /// Use this packing instead of the default one.
     #[arg(long)]
     pub packing: Option<PathBuf>,
-    /// Reference codes: `all`, `none` or a comma-separated list of lammps, liggghts, yade
-    /// (codes not installed are listed and skipped).
+    /// Reference codes: `all` (every installed one; the others are listed), `none` or a comma
+    /// list of lammps, liggghts, yade (each must be installed).
     #[arg(long, default_value = "all")]
     pub codes: String,
     /// Largest thread (and MPI process) count.
@@ -43,28 +43,9 @@ pub struct BenchArgs {
     /// Output directory: bench.csv, bench_state.csv, the cached packing, the codes' run dirs.
     #[arg(long, default_value = "out/bench")]
     pub out: PathBuf,
-}
-
-/// The codes named by `--codes`.
-fn parse_codes(s: &str) -> Result<Vec<&'static dyn BenchCode>, InputError> {
-    match s.trim() {
-        "all" => Ok(all()),
-        "none" | "" => Ok(Vec::new()),
-        list => list
-            .split(',')
-            .map(|name| {
-                let name = name.trim();
-                all().into_iter().find(|c| c.name() == name).ok_or_else(|| {
-                    InputError::flag(
-                        "--codes",
-                        format!(
-                            "unknown code {name:?}: expected all, none or lammps,liggghts,yade"
-                        ),
-                    )
-                })
-            })
-            .collect(),
-    }
+    /// Executables of self-built codes.
+    #[command(flatten)]
+    pub executables: Executables,
 }
 
 /// The default packing: `DIR/prepared_nN_p1e6/packing.csv`, prepared (or resumed) when missing.
@@ -176,10 +157,24 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
     if a.packing.is_none() {
         check_range("--n", a.n as f64, 20.0, 1e8, "need at least 20 grains")?;
     }
-    let codes = parse_codes(&a.codes)?;
-    std::fs::create_dir_all(&a.out)?;
-    let packing = match &a.packing {
-        Some(p) => Packing::read(p)?,
+    a.executables.apply()?;
+    let (names, missing) = parse_codes(&a.codes)?.installed()?;
+    let codes = all()
+        .into_iter()
+        .filter(|c| names.contains(&c.name()))
+        .collect();
+    let given = match &a.packing {
+        Some(p) => Some(Packing::read(p)?),
+        None => None,
+    };
+    std::fs::create_dir_all(&a.out).map_err(|e| {
+        InputError::field(&a.out, "--out", format!("cannot create the output folder: {e}"))
+    })?;
+    for line in &missing {
+        eprintln!("not run: {line}");
+    }
+    let packing = match given {
+        Some(p) => p,
         None => default_packing(a.n, &a.out)?,
     };
     let settings = BenchSettings {

@@ -1,8 +1,9 @@
 //! `crossdem emit` and `crossdem run`: the reference codes from the command line.
 
-use super::common::{check_law, parse_strain};
-use crate::codes::{by_name, run_code, TestSpec};
-use crate::io::Packing;
+use super::common::{check_law, check_runs, parse_strain, Executables, Failed};
+use crate::codes::{by_name, is_installed, not_installed, run_code, TestSpec};
+use crate::compare::ModuliResult;
+use crate::io::{InputError, Packing};
 use crate::material::Material;
 use clap::Args;
 use std::path::PathBuf;
@@ -29,10 +30,13 @@ pub struct CodeArgs {
     /// Relaxation stopping tolerance on the force-imbalance ratio.
     #[arg(long, default_value_t = 1e-8)]
     pub tol: f64,
+    /// Relaxation step budget per run.
+    #[arg(long, default_value_t = 2_000_000)]
+    pub max_steps: u64,
     /// YADE: keep its default avoidGranularRatcheting=True (to show the difference).
     #[arg(long)]
     pub yade_ratcheting: bool,
-    /// Output directory.
+    /// Output directory: the run directory (input, log, raw output); `run` adds result.json.
     #[arg(long, default_value = "out/run")]
     pub out: PathBuf,
 }
@@ -57,16 +61,23 @@ pub struct RunArgs {
     /// MPI processes (LAMMPS and LIGGGHTS run under `mpirun -np N` when N > 1).
     #[arg(long, default_value_t = 1)]
     pub np: usize,
+    /// Executables of self-built codes.
+    #[command(flatten)]
+    pub executables: Executables,
 }
 
 fn prepare(a: &CodeArgs) -> anyhow::Result<(Packing, TestSpec)> {
     check_law(a.alpha, a.friction)?;
     let strain = parse_strain(&a.strain)?;
     super::common::check_range("--tol", a.tol, 1e-16, 1.0, "tol must be in [1e-16, 1]")?;
+    if a.max_steps == 0 {
+        return Err(InputError::flag("--max-steps", "must be >= 1").into());
+    }
     let packing = Packing::read(&a.packing)?;
     let mut spec =
         TestSpec::for_packing(&packing, Material::default(), a.alpha, a.friction, strain);
     spec.tol = a.tol;
+    spec.max_steps = a.max_steps;
     spec.yade_ratcheting = a.yade_ratcheting;
     Ok((packing, spec))
 }
@@ -85,12 +96,15 @@ pub fn emit(a: EmitArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Emit, run and print the JSON result.
+/// Emit, run, print the JSON result and write it to `DIR/result.json`; exit 1 when a relaxation
+/// did not reach the tolerance.
 pub fn run(a: RunArgs) -> anyhow::Result<()> {
     let code = by_name(&a.common.code)?;
     let (packing, spec) = prepare(&a.common)?;
-    if a.np == 0 {
-        return Err(crate::io::InputError::flag("--np", "must be >= 1").into());
+    check_runs(a.timeout, a.np)?;
+    a.executables.apply()?;
+    if !is_installed(code) {
+        return Err(InputError::flag("--code", not_installed(code)).into());
     }
     let r = run_code(
         code,
@@ -104,5 +118,48 @@ pub fn run(a: RunArgs) -> anyhow::Result<()> {
     let json = serde_json::to_string_pretty(&r)?;
     crate::io::write_atomic(&a.common.out.join("result.json"), json.as_bytes())?;
     println!("{json}");
+    let open = unconverged(&r, spec.tol);
+    if !open.is_empty() {
+        return Err(Failed {
+            code: 1,
+            message: format!(
+                "{} did not converge to tol {:e}: {} (result in {})",
+                code.name(),
+                spec.tol,
+                open.join("; "),
+                a.common.out.join("result.json").display()
+            ),
+        }
+        .into());
+    }
     Ok(())
+}
+
+/// The tests of a result whose relaxation did not reach `tol` (by the code's own `converged`
+/// flags or its residual), each as `test: residual R after S steps`.
+pub fn unconverged(r: &ModuliResult, tol: f64) -> Vec<String> {
+    let flag_false = |m: &serde_json::Map<String, serde_json::Value>, k: &str| {
+        m.get(k).and_then(|v| v.as_bool()) == Some(false)
+    };
+    let tests = [
+        ("uniaxial", &r.tests.uniaxial),
+        ("pure_shear", &r.tests.pure_shear),
+        ("biaxial", &r.tests.biaxial),
+    ];
+    tests
+        .into_iter()
+        .filter_map(|(name, t)| Some((name, t.as_ref()?)))
+        .filter(|(_, t)| {
+            !(t.residual < tol)
+                || ["converged", "converged_plus", "converged_minus"]
+                    .iter()
+                    .any(|k| flag_false(&t.extra, k))
+        })
+        .map(|(name, t)| {
+            format!(
+                "{name}: residual {:.3e} after {} steps",
+                t.residual, t.relax_steps
+            )
+        })
+        .collect()
 }

@@ -1,5 +1,6 @@
 //! Shared pieces of the command line: flag checks and exit codes.
 
+use crate::codes::{self, ReferenceCode};
 use crate::io::InputError;
 
 /// Exit code for an error: 2 for a user's mistake (input, flags, run set-up), 1 otherwise.
@@ -36,6 +37,12 @@ pub fn check_range(flag: &str, v: f64, lo: f64, hi: f64, what: &str) -> Result<(
         return Err(InputError::flag(flag, format!("{what}, got {v}")));
     }
     Ok(())
+}
+
+/// Check `--timeout` (1 s to 10^7 s) and `--np` (1 to 1024) of the commands that run codes.
+pub fn check_runs(timeout: f64, np: usize) -> Result<(), InputError> {
+    check_range("--timeout", timeout, 1.0, 1e7, "need 1 to 1e7 s")?;
+    check_range("--np", np as f64, 1.0, 1024.0, "need 1 to 1024 processes")
 }
 
 /// Parse `--strain E|auto`.
@@ -88,4 +95,116 @@ pub fn usage_error(e: &clap::Error) -> InputError {
         _ => "arguments".to_string(),
     };
     InputError::flag(&field, format!("{first} (see --help)"))
+}
+
+/// `--lmp`, `--liggghts`, `--yade`: the executables of the reference codes, for a self-built
+/// program that is not on PATH (each sets `CROSSDEM_LMP`, `CROSSDEM_LIGGGHTS`, `CROSSDEM_YADE`
+/// for this run, which may also be set in the environment).
+#[derive(clap::Args, Debug, Clone, Default)]
+pub struct Executables {
+    /// LAMMPS executable (otherwise $CROSSDEM_LMP, else `lmp` on PATH).
+    #[arg(long, value_name = "PATH")]
+    pub lmp: Option<std::path::PathBuf>,
+    /// LIGGGHTS executable (otherwise $CROSSDEM_LIGGGHTS, else `liggghts` on PATH).
+    #[arg(long, value_name = "PATH")]
+    pub liggghts: Option<std::path::PathBuf>,
+    /// YADE executable (otherwise $CROSSDEM_YADE, else `yade` on PATH).
+    #[arg(long, value_name = "PATH")]
+    pub yade: Option<std::path::PathBuf>,
+}
+
+impl Executables {
+    /// Check that each given path is an executable file, then use it for this run.
+    pub fn apply(&self) -> Result<(), InputError> {
+        let given = [
+            (&codes::lammps::Lammps as &dyn ReferenceCode, &self.lmp),
+            (&codes::liggghts::Liggghts, &self.liggghts),
+            (&codes::yade::Yade, &self.yade),
+        ];
+        for (code, path) in given {
+            let Some(path) = path else { continue };
+            std::env::set_var(codes::runner::executable_var(code), path);
+            if path.components().count() < 2 || !codes::is_installed(code) {
+                return Err(InputError::flag(
+                    &format!("--{}", code.program()),
+                    format!(
+                        "{} is not an executable file: give the path of a built `{}` (or leave \
+                         the flag out to use `{}` on PATH)",
+                        path.display(),
+                        code.program(),
+                        code.program()
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// What `--codes` asked for: every installed code (`all`), none, or the codes it names.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct CodeChoice {
+    names: Vec<&'static str>,
+    explicit: bool,
+}
+
+/// Parse `--codes all|none|CODE,CODE,...` (CODE: lammps, liggghts, yade).
+pub fn parse_codes(s: &str) -> Result<CodeChoice, InputError> {
+    let every: Vec<&'static str> = codes::all().iter().map(|c| c.name()).collect();
+    match s.trim() {
+        "all" => {
+            return Ok(CodeChoice {
+                names: every,
+                explicit: false,
+            })
+        }
+        "none" => {
+            return Ok(CodeChoice {
+                names: Vec::new(),
+                explicit: true,
+            })
+        }
+        _ => {}
+    }
+    let mut names = Vec::new();
+    for n in s.split(',').map(str::trim) {
+        let Some(&name) = every.iter().find(|c| **c == n) else {
+            return Err(InputError::flag(
+                "--codes",
+                format!("unknown code {n:?}: give all, none or a comma list of lammps, liggghts, yade"),
+            ));
+        };
+        if !names.contains(&name) {
+            names.push(name);
+        }
+    }
+    Ok(CodeChoice {
+        names,
+        explicit: true,
+    })
+}
+
+impl CodeChoice {
+    /// The installed codes to run, and with `all` one line for each code left out because it is
+    /// not installed; a code named explicitly that is not installed is an error (exit 2).
+    pub fn installed(&self) -> Result<(Vec<&'static str>, Vec<String>), InputError> {
+        let mut run = Vec::new();
+        let mut missing = Vec::new();
+        for code in codes::all().into_iter().filter(|c| self.names.contains(&c.name())) {
+            if codes::is_installed(code) {
+                run.push(code.name());
+            } else if self.explicit {
+                return Err(InputError::flag(
+                    "--codes",
+                    format!(
+                        "{} (or leave it out of --codes)",
+                        codes::not_installed(code)
+                    ),
+                ));
+            } else {
+                missing.push(codes::not_installed(code));
+            }
+        }
+        Ok((run, missing))
+    }
 }

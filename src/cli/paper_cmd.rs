@@ -16,7 +16,7 @@ pub struct PaperArgs {
     /// N = 10^4, seven pressures 0.1 to 100 MPa, six alphas.
     #[arg(long, conflicts_with = "config")]
     pub full: bool,
-    /// Scene TOML (every parameter; see --print-config).
+    /// Scene TOML: any of the tables and keys --print-config shows, the rest at the --quick values.
     #[arg(long)]
     pub config: Option<PathBuf>,
     /// Output folder (a study found there is resumed).
@@ -25,7 +25,8 @@ pub struct PaperArgs {
     /// Seed of the random gas (overrides the scene's).
     #[arg(long)]
     pub seed: Option<u64>,
-    /// Print the scene (the chosen preset's defaults, or the file's) as TOML and exit.
+    /// Print the scene (the chosen preset, or the file merged over the --quick values, with --seed)
+    /// as TOML and exit.
     #[arg(long)]
     pub print_config: bool,
 }

@@ -2,10 +2,8 @@
 //! by FIRE scaling steps, written as DIR/packing.csv + packing.json (stages in DIR/stages/).
 
 use super::common::check_range;
-use crate::material::Material;
 use crate::protocol::fire_checkpoint;
-use crate::protocol::jam::PAPER_RADII;
-use crate::protocol::prepare::{prepare, Method, PrepareJob, PrepareSettings};
+use crate::protocol::prepare::{prepare, Method, PrepareJob};
 use crate::protocol::scene::Scene;
 use clap::Args;
 use std::path::PathBuf;
@@ -14,11 +12,11 @@ use std::path::PathBuf;
 #[derive(Args, Debug)]
 pub struct PrepareArgs {
     /// Number of grains (half r = 0.105 mm, half 0.095 mm).
-    #[arg(long)]
-    pub n: usize,
+    #[arg(long, required_unless_present = "print_config")]
+    pub n: Option<usize>,
     /// Target pressure, Pa.
-    #[arg(long)]
-    pub pressure: f64,
+    #[arg(long, required_unless_present = "print_config")]
+    pub pressure: Option<f64>,
     /// Seed of the random gas.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -28,18 +26,31 @@ pub struct PrepareArgs {
     /// Output folder (resumes a killed run found there).
     #[arg(long, default_value = "prepared")]
     pub out: PathBuf,
-    /// Scene TOML whose [material] and [prepare] tables are used (defaults otherwise).
+    /// Scene TOML whose [material], [grains] radii and [prepare] tables are used (any subset of
+    /// their keys; the rest at the defaults `crossdem paper --print-config` shows).
     #[arg(long)]
     pub config: Option<PathBuf>,
     /// FIRE steps between checkpoints inside one relaxation of the FIRE stage (a killed run
     /// resumes from the last one; a value other than the default gives other last bits).
     #[arg(long, default_value_t = fire_checkpoint::EVERY)]
     pub checkpoint_every: u64,
+    /// Print the scene the run would use (--config merged over the defaults) as TOML and exit.
+    #[arg(long)]
+    pub print_config: bool,
 }
 
 /// Run the preparation and print a one-line summary per stage.
 pub fn run(a: PrepareArgs) -> anyhow::Result<()> {
-    check_range("--n", a.n as f64, 20.0, 1e8, "need at least 20 grains")?;
+    let scene = match &a.config {
+        Some(p) => Scene::read(p)?,
+        None => Scene::default(),
+    };
+    if a.print_config {
+        print!("{}", scene.to_toml());
+        return Ok(());
+    }
+    let (n, pressure) = (a.n.unwrap_or(0), a.pressure.unwrap_or(f64::NAN));
+    check_range("--n", n as f64, 20.0, 1e8, "need at least 20 grains")?;
     check_range(
         "--checkpoint-every",
         a.checkpoint_every as f64,
@@ -59,26 +70,19 @@ pub fn run(a: PrepareArgs) -> anyhow::Result<()> {
     }
     check_range(
         "--pressure",
-        a.pressure,
+        pressure,
         1e-3,
         1e11,
         "pressure must be > 0 Pa",
     )?;
-    let (material, settings, radii) = match &a.config {
-        Some(p) => {
-            let s = Scene::read(p)?;
-            (s.material, s.prepare, s.grains.radii)
-        }
-        None => (Material::default(), PrepareSettings::default(), PAPER_RADII),
-    };
     let job = PrepareJob {
-        n: a.n,
-        pressure: a.pressure,
+        n,
+        pressure,
         seed: a.seed,
         method: a.method,
-        material,
-        radii,
-        settings,
+        material: scene.material,
+        radii: scene.grains.radii,
+        settings: scene.prepare,
         dir: a.out.clone(),
         progress: true,
         stop_after: None,

@@ -1,15 +1,15 @@
 //! `crossdem speed-vs-error`: wall time against the error of K and mu for every route to the
 //! relaxed moduli, with the exact linear response as the reference.
 
-use super::common::{check_law, parse_strain};
-use crate::codes::{all, by_name, TestSpec};
-use crate::io::{InputError, Packing};
+use super::common::{check_law, check_runs, parse_codes, parse_strain, Executables};
+use crate::codes::{all, TestSpec};
+use crate::io::{write_atomic, InputError, Packing};
 use crate::material::Material;
 use crate::protocol::jam::{random_packing, relax_frictionless, PAPER_RADII};
 use crate::protocol::speed::{run_ladder, to_csv, to_markdown, SpeedSettings};
 use crate::protocol::speed_plot::write_plot;
 use clap::Args;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 /// `crossdem speed-vs-error` flags.
@@ -19,9 +19,10 @@ pub struct SpeedArgs {
     /// to the output directory.
     #[arg(long)]
     pub packing: Option<PathBuf>,
-    /// Reference codes, comma-separated (default: all; those not installed are skipped).
-    #[arg(long, value_delimiter = ',')]
-    pub codes: Option<Vec<String>>,
+    /// Reference codes: `all` (every installed one; the others are listed), `none` or a comma
+    /// list of lammps, liggghts, yade (each must be installed).
+    #[arg(long, default_value = "all")]
+    pub codes: String,
     /// Tangential stiffness multiplier alpha (0: frictionless).
     #[arg(long, default_value_t = 1.0)]
     pub alpha: f64,
@@ -53,6 +54,28 @@ pub struct SpeedArgs {
     /// Output directory.
     #[arg(long, default_value = "out/speed")]
     pub out: PathBuf,
+    /// Executables of self-built codes.
+    #[command(flatten)]
+    pub executables: Executables,
+}
+
+/// The tests' spec on a packing, refused when no grain touches another.
+fn static_spec(
+    packing: &Packing,
+    path: &Path,
+    a: &SpeedArgs,
+    strain: Option<f64>,
+) -> Result<TestSpec, InputError> {
+    let mut spec =
+        TestSpec::for_packing(packing, Material::default(), a.alpha, a.friction, strain);
+    spec.max_steps = a.max_steps;
+    if !spec.dt_crit.is_finite() {
+        return Err(InputError::file(
+            path,
+            "no grain touches another: not a static packing (give a jammed packing, e.g. from              crossdem prepare)",
+        ));
+    }
+    Ok(spec)
 }
 
 /// Run the ladders and write `speed_vs_error.{png,svg,csv,md}`.
@@ -65,17 +88,31 @@ pub fn speed_vs_error(a: SpeedArgs) -> anyhow::Result<()> {
     if a.dt_factors.iter().any(|f| !(*f > 0.0 && *f <= 1.0)) {
         return Err(InputError::flag("--dt-factors", "every factor must be in (0, 1]").into());
     }
-    let codes = match &a.codes {
-        None => all(),
-        Some(names) => names
-            .iter()
-            .filter(|n| !n.is_empty())
-            .map(|n| by_name(n))
-            .collect::<Result<_, _>>()?,
+    if a.max_steps == 0 {
+        return Err(InputError::flag("--max-steps", "must be >= 1").into());
+    }
+    check_runs(a.timeout, a.np)?;
+    a.executables.apply()?;
+    let (names, missing) = parse_codes(&a.codes)?.installed()?;
+    let codes = all()
+        .into_iter()
+        .filter(|c| names.contains(&c.name()))
+        .collect();
+    let given = match &a.packing {
+        Some(p) => Some((Packing::read(p)?, p.clone())),
+        None => None,
     };
-    std::fs::create_dir_all(&a.out)?;
-    let (packing, path) = match &a.packing {
-        Some(p) => (Packing::read(p)?, p.clone()),
+    if let Some((packing, path)) = &given {
+        static_spec(packing, path, &a, strain)?;
+    }
+    std::fs::create_dir_all(&a.out).map_err(|e| {
+        InputError::field(&a.out, "--out", format!("cannot create the output folder: {e}"))
+    })?;
+    for line in &missing {
+        eprintln!("not run: {line}");
+    }
+    let (packing, path) = match given {
+        Some(pp) => pp,
         None => {
             let path = a.out.join("packing.csv");
             eprintln!("making a jammed packing of 500 grains ({})", path.display());
@@ -86,14 +123,7 @@ pub fn speed_vs_error(a: SpeedArgs) -> anyhow::Result<()> {
             (q, path)
         }
     };
-    let mut spec =
-        TestSpec::for_packing(&packing, Material::default(), a.alpha, a.friction, strain);
-    spec.max_steps = a.max_steps;
-    if !spec.dt_crit.is_finite() {
-        return Err(
-            InputError::file(&path, "no grain touches another: not a static packing").into(),
-        );
-    }
+    let spec = static_spec(&packing, &path, &a, strain)?;
     let settings = SpeedSettings {
         spec,
         tols: a.tols.clone(),
@@ -106,7 +136,7 @@ pub fn speed_vs_error(a: SpeedArgs) -> anyhow::Result<()> {
     let rep = run_ladder(&packing, &path, &settings, |line| eprintln!("{line}"))
         .map_err(anyhow::Error::msg)?;
     let (_, note) = write_plot(&rep, &a.out)?;
-    std::fs::write(a.out.join("speed_vs_error.csv"), to_csv(&rep))?;
+    write_atomic(&a.out.join("speed_vs_error.csv"), to_csv(&rep).as_bytes())?;
     let title = format!(
         "{} ({} grains, alpha {}, strain {:e})",
         path.display(),
@@ -115,7 +145,7 @@ pub fn speed_vs_error(a: SpeedArgs) -> anyhow::Result<()> {
         spec.strain
     );
     let md = to_markdown(&rep, &title, &note);
-    std::fs::write(a.out.join("speed_vs_error.md"), &md)?;
+    write_atomic(&a.out.join("speed_vs_error.md"), md.as_bytes())?;
     println!("{md}");
     Ok(())
 }

@@ -4,8 +4,10 @@
 //! is kept in the output folder with a fingerprint of its inputs (and of the executable), so a
 //! killed validation resumes: a finished result is reused, never recomputed.
 
-use super::common::{check_law, parse_strain, Failed};
-use crate::codes::{self, is_installed, run_code, ReferenceCode, TestSpec};
+use super::common::{
+    check_law, check_range, check_runs, parse_codes, parse_strain, Executables, Failed,
+};
+use crate::codes::{self, run_code, ReferenceCode, TestSpec};
 use crate::compare::{self, ModuliResult, Run};
 use crate::io::{reuse, write_atomic, InputError, Packing};
 use crate::material::Material;
@@ -22,8 +24,9 @@ pub struct ValidateArgs {
     /// Packing CSV; without it `prepare` makes 250 grains at 100 kPa first (in DIR/prepare/).
     #[arg(long)]
     pub packing: Option<PathBuf>,
-    /// Codes to run beside crossdem: `all`, `none` (crossdem alone, nothing compared) or a comma
-    /// list of lammps, liggghts, yade.
+    /// Codes to run beside crossdem: `all` (every installed one; the others are listed), `none`
+    /// (crossdem alone, nothing compared) or a comma list of lammps, liggghts, yade (each must be
+    /// installed).
     #[arg(long, default_value = "all")]
     pub codes: String,
     /// Tangential stiffness multiplier alpha.
@@ -47,30 +50,12 @@ pub struct ValidateArgs {
     /// MPI processes for LAMMPS and LIGGGHTS.
     #[arg(long, default_value_t = 1)]
     pub np: usize,
-    /// Output directory.
+    /// Output directory (a validation found there resumes).
     #[arg(long, default_value = "out/validate")]
     pub out: PathBuf,
-}
-
-/// The codes named by `--codes` (`none`: crossdem alone).
-fn requested(list: &str) -> Result<Vec<&'static dyn ReferenceCode>, InputError> {
-    match list {
-        "all" => return Ok(codes::all()),
-        "none" => return Ok(Vec::new()),
-        _ => {}
-    }
-    list.split(',')
-        .map(|n| {
-            codes::by_name(n.trim()).map_err(|_| {
-                InputError::flag(
-                    "--codes",
-                    format!(
-                        "unknown code {n:?}: expected all, none or a list of lammps, liggghts, yade"
-                    ),
-                )
-            })
-        })
-        .collect()
+    /// Executables of self-built codes.
+    #[command(flatten)]
+    pub executables: Executables,
 }
 
 /// The demonstration packing: `crossdem prepare` of 250 grains at 100 kPa (FIRE scaling steps,
@@ -93,10 +78,11 @@ fn demo_packing(dir: &Path) -> anyhow::Result<PathBuf> {
 /// The key of a result's fingerprint: what a rerun must match to reuse the result.
 const FINGERPRINT: &str = "validate_fingerprint";
 
-/// A digest of everything a code's result depends on: the executable, the packing, the spec and
-/// the code.
-fn fingerprint(packing: &Packing, spec: &TestSpec, code: &str) -> String {
-    reuse::fingerprint(packing, &format!("{spec:?} {code}"))
+/// A digest of everything a code's result depends on: crossdem's executable, the packing, the
+/// spec, the code and the code's executable.
+fn fingerprint(packing: &Packing, spec: &TestSpec, code: &dyn ReferenceCode) -> String {
+    let exe = codes::executable(code);
+    reuse::fingerprint(packing, &format!("{spec:?} {} {}", code.name(), exe.display()))
 }
 
 /// Reuse the result at `path` if an earlier run finished it with these inputs, else compute it
@@ -113,15 +99,44 @@ fn cached(
     .map_err(anyhow::Error::msg)
 }
 
-/// Run the validation.
-pub fn validate(a: ValidateArgs) -> anyhow::Result<()> {
+/// What a validation runs on, read and checked before anything is written.
+struct Inputs {
+    /// The installed codes to run (empty with `--codes none` or `--against`).
+    wanted: Vec<&'static dyn ReferenceCode>,
+    /// A line for each code `--codes all` left out because it is not installed.
+    missing: Vec<String>,
+    /// The golden result of `--against`.
+    golden: Option<ModuliResult>,
+    /// The packing and its path (None: the demonstration packing, made in DIR/prepare/).
+    packing: Option<(Packing, PathBuf)>,
+}
+
+/// Read and check every input: flags, codes, the golden result and the packing.
+fn inputs(a: &ValidateArgs) -> anyhow::Result<Inputs> {
     check_law(a.alpha, a.friction)?;
-    let strain = parse_strain(&a.strain)?;
-    let wanted = if a.against.is_some() {
-        Vec::new()
-    } else {
-        requested(&a.codes)?
+    parse_strain(&a.strain)?;
+    check_range("--tol", a.tol, 1e-16, 1.0, "tol must be in [1e-16, 1]")?;
+    check_runs(a.timeout, a.np)?;
+    a.executables.apply()?;
+    let choice = parse_codes(&a.codes)?;
+    let (names, missing) = match &a.against {
+        Some(_) => (Vec::new(), Vec::new()),
+        None => choice.installed()?,
     };
+    if a.against.is_none() && names.is_empty() && !missing.is_empty() {
+        return Err(InputError::flag(
+            "--codes",
+            format!(
+                "no reference code is installed ({}); give --codes none to run crossdem alone",
+                missing.join("; ")
+            ),
+        )
+        .into());
+    }
+    let wanted = codes::all()
+        .into_iter()
+        .filter(|c| names.contains(&c.name()))
+        .collect();
     let golden = match &a.against {
         Some(g) => {
             let text = std::fs::read_to_string(g)
@@ -130,23 +145,103 @@ pub fn validate(a: ValidateArgs) -> anyhow::Result<()> {
         }
         None => None,
     };
-    std::fs::create_dir_all(&a.out)
-        .with_context(|| format!("cannot create {}", a.out.display()))?;
-    let packing_path = match (&a.packing, &golden) {
-        (Some(p), _) => p.clone(),
-        (None, Some(g)) => PathBuf::from(&g.packing),
-        (None, None) => demo_packing(&a.out)?,
+    let path = match (&a.packing, &golden) {
+        (Some(p), _) => Some(p.clone()),
+        (None, Some(g)) => Some(PathBuf::from(&g.packing)),
+        (None, None) => None,
     };
-    let packing = Packing::read(&packing_path)?;
-    let (alpha, friction, strain) = match &golden {
+    let packing = match path {
+        Some(p) => Some((Packing::read(&p)?, p)),
+        None => None,
+    };
+    Ok(Inputs {
+        wanted,
+        missing,
+        golden,
+        packing,
+    })
+}
+
+/// Run each code (reusing a finished result); the results, and a line for each code that failed.
+fn run_codes(
+    a: &ValidateArgs,
+    wanted: &[&'static dyn ReferenceCode],
+    (packing, packing_path): (&Packing, &Path),
+    spec: &TestSpec,
+) -> (Vec<Run>, Vec<String>) {
+    let mut runs = Vec::new();
+    let mut errors = Vec::new();
+    for &code in wanted {
+        let dir = a.out.join(code.name());
+        let result = cached(
+            &a.out.join(format!("{}.json", code.name())),
+            &fingerprint(packing, spec, code),
+            code.name(),
+            || {
+                eprintln!("{}: running...", code.name());
+                run_code(
+                    code,
+                    packing,
+                    packing_path,
+                    spec,
+                    &dir,
+                    Duration::from_secs_f64(a.timeout),
+                    a.np,
+                )
+            },
+        );
+        match result {
+            Ok(r) => runs.push(Run {
+                label: code.name().into(),
+                result: r,
+            }),
+            Err(e) => errors.push(format!("{}: {e:#}", code.name())),
+        }
+    }
+    (runs, errors)
+}
+
+/// Append the codes that did not run to report.md and print them.
+fn report_not_run(out: &Path, lines: &[String]) -> anyhow::Result<()> {
+    if lines.is_empty() {
+        return Ok(());
+    }
+    let report = out.join("report.md");
+    let mut text = std::fs::read_to_string(&report).unwrap_or_default();
+    text.push_str("\n## Codes not run (counted as not run, never as passed)\n\n");
+    for line in lines {
+        text.push_str(&format!("- {line}\n"));
+    }
+    write_atomic(&report, text.as_bytes())?;
+    for line in lines {
+        eprintln!("not run: {line}");
+    }
+    Ok(())
+}
+
+/// Run the validation: exit 0 when every check passed, 1 when one failed, 2 on bad input or when
+/// an installed code failed to run. Codes `--codes all` found not installed are listed, not failed.
+pub fn validate(a: ValidateArgs) -> anyhow::Result<()> {
+    let inputs = inputs(&a)?;
+    std::fs::create_dir_all(&a.out).map_err(|e| {
+        InputError::field(&a.out, "--out", format!("cannot create the output folder: {e}"))
+    })?;
+    let (packing, packing_path) = match inputs.packing {
+        Some(pp) => pp,
+        None => {
+            let p = demo_packing(&a.out)?;
+            (Packing::read(&p)?, p)
+        }
+    };
+    let (alpha, friction, strain) = match &inputs.golden {
         Some(g) => (g.alpha, g.friction, Some(g.strain)),
-        None => (a.alpha, a.friction, strain),
+        None => (a.alpha, a.friction, parse_strain(&a.strain)?),
     };
     let mut spec = TestSpec::for_packing(&packing, Material::default(), alpha, friction, strain);
     spec.tol = a.tol;
     let ours = cached(
         &a.out.join("crossdem.json"),
-        &fingerprint(&packing, &spec, "crossdem"),
+        &reuse::fingerprint(&packing, &format!("{spec:?} crossdem")),
         "crossdem",
         || {
             eprintln!(
@@ -166,113 +261,61 @@ pub fn validate(a: ValidateArgs) -> anyhow::Result<()> {
                 .result)
         },
     )?;
-    if golden.is_none() && wanted.is_empty() {
+    if inputs.golden.is_none() && inputs.wanted.is_empty() {
         eprintln!(
             "validate: crossdem alone (--codes none): {}; nothing compared",
             a.out.join("crossdem.json").display()
         );
         return Ok(());
     }
-
-    let (comparison, not_run, errors) = if let Some(g) = golden {
-        (compare::regression(&ours, &g), Vec::new(), Vec::new())
-    } else {
-        let mut runs = Vec::new();
-        let mut not_run = Vec::new();
-        let mut errors = Vec::new();
-        for code in wanted {
-            if !is_installed(code) {
-                not_run.push(format!(
-                    "{}: not installed (`{}` not on PATH); install with `apt-get install -y {}`",
-                    code.name(),
-                    code.program(),
-                    code.apt_package()
+    let (comparison, errors) = match inputs.golden {
+        Some(g) => (compare::regression(&ours, &g), Vec::new()),
+        None => {
+            let (runs, errors) =
+                run_codes(&a, &inputs.wanted, (&packing, &packing_path), &spec);
+            if runs.is_empty() {
+                return Err(anyhow::anyhow!(
+                    "no reference code ran ({}); see each code's log.txt under {}",
+                    errors.join("; "),
+                    a.out.display()
                 ));
-                continue;
             }
-            let dir = a.out.join(code.name());
-            let result = cached(
-                &a.out.join(format!("{}.json", code.name())),
-                &fingerprint(&packing, &spec, code.name()),
-                code.name(),
-                || {
-                    eprintln!("{}: running...", code.name());
-                    run_code(
-                        code,
-                        &packing,
-                        &packing_path,
-                        &spec,
-                        &dir,
-                        Duration::from_secs_f64(a.timeout),
-                        a.np,
-                    )
-                },
-            );
-            match result {
-                Ok(r) => {
-                    runs.push(Run {
-                        label: code.name().into(),
-                        result: r,
-                    });
-                }
-                Err(e) => errors.push(format!("{}: {e:#}", code.name())),
-            }
+            let ours = Run {
+                label: "crossdem".into(),
+                result: ours,
+            };
+            (compare::compare(ours, runs), errors)
         }
-        if runs.is_empty() {
-            let why = [not_run.clone(), errors.clone()].concat().join("; ");
-            return Err(anyhow::anyhow!("no reference code ran: {why}"));
-        }
-        (
-            compare::compare(
-                Run {
-                    label: "crossdem".into(),
-                    result: ours,
-                },
-                runs,
-            ),
-            not_run,
-            errors,
-        )
     };
     print!("{}", compare::terminal_table(&comparison));
     compare::write_reports(&comparison, &a.out, true)
         .with_context(|| format!("cannot write the reports to {}", a.out.display()))?;
-    if !not_run.is_empty() || !errors.is_empty() {
-        let report = a.out.join("report.md");
-        let mut text = std::fs::read_to_string(&report).unwrap_or_default();
-        text.push_str("\n## Codes not run (counted as not run, never as passed)\n\n");
-        for line in not_run.iter().chain(&errors) {
-            text.push_str(&format!("- {line}\n"));
-        }
-        write_atomic(&report, text.as_bytes())?;
-        for line in not_run.iter().chain(&errors) {
-            eprintln!("not run: {line}");
-        }
-    }
+    report_not_run(&a.out, &[inputs.missing, errors.clone()].concat())?;
+    verdict(&comparison, &errors, &a.out)
+}
+
+/// The exit: 1 when a check failed, 2 when an installed code failed to run, else 0.
+fn verdict(comparison: &compare::Comparison, errors: &[String], out: &Path) -> anyhow::Result<()> {
+    let report = out.join("report.md");
     if !comparison.passed() {
         let failed: usize = comparison.runs.iter().map(|r| r.failed).sum();
         return Err(Failed {
             code: 1,
-            message: format!(
-                "{failed} checks failed (see {})",
-                a.out.join("report.md").display()
-            ),
+            message: format!("{failed} checks failed (see {})", report.display()),
         }
         .into());
     }
-    if !errors.is_empty() || !not_run.is_empty() {
+    if !errors.is_empty() {
         return Err(Failed {
             code: 2,
             message: format!(
-                "{} requested codes did not run",
-                errors.len() + not_run.len()
+                "{} installed codes failed to run (their logs are under {}; rerun to resume)",
+                errors.len(),
+                out.display()
             ),
         }
         .into());
     }
-    eprintln!(
-        "validate: every check passed ({})",
-        a.out.join("report.md").display()
-    );
+    eprintln!("validate: every check passed ({})", report.display());
     Ok(())
 }

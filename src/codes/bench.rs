@@ -129,7 +129,7 @@ pub fn mpi_configurations(threads: usize) -> Vec<(usize, usize)> {
 }
 
 /// `mpirun` with what a shared machine and a root account need, or the program alone.
-pub fn mpi_command(program: &str, procs: usize) -> Command {
+pub fn mpi_command(program: &Path, procs: usize) -> Command {
     if procs > 1 {
         let mut c = Command::new("mpirun");
         c.args([
@@ -138,7 +138,8 @@ pub fn mpi_command(program: &str, procs: usize) -> Command {
             "--bind-to",
             "none",
         ])
-        .args(["-np", &procs.to_string(), program]);
+        .args(["-np", &procs.to_string()])
+        .arg(program);
         c
     } else {
         Command::new(program)
@@ -247,11 +248,7 @@ pub fn run_bench(
     timeout: Duration,
 ) -> anyhow::Result<CodeRun> {
     if !is_installed(code) {
-        bail!(
-            "{} is not installed (apt-get install -y {})",
-            code.name(),
-            code.apt_package()
-        );
+        bail!("{}", super::runner::not_installed(code));
     }
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     code.emit_bench(scene, stage, dir)?;

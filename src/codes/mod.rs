@@ -9,7 +9,7 @@ pub mod runner;
 pub mod spec;
 pub mod yade;
 
-pub use runner::{assemble_result, is_installed, run_code};
+pub use runner::{assemble_result, executable, is_installed, not_installed, run_code};
 pub use spec::TestSpec;
 
 use crate::compare::ModuliResult;
@@ -43,7 +43,8 @@ pub fn even_part_linearity(
 pub trait ReferenceCode: Sync {
     /// Short name used on the command line and in results: `lammps`, `liggghts`, `yade`.
     fn name(&self) -> &'static str;
-    /// The program that runs an input (looked up on PATH).
+    /// The program that runs an input (looked up on PATH unless `CROSSDEM_<PROGRAM>` names one:
+    /// see [`runner::executable`]).
     fn program(&self) -> &'static str;
     /// The Debian package that installs it.
     fn apt_package(&self) -> &'static str;

@@ -7,19 +7,62 @@ use crate::io::Packing;
 use crate::measure::coordination;
 use anyhow::{bail, Context};
 use serde_json::{Map, Value};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::{Command, ExitStatus, Stdio};
 use std::time::{Duration, Instant};
 
-/// True when the code's program is on PATH.
-pub fn is_installed(code: &dyn ReferenceCode) -> bool {
-    which(code.program())
+/// The environment variable that names a code's executable: `CROSSDEM_LMP`, `CROSSDEM_LIGGGHTS`,
+/// `CROSSDEM_YADE` (what `--lmp`, `--liggghts` and `--yade` set).
+pub fn executable_var(code: &dyn ReferenceCode) -> String {
+    format!("CROSSDEM_{}", code.program().to_uppercase())
 }
 
-fn which(program: &str) -> bool {
+/// The executable that runs a code: the path in its [`executable_var`] when that is set and not
+/// empty, else its program name (looked up on PATH).
+pub fn executable(code: &dyn ReferenceCode) -> PathBuf {
+    match std::env::var_os(executable_var(code)) {
+        Some(p) if !p.is_empty() => PathBuf::from(p),
+        _ => PathBuf::from(code.program()),
+    }
+}
+
+/// True when the code's executable exists: the path its variable names, or its program on PATH.
+pub fn is_installed(code: &dyn ReferenceCode) -> bool {
+    let exe = executable(code);
+    if exe.components().count() > 1 {
+        return runnable(&exe);
+    }
     std::env::var_os("PATH")
-        .map(|paths| std::env::split_paths(&paths).any(|d| d.join(program).is_file()))
+        .map(|paths| std::env::split_paths(&paths).any(|d| runnable(&d.join(&exe))))
         .unwrap_or(false)
+}
+
+/// A regular file with an execute bit.
+fn runnable(path: &Path) -> bool {
+    use std::os::unix::fs::PermissionsExt;
+    std::fs::metadata(path).is_ok_and(|m| m.is_file() && m.permissions().mode() & 0o111 != 0)
+}
+
+/// Why a code cannot run, and the ways to make it run: one line.
+pub fn not_installed(code: &dyn ReferenceCode) -> String {
+    let var = executable_var(code);
+    match std::env::var_os(&var) {
+        Some(p) if !p.is_empty() => format!(
+            "{}: {var} (or --{}) names {:?}, which is not an executable file: point it at the \
+             built program",
+            code.name(),
+            code.program(),
+            p
+        ),
+        _ => format!(
+            "{}: not installed (`{}` is not on PATH): install it with `apt-get install -y {}`, \
+             or point --{} (or {var}) at a built executable",
+            code.name(),
+            code.program(),
+            code.apt_package(),
+            code.program()
+        ),
+    }
 }
 
 /// The last `n` lines of a file (empty if unreadable).
@@ -68,7 +111,8 @@ pub fn run_logged(
             let _ = child.kill();
             let _ = child.wait();
             bail!(
-                "{what} timed out after {:.0} s; the end of its log ({}):\n{}",
+                "{what} timed out after {:.0} s (give it longer with --timeout); the end of its log \
+                 ({}):\n{}",
                 timeout.as_secs_f64(),
                 log_path.display(),
                 tail(&log_path, 30)
@@ -90,12 +134,7 @@ pub fn run_code(
     np: usize,
 ) -> anyhow::Result<ModuliResult> {
     if !is_installed(code) {
-        bail!(
-            "{} is not installed: `{}` is not on PATH (install it with: apt-get install -y {})",
-            code.name(),
-            code.program(),
-            code.apt_package()
-        );
+        bail!("{}", not_installed(code));
     }
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     code.emit(packing, packing_path, spec, dir)?;
@@ -106,7 +145,7 @@ pub fn run_code(
     let parsed = code.parse(dir, packing, packing_path, spec);
     if !status.success() && parsed.is_err() {
         bail!(
-            "{} exited with {status}; the end of its log ({}):\n{}",
+            "{} exited with {status} and wrote no readable results; the end of its log ({}):\n{}",
             code.name(),
             log_path.display(),
             tail(&log_path, 30)

@@ -1,5 +1,6 @@
 //! The study's scene: every parameter of `crossdem paper` (material, grains, pressures, the alpha
 //! scan, the preparation's rates, damping and tolerances, the moduli tests) in one TOML file.
+//! A file may give any subset of the tables and keys: the rest take their `paper --quick` values.
 //! Unknown keys are refused by serde; out-of-range values by [`Scene::validate`], naming the key.
 
 use crate::io::InputError;
@@ -11,7 +12,7 @@ use std::path::Path;
 
 /// The grains.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 pub struct Grains {
     /// Number of grains.
     pub n: usize,
@@ -21,7 +22,7 @@ pub struct Grains {
 
 /// What the study runs.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 pub struct Study {
     /// Target pressures, Pa.
     pub pressures: Vec<f64>,
@@ -37,7 +38,7 @@ pub struct Study {
 
 /// The moduli tests.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 pub struct ModuliScene {
     /// Coulomb friction coefficient of the tests.
     pub friction: f64,
@@ -55,7 +56,7 @@ pub struct ModuliScene {
 
 /// A whole scene.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 pub struct Scene {
     /// Grain material.
     pub material: Material,
@@ -69,31 +70,56 @@ pub struct Scene {
     pub moduli: ModuliScene,
 }
 
+impl Default for Grains {
+    fn default() -> Self {
+        Grains {
+            n: 1000,
+            radii: PAPER_RADII,
+        }
+    }
+}
+
+impl Default for Study {
+    fn default() -> Self {
+        Study {
+            pressures: vec![1e5, 1e6, 1e7],
+            alpha: vec![0.0, 0.25, 0.5, 1.0],
+            alpha_pressure: 1e5,
+            seed: 1,
+            method: Method::Fire,
+        }
+    }
+}
+
+impl Default for ModuliScene {
+    fn default() -> Self {
+        ModuliScene {
+            friction: 0.3,
+            tol: 1e-8,
+            max_steps: 2_000_000,
+            linearity: false,
+            local_damping: 0.7,
+        }
+    }
+}
+
+/// The default scene is `paper --quick`'s.
+impl Default for Scene {
+    fn default() -> Self {
+        Scene {
+            material: Material::default(),
+            grains: Grains::default(),
+            study: Study::default(),
+            prepare: PrepareSettings::default(),
+            moduli: ModuliScene::default(),
+        }
+    }
+}
+
 impl Scene {
     /// `paper --quick`: N = 1000, 0.1, 1, 10 MPa, alpha in {0, 0.25, 0.5, 1} at 0.1 MPa.
     pub fn quick() -> Scene {
-        Scene {
-            material: Material::default(),
-            grains: Grains {
-                n: 1000,
-                radii: PAPER_RADII,
-            },
-            study: Study {
-                pressures: vec![1e5, 1e6, 1e7],
-                alpha: vec![0.0, 0.25, 0.5, 1.0],
-                alpha_pressure: 1e5,
-                seed: 1,
-                method: Method::Fire,
-            },
-            prepare: PrepareSettings::default(),
-            moduli: ModuliScene {
-                friction: 0.3,
-                tol: 1e-8,
-                max_steps: 2_000_000,
-                linearity: false,
-                local_damping: 0.7,
-            },
-        }
+        Scene::default()
     }
 
     /// `paper --full`: N = 10^4, seven pressures 0.1 to 100 MPa, six alphas at 0.1 MPa.
@@ -105,7 +131,8 @@ impl Scene {
         s
     }
 
-    /// Read a scene from TOML; unknown keys and bad values are errors naming the key.
+    /// Read a scene from TOML (keys not given take their defaults); unknown keys and bad values
+    /// are errors naming the key.
     pub fn read(path: &Path) -> Result<Scene, InputError> {
         let text = std::fs::read_to_string(path)
             .map_err(|e| InputError::file(path, format!("cannot read: {e}")))?;
@@ -231,6 +258,16 @@ mod tests {
             let back: Scene = toml::from_str(&s.to_toml()).unwrap();
             assert_eq!(back, s);
         }
+    }
+
+    #[test]
+    fn a_partial_scene_takes_the_defaults_for_the_rest() {
+        let s: Scene = toml::from_str("[prepare]\ntol_imbalance = 1e-10\n[material]\ndensity = 2600.0\n").unwrap();
+        let mut want = Scene::quick();
+        want.prepare.tol_imbalance = 1e-10;
+        want.material.density = 2600.0;
+        assert_eq!(s, want);
+        assert_eq!(toml::from_str::<Scene>("").unwrap(), Scene::quick());
     }
 
     #[test]

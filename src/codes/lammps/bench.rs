@@ -13,7 +13,6 @@ use super::Lammps;
 use crate::codes::bench::{
     mpi_command, mpi_configurations, BenchCode, BenchScene, CodeTiming, Stage,
 };
-use crate::codes::ReferenceCode;
 use crate::protocol::survey::survey;
 use anyhow::{anyhow, Context};
 use std::fmt::Write as _;
@@ -150,7 +149,7 @@ impl BenchCode for Lammps {
     }
 
     fn bench_command(&self, procs: usize, _threads: usize) -> Command {
-        let mut c = mpi_command(self.program(), procs);
+        let mut c = mpi_command(&crate::codes::runner::executable(self), procs);
         c.args(["-in", BENCH_INPUT]);
         c
     }

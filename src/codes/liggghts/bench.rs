@@ -10,7 +10,6 @@ use super::{Liggghts, CASES, INPUT, LOG};
 use crate::codes::bench::{
     mpi_command, mpi_configurations, BenchCode, BenchScene, CodeTiming, Stage,
 };
-use crate::codes::ReferenceCode;
 use anyhow::{anyhow, Context};
 use std::fmt::Write as _;
 use std::path::Path;
@@ -112,7 +111,7 @@ impl BenchCode for Liggghts {
     }
 
     fn bench_command(&self, procs: usize, _threads: usize) -> Command {
-        let mut c = mpi_command(self.program(), procs);
+        let mut c = mpi_command(&crate::codes::runner::executable(self), procs);
         c.args(["-in", BENCH_INPUT, "-log", LOG]);
         c
     }

@@ -104,11 +104,12 @@ impl ReferenceCode for Liggghts {
         let script = ["-in", INPUT, "-log", LOG];
         if np > 1 {
             let mut c = Command::new("mpirun");
-            c.args(["--allow-run-as-root", "-np", &np.to_string(), "liggghts"])
+            c.args(["--allow-run-as-root", "-np", &np.to_string()])
+                .arg(crate::codes::runner::executable(self))
                 .args(script);
             c
         } else {
-            let mut c = Command::new("liggghts");
+            let mut c = Command::new(crate::codes::runner::executable(self));
             c.args(script);
             c
         }

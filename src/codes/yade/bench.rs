@@ -7,7 +7,6 @@
 use super::input::{functions, py};
 use super::Yade;
 use crate::codes::bench::{BenchCode, BenchScene, CodeTiming, Stage};
-use crate::codes::ReferenceCode;
 use crate::io::write_atomic;
 use anyhow::Context;
 use std::fmt::Write as _;
@@ -115,7 +114,7 @@ impl BenchCode for Yade {
 
     /// `yade -jT`: T OpenMP threads (YADE has no MPI path here).
     fn bench_command(&self, _procs: usize, threads: usize) -> Command {
-        let mut c = Command::new(self.program());
+        let mut c = Command::new(crate::codes::runner::executable(self));
         c.args([&format!("-j{threads}"), "-n", "-x", BENCH_INPUT]);
         c
     }
