@@ -43,22 +43,39 @@ fn run_exits_1_when_the_reference_code_did_not_converge() {
     // five relaxation steps cannot bring a random packing to 1e-8
     let r = crossdem(
         &[
-            "run", "--code", "lammps", "--packing", RANDOM500, "--max-steps", "5", "--out", o,
+            "run",
+            "--code",
+            "lammps",
+            "--packing",
+            RANDOM500,
+            "--max-steps",
+            "5",
+            "--out",
+            o,
         ],
         &[],
     );
     let err = text(&r.stderr);
     assert_eq!(r.status.code(), Some(1), "{err}");
     let last = err.trim().lines().last().unwrap();
-    assert!(last.contains("lammps did not converge to tol 1e-8"), "{last}");
+    assert!(
+        last.contains("lammps did not converge to tol 1e-8"),
+        "{last}"
+    );
     assert!(last.contains("uniaxial: residual"), "{last}");
     let result: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("result.json")).unwrap()).unwrap();
     assert_eq!(result["tests"]["uniaxial"]["converged"], false);
-    assert_eq!(text(&r.stdout).trim(), serde_json::to_string_pretty(&result).unwrap());
+    assert_eq!(
+        text(&r.stdout).trim(),
+        serde_json::to_string_pretty(&result).unwrap()
+    );
 
     // the same run with the default budget converges on the crystal: exit 0
-    let r = crossdem(&["run", "--code", "lammps", "--packing", FCC, "--out", o], &[]);
+    let r = crossdem(
+        &["run", "--code", "lammps", "--packing", FCC, "--out", o],
+        &[],
+    );
     assert_eq!(r.status.code(), Some(0), "{}", text(&r.stderr));
 }
 
@@ -102,17 +119,35 @@ fn a_named_code_that_is_missing_is_exit_2_before_any_work() {
     let nowhere = dir.path().join("nowhere/yade");
     let env = [("CROSSDEM_YADE", nowhere.to_str().unwrap())];
     let v = crossdem(
-        &["validate", "--packing", FCC, "--codes", "lammps,yade", "--out", o],
+        &[
+            "validate",
+            "--packing",
+            FCC,
+            "--codes",
+            "lammps,yade",
+            "--out",
+            o,
+        ],
         &env,
     );
-    expect_exit_2(&v, &["field `--codes`", "CROSSDEM_YADE", "leave it out of --codes"]);
+    expect_exit_2(
+        &v,
+        &[
+            "field `--codes`",
+            "CROSSDEM_YADE",
+            "leave it out of --codes",
+        ],
+    );
     assert!(!out.exists());
     // without the variable the message names the apt package
     let v = crossdem(
         &["bench", "--packing", FCC, "--codes", "yade", "--out", o],
         &[("PATH", "/nonexistent")],
     );
-    expect_exit_2(&v, &["field `--codes`", "apt-get install -y yade", "--yade"]);
+    expect_exit_2(
+        &v,
+        &["field `--codes`", "apt-get install -y yade", "--yade"],
+    );
     assert!(!out.exists());
     // `all` with nothing installed: nothing to validate against
     let every = [
@@ -148,7 +183,17 @@ fn lmp_flag_and_variable_point_at_another_executable() {
     let o = out.to_str().unwrap();
     let w = wrapper.to_str().unwrap();
     let r = crossdem(
-        &["run", "--code", "lammps", "--packing", FCC, "--lmp", w, "--out", o],
+        &[
+            "run",
+            "--code",
+            "lammps",
+            "--packing",
+            FCC,
+            "--lmp",
+            w,
+            "--out",
+            o,
+        ],
         &[],
     );
     assert_eq!(r.status.code(), Some(0), "{}", text(&r.stderr));
@@ -164,7 +209,17 @@ fn lmp_flag_and_variable_point_at_another_executable() {
     let fresh = dir.path().join("fresh");
     let f = fresh.to_str().unwrap();
     let r = crossdem(
-        &["run", "--code", "lammps", "--packing", FCC, "--lmp", FCC, "--out", f],
+        &[
+            "run",
+            "--code",
+            "lammps",
+            "--packing",
+            FCC,
+            "--lmp",
+            FCC,
+            "--out",
+            f,
+        ],
         &[],
     );
     expect_exit_2(&r, &["field `--lmp`", "not an executable file"]);
@@ -195,24 +250,68 @@ fn bad_input_leaves_no_output_folder() {
     std::fs::write(&golden, "{not json").unwrap();
     let cases: Vec<(Vec<&str>, &str)> = vec![
         (vec!["validate", "--packing", b], "bad.csv:2: field `y`"),
-        (vec!["validate", "--packing", b, "--codes", "none"], "bad.csv:2"),
-        (vec!["validate", "--against", golden.to_str().unwrap()], "golden.json"),
-        (vec!["validate", "--packing", FCC, "--timeout", "0"], "field `--timeout`"),
-        (vec!["validate", "--packing", FCC, "--np", "0"], "field `--np`"),
-        (vec!["bench", "--packing", b], "bad.csv:2: field `y`"),
-        (vec!["bench", "--packing", b, "--codes", "none"], "bad.csv:2"),
-        (vec!["speed-vs-error", "--packing", b], "bad.csv:2: field `y`"),
-        (vec!["speed-vs-error", "--packing", b, "--codes", "all"], "bad.csv:2"),
-        (vec!["speed-vs-error", "--packing", b, "--codes", "none"], "bad.csv:2"),
         (
-            vec!["speed-vs-error", "--packing", FCC, "--codes", "lammps,abaqus"],
+            vec!["validate", "--packing", b, "--codes", "none"],
+            "bad.csv:2",
+        ),
+        (
+            vec!["validate", "--against", golden.to_str().unwrap()],
+            "golden.json",
+        ),
+        (
+            vec!["validate", "--packing", FCC, "--timeout", "0"],
+            "field `--timeout`",
+        ),
+        (
+            vec!["validate", "--packing", FCC, "--np", "0"],
+            "field `--np`",
+        ),
+        (vec!["bench", "--packing", b], "bad.csv:2: field `y`"),
+        (
+            vec!["bench", "--packing", b, "--codes", "none"],
+            "bad.csv:2",
+        ),
+        (
+            vec!["speed-vs-error", "--packing", b],
+            "bad.csv:2: field `y`",
+        ),
+        (
+            vec!["speed-vs-error", "--packing", b, "--codes", "all"],
+            "bad.csv:2",
+        ),
+        (
+            vec!["speed-vs-error", "--packing", b, "--codes", "none"],
+            "bad.csv:2",
+        ),
+        (
+            vec![
+                "speed-vs-error",
+                "--packing",
+                FCC,
+                "--codes",
+                "lammps,abaqus",
+            ],
             "field `--codes`: unknown code \"abaqus\"",
         ),
-        (vec!["speed-vs-error", "--packing", FCC, "--np", "0"], "field `--np`"),
-        (vec!["bench", "--packing", FCC, "--codes", "all,none"], "field `--codes`"),
+        (
+            vec!["speed-vs-error", "--packing", FCC, "--np", "0"],
+            "field `--np`",
+        ),
+        (
+            vec!["bench", "--packing", FCC, "--codes", "all,none"],
+            "field `--codes`",
+        ),
         (vec!["run", "--code", "lammps", "--packing", b], "bad.csv:2"),
         (
-            vec!["run", "--code", "lammps", "--packing", FCC, "--max-steps", "0"],
+            vec![
+                "run",
+                "--code",
+                "lammps",
+                "--packing",
+                FCC,
+                "--max-steps",
+                "0",
+            ],
             "field `--max-steps`",
         ),
     ];
@@ -235,7 +334,11 @@ fn a_partial_scene_file_takes_the_defaults_for_the_rest() {
     assert_eq!(full.status.code(), Some(0));
     let mut want: toml::Value = toml::from_str(&text(&full.stdout)).unwrap();
     let tol = &mut want["prepare"]["tol_imbalance"];
-    assert_eq!(tol.as_float(), Some(1e-6), "the default tol_imbalance moved");
+    assert_eq!(
+        tol.as_float(),
+        Some(1e-6),
+        "the default tol_imbalance moved"
+    );
     *tol = toml::Value::Float(1e-10);
     for cmd in ["paper", "prepare"] {
         let o = crossdem(&[cmd, "--config", p, "--print-config"], &[]);
@@ -244,7 +347,11 @@ fn a_partial_scene_file_takes_the_defaults_for_the_rest() {
         assert_eq!(got, want, "{cmd}");
     }
     // unknown keys are still refused, naming the key and its line
-    std::fs::write(&partial, "[prepare]\ntol_imbalance = 1e-10\ntol_imbalanse = 1\n").unwrap();
+    std::fs::write(
+        &partial,
+        "[prepare]\ntol_imbalance = 1e-10\ntol_imbalanse = 1\n",
+    )
+    .unwrap();
     for cmd in ["paper", "prepare"] {
         let o = crossdem(&[cmd, "--config", p, "--print-config"], &[]);
         expect_exit_2(&o, &["partial.toml:3: field `prepare.tol_imbalanse`"]);

@@ -168,7 +168,11 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
         None => None,
     };
     std::fs::create_dir_all(&a.out).map_err(|e| {
-        InputError::field(&a.out, "--out", format!("cannot create the output folder: {e}"))
+        InputError::field(
+            &a.out,
+            "--out",
+            format!("cannot create the output folder: {e}"),
+        )
     })?;
     for line in &missing {
         eprintln!("not run: {line}");

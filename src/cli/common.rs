@@ -171,7 +171,9 @@ pub fn parse_codes(s: &str) -> Result<CodeChoice, InputError> {
         let Some(&name) = every.iter().find(|c| **c == n) else {
             return Err(InputError::flag(
                 "--codes",
-                format!("unknown code {n:?}: give all, none or a comma list of lammps, liggghts, yade"),
+                format!(
+                    "unknown code {n:?}: give all, none or a comma list of lammps, liggghts, yade"
+                ),
             ));
         };
         if !names.contains(&name) {
@@ -190,7 +192,10 @@ impl CodeChoice {
     pub fn installed(&self) -> Result<(Vec<&'static str>, Vec<String>), InputError> {
         let mut run = Vec::new();
         let mut missing = Vec::new();
-        for code in codes::all().into_iter().filter(|c| self.names.contains(&c.name())) {
+        for code in codes::all()
+            .into_iter()
+            .filter(|c| self.names.contains(&c.name()))
+        {
             if codes::is_installed(code) {
                 run.push(code.name());
             } else if self.explicit {

@@ -66,8 +66,7 @@ fn static_spec(
     a: &SpeedArgs,
     strain: Option<f64>,
 ) -> Result<TestSpec, InputError> {
-    let mut spec =
-        TestSpec::for_packing(packing, Material::default(), a.alpha, a.friction, strain);
+    let mut spec = TestSpec::for_packing(packing, Material::default(), a.alpha, a.friction, strain);
     spec.max_steps = a.max_steps;
     if !spec.dt_crit.is_finite() {
         return Err(InputError::file(
@@ -106,7 +105,11 @@ pub fn speed_vs_error(a: SpeedArgs) -> anyhow::Result<()> {
         static_spec(packing, path, &a, strain)?;
     }
     std::fs::create_dir_all(&a.out).map_err(|e| {
-        InputError::field(&a.out, "--out", format!("cannot create the output folder: {e}"))
+        InputError::field(
+            &a.out,
+            "--out",
+            format!("cannot create the output folder: {e}"),
+        )
     })?;
     for line in &missing {
         eprintln!("not run: {line}");

@@ -82,7 +82,10 @@ const FINGERPRINT: &str = "validate_fingerprint";
 /// spec, the code and the code's executable.
 fn fingerprint(packing: &Packing, spec: &TestSpec, code: &dyn ReferenceCode) -> String {
     let exe = codes::executable(code);
-    reuse::fingerprint(packing, &format!("{spec:?} {} {}", code.name(), exe.display()))
+    reuse::fingerprint(
+        packing,
+        &format!("{spec:?} {} {}", code.name(), exe.display()),
+    )
 }
 
 /// Reuse the result at `path` if an earlier run finished it with these inputs, else compute it
@@ -224,7 +227,11 @@ fn report_not_run(out: &Path, lines: &[String]) -> anyhow::Result<()> {
 pub fn validate(a: ValidateArgs) -> anyhow::Result<()> {
     let inputs = inputs(&a)?;
     std::fs::create_dir_all(&a.out).map_err(|e| {
-        InputError::field(&a.out, "--out", format!("cannot create the output folder: {e}"))
+        InputError::field(
+            &a.out,
+            "--out",
+            format!("cannot create the output folder: {e}"),
+        )
     })?;
     let (packing, packing_path) = match inputs.packing {
         Some(pp) => pp,
@@ -271,8 +278,7 @@ pub fn validate(a: ValidateArgs) -> anyhow::Result<()> {
     let (comparison, errors) = match inputs.golden {
         Some(g) => (compare::regression(&ours, &g), Vec::new()),
         None => {
-            let (runs, errors) =
-                run_codes(&a, &inputs.wanted, (&packing, &packing_path), &spec);
+            let (runs, errors) = run_codes(&a, &inputs.wanted, (&packing, &packing_path), &spec);
             if runs.is_empty() {
                 return Err(anyhow::anyhow!(
                     "no reference code ran ({}); see each code's log.txt under {}",

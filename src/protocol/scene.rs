@@ -262,7 +262,9 @@ mod tests {
 
     #[test]
     fn a_partial_scene_takes_the_defaults_for_the_rest() {
-        let s: Scene = toml::from_str("[prepare]\ntol_imbalance = 1e-10\n[material]\ndensity = 2600.0\n").unwrap();
+        let s: Scene =
+            toml::from_str("[prepare]\ntol_imbalance = 1e-10\n[material]\ndensity = 2600.0\n")
+                .unwrap();
         let mut want = Scene::quick();
         want.prepare.tol_imbalance = 1e-10;
         want.material.density = 2600.0;
