@@ -20,6 +20,13 @@ fn crossdem(args: &[&str], env: &[(&str, &str)]) -> Output {
     c.output().unwrap()
 }
 
+/// `crossdem run --code lammps --packing PACKING EXTRA...`.
+fn run_lammps(packing: &str, extra: &[&str], env: &[(&str, &str)]) -> Output {
+    let mut args = vec!["run", "--code", "lammps", "--packing", packing];
+    args.extend(extra);
+    crossdem(&args, env)
+}
+
 fn text(b: &[u8]) -> String {
     String::from_utf8_lossy(b).into_owned()
 }
@@ -41,20 +48,7 @@ fn run_exits_1_when_the_reference_code_did_not_converge() {
     let out = dir.path().join("run");
     let o = out.to_str().unwrap();
     // five relaxation steps cannot bring a random packing to 1e-8
-    let r = crossdem(
-        &[
-            "run",
-            "--code",
-            "lammps",
-            "--packing",
-            RANDOM500,
-            "--max-steps",
-            "5",
-            "--out",
-            o,
-        ],
-        &[],
-    );
+    let r = run_lammps(RANDOM500, &["--max-steps", "5", "--out", o], &[]);
     let err = text(&r.stderr);
     assert_eq!(r.status.code(), Some(1), "{err}");
     let last = err.trim().lines().last().unwrap();
@@ -72,10 +66,7 @@ fn run_exits_1_when_the_reference_code_did_not_converge() {
     );
 
     // the same run with the default budget converges on the crystal: exit 0
-    let r = crossdem(
-        &["run", "--code", "lammps", "--packing", FCC, "--out", o],
-        &[],
-    );
+    let r = run_lammps(FCC, &["--out", o], &[]);
     assert_eq!(r.status.code(), Some(0), "{}", text(&r.stderr));
 }
 
@@ -182,46 +173,17 @@ fn lmp_flag_and_variable_point_at_another_executable() {
     let out = dir.path().join("run");
     let o = out.to_str().unwrap();
     let w = wrapper.to_str().unwrap();
-    let r = crossdem(
-        &[
-            "run",
-            "--code",
-            "lammps",
-            "--packing",
-            FCC,
-            "--lmp",
-            w,
-            "--out",
-            o,
-        ],
-        &[],
-    );
+    let r = run_lammps(FCC, &["--lmp", w, "--out", o], &[]);
     assert_eq!(r.status.code(), Some(0), "{}", text(&r.stderr));
     assert!(marker.exists(), "--lmp was not used");
     std::fs::remove_file(&marker).unwrap();
-    let r = crossdem(
-        &["run", "--code", "lammps", "--packing", FCC, "--out", o],
-        &[("CROSSDEM_LMP", w)],
-    );
+    let r = run_lammps(FCC, &["--out", o], &[("CROSSDEM_LMP", w)]);
     assert_eq!(r.status.code(), Some(0), "{}", text(&r.stderr));
     assert!(marker.exists(), "CROSSDEM_LMP was not used");
     // a path that is not an executable is refused, naming the flag
     let fresh = dir.path().join("fresh");
     let f = fresh.to_str().unwrap();
-    let r = crossdem(
-        &[
-            "run",
-            "--code",
-            "lammps",
-            "--packing",
-            FCC,
-            "--lmp",
-            FCC,
-            "--out",
-            f,
-        ],
-        &[],
-    );
+    let r = run_lammps(FCC, &["--lmp", FCC, "--out", f], &[]);
     expect_exit_2(&r, &["field `--lmp`", "not an executable file"]);
     assert!(!fresh.exists());
 }

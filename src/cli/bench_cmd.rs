@@ -2,9 +2,9 @@
 //! reference code (LAMMPS and LIGGGHTS serial and under `mpirun -np T`, YADE with 1..T threads):
 //! particle-steps per second, crossdem's speed-up and peak memory, as a table and `bench.csv`.
 
-use super::common::{check_range, parse_codes, Executables};
+use super::common::{check_range, codes_to_run, named, Executables};
 use crate::codes::bench::all;
-use crate::io::{write_atomic, InputError, Packing};
+use crate::io::{write_atomic, Packing};
 use crate::protocol::bench::{bench_side_by_side, scene_for, BenchReport, BenchSettings, Measured};
 use crate::protocol::prepare::{prepare, Method, PrepareJob};
 use clap::Args;
@@ -157,23 +157,13 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
     if a.packing.is_none() {
         check_range("--n", a.n as f64, 20.0, 1e8, "need at least 20 grains")?;
     }
-    a.executables.apply()?;
-    let (names, missing) = parse_codes(&a.codes)?.installed()?;
-    let codes = all()
-        .into_iter()
-        .filter(|c| names.contains(&c.name()))
-        .collect();
+    let (names, missing) = codes_to_run(&a.codes, &a.executables)?;
+    let codes = named(all(), &names);
     let given = match &a.packing {
         Some(p) => Some(Packing::read(p)?),
         None => None,
     };
-    std::fs::create_dir_all(&a.out).map_err(|e| {
-        InputError::field(
-            &a.out,
-            "--out",
-            format!("cannot create the output folder: {e}"),
-        )
-    })?;
+    super::common::create_out(&a.out)?;
     for line in &missing {
         eprintln!("not run: {line}");
     }

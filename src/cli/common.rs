@@ -39,6 +39,17 @@ pub fn check_range(flag: &str, v: f64, lo: f64, hi: f64, what: &str) -> Result<(
     Ok(())
 }
 
+/// Create the output folder `--out` (after every input was read and checked).
+pub fn create_out(out: &std::path::Path) -> Result<(), InputError> {
+    std::fs::create_dir_all(out).map_err(|e| {
+        InputError::field(
+            out,
+            "--out",
+            format!("cannot create the output folder: {e}"),
+        )
+    })
+}
+
 /// Check `--timeout` (1 s to 10^7 s) and `--np` (1 to 1024) of the commands that run codes.
 pub fn check_runs(timeout: f64, np: usize) -> Result<(), InputError> {
     check_range("--timeout", timeout, 1.0, 1e7, "need 1 to 1e7 s")?;
@@ -139,6 +150,23 @@ impl Executables {
         }
         Ok(())
     }
+}
+
+/// The installed codes `--codes` asks for, after `--lmp`, `--liggghts`, `--yade`, and a line for
+/// each code `all` leaves out (see [`CodeChoice::installed`]).
+pub fn codes_to_run(
+    codes: &str,
+    executables: &Executables,
+) -> Result<(Vec<&'static str>, Vec<String>), InputError> {
+    executables.apply()?;
+    parse_codes(codes)?.installed()
+}
+
+/// The codes of `all` whose names are in `names`.
+pub fn named<C: ?Sized + ReferenceCode>(all: Vec<&'static C>, names: &[&str]) -> Vec<&'static C> {
+    all.into_iter()
+        .filter(|c| names.contains(&c.name()))
+        .collect()
 }
 
 /// What `--codes` asked for: every installed code (`all`), none, or the codes it names.

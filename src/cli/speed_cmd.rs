@@ -1,7 +1,7 @@
 //! `crossdem speed-vs-error`: wall time against the error of K and mu for every route to the
 //! relaxed moduli, with the exact linear response as the reference.
 
-use super::common::{check_law, check_runs, parse_codes, parse_strain, Executables};
+use super::common::{check_law, check_runs, codes_to_run, named, parse_strain, Executables};
 use crate::codes::{all, TestSpec};
 use crate::io::{write_atomic, InputError, Packing};
 use crate::material::Material;
@@ -91,12 +91,8 @@ pub fn speed_vs_error(a: SpeedArgs) -> anyhow::Result<()> {
         return Err(InputError::flag("--max-steps", "must be >= 1").into());
     }
     check_runs(a.timeout, a.np)?;
-    a.executables.apply()?;
-    let (names, missing) = parse_codes(&a.codes)?.installed()?;
-    let codes = all()
-        .into_iter()
-        .filter(|c| names.contains(&c.name()))
-        .collect();
+    let (names, missing) = codes_to_run(&a.codes, &a.executables)?;
+    let codes = named(all(), &names);
     let given = match &a.packing {
         Some(p) => Some((Packing::read(p)?, p.clone())),
         None => None,
@@ -104,13 +100,7 @@ pub fn speed_vs_error(a: SpeedArgs) -> anyhow::Result<()> {
     if let Some((packing, path)) = &given {
         static_spec(packing, path, &a, strain)?;
     }
-    std::fs::create_dir_all(&a.out).map_err(|e| {
-        InputError::field(
-            &a.out,
-            "--out",
-            format!("cannot create the output folder: {e}"),
-        )
-    })?;
+    super::common::create_out(&a.out)?;
     for line in &missing {
         eprintln!("not run: {line}");
     }

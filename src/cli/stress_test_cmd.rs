@@ -26,13 +26,7 @@ pub struct StressTestArgs {
 pub fn run(a: StressTestArgs) -> anyhow::Result<()> {
     set_threads(a.threads)?;
     let work = a.out.join("work");
-    std::fs::create_dir_all(&work).map_err(|e| {
-        InputError::field(
-            &a.out,
-            "--out",
-            format!("cannot create the output folder: {e}"),
-        )
-    })?;
+    super::common::create_out(&work)?;
     let rows = run_all(&StressOptions { long: a.long, work });
     print!("{}", report::terminal(&rows));
     let files = report::write(&a.out, &rows, a.long)

@@ -5,7 +5,7 @@
 //! killed validation resumes: a finished result is reused, never recomputed.
 
 use super::common::{
-    check_law, check_range, check_runs, parse_codes, parse_strain, Executables, Failed,
+    check_law, check_range, check_runs, named, parse_codes, parse_strain, Executables, Failed,
 };
 use crate::codes::{self, run_code, ReferenceCode, TestSpec};
 use crate::compare::{self, ModuliResult, Run};
@@ -136,10 +136,7 @@ fn inputs(a: &ValidateArgs) -> anyhow::Result<Inputs> {
         )
         .into());
     }
-    let wanted = codes::all()
-        .into_iter()
-        .filter(|c| names.contains(&c.name()))
-        .collect();
+    let wanted = named(codes::all(), &names);
     let golden = match &a.against {
         Some(g) => {
             let text = std::fs::read_to_string(g)
@@ -226,13 +223,7 @@ fn report_not_run(out: &Path, lines: &[String]) -> anyhow::Result<()> {
 /// an installed code failed to run. Codes `--codes all` found not installed are listed, not failed.
 pub fn validate(a: ValidateArgs) -> anyhow::Result<()> {
     let inputs = inputs(&a)?;
-    std::fs::create_dir_all(&a.out).map_err(|e| {
-        InputError::field(
-            &a.out,
-            "--out",
-            format!("cannot create the output folder: {e}"),
-        )
-    })?;
+    super::common::create_out(&a.out)?;
     let (packing, packing_path) = match inputs.packing {
         Some(pp) => pp,
         None => {

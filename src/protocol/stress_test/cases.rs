@@ -509,7 +509,7 @@ pub fn elastic_gas(steps: u64) -> Result<Outcome, String> {
 /// N = 10^5 at 1 MPa: preparation and moduli wall time and peak memory.
 fn large(work: &Path) -> Result<Outcome, String> {
     // compressions across jamming that grow threefold, not twofold, land deeper past it, where
-    // FIRE finds a static state sooner (docs/hard_cases.md, "The long case", sixth session)
+    // FIRE finds a static state sooner at N = 10^5 (docs/hard_cases.md, "The long case")
     let prep = PrepareSettings {
         unjam_growth: 3.0,
         ..PrepareSettings::default()
