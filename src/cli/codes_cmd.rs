@@ -150,7 +150,8 @@ pub fn unconverged(r: &ModuliResult, tol: f64) -> Vec<String> {
         .into_iter()
         .filter_map(|(name, t)| Some((name, t.as_ref()?)))
         .filter(|(_, t)| {
-            !(t.residual < tol)
+            t.residual.is_nan()
+                || t.residual >= tol
                 || ["converged", "converged_plus", "converged_minus"]
                     .iter()
                     .any(|k| flag_false(&t.extra, k))
