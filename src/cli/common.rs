@@ -45,7 +45,7 @@ pub fn create_out(out: &std::path::Path) -> Result<(), InputError> {
         InputError::field(
             out,
             "--out",
-            format!("cannot create the output folder: {e}"),
+            format!("cannot create the output folder: {e} (give another --out)"),
         )
     })
 }

@@ -450,7 +450,8 @@ fn gas(job: &PrepareJob) -> Result<System, String> {
         }
         if !placed {
             return Err(format!(
-                "could not place grain {} of {} without overlap at phi_gas = {}",
+                "could not place grain {} of {} without overlap at phi_gas = {} (lower \
+                 [prepare] phi_gas)",
                 i + 1,
                 job.n,
                 job.settings.phi_gas
@@ -673,7 +674,8 @@ fn compress(
         }
         if w.phi > job.settings.phi_max {
             return Err(format!(
-                "compression passed phi_max = {} without reaching {:.3e} Pa",
+                "compression passed phi_max = {} without reaching {:.3e} Pa (raise [prepare] \
+                 phi_max or lower handoff)",
                 job.settings.phi_max,
                 job.settings.handoff * job.pressure
             ));
