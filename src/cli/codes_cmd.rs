@@ -100,9 +100,9 @@ pub fn emit(a: EmitArgs) -> anyhow::Result<()> {
 /// did not reach the tolerance.
 pub fn run(a: RunArgs) -> anyhow::Result<()> {
     let code = by_name(&a.common.code)?;
-    let (packing, spec) = prepare(&a.common)?;
     check_runs(a.timeout, a.np)?;
-    a.executables.apply()?;
+    a.executables.apply()?; // sets CROSSDEM_* before any worker thread starts
+    let (packing, spec) = prepare(&a.common)?;
     if !is_installed(code) {
         return Err(InputError::flag("--code", not_installed(code)).into());
     }

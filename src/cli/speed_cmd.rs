@@ -71,7 +71,8 @@ fn static_spec(
     if !spec.dt_crit.is_finite() {
         return Err(InputError::file(
             path,
-            "no grain touches another: not a static packing (give a jammed packing, e.g. from              crossdem prepare)",
+            "no grain touches another: not a static packing (give a jammed packing, e.g. from \
+             crossdem prepare)",
         ));
     }
     Ok(spec)
