@@ -9,7 +9,7 @@ pub mod runner;
 pub mod yade;
 
 pub use crate::spec::TestSpec;
-pub use runner::{assemble_result, is_installed, run_code};
+pub use runner::{assemble_result, executable, is_installed, not_installed, run_code};
 
 use crate::compare::ModuliResult;
 use crate::io::{InputError, Packing};
@@ -42,7 +42,8 @@ pub fn even_part_linearity(
 pub trait ReferenceCode: Sync {
     /// Short name used on the command line and in results: `lammps`, `liggghts`, `yade`.
     fn name(&self) -> &'static str;
-    /// The program that runs an input (looked up on PATH).
+    /// The program that runs an input (looked up on PATH unless `CROSSDEM_<PROGRAM>` names one:
+    /// see [`runner::executable`]).
     fn program(&self) -> &'static str;
     /// The Debian package that installs it.
     fn apt_package(&self) -> &'static str;

@@ -87,7 +87,8 @@ pub(super) fn compress(
         }
         if w.phi > job.settings.phi_max {
             return Err(format!(
-                "compression passed phi_max = {} without reaching {:.3e} Pa",
+                "compression passed phi_max = {} without reaching {:.3e} Pa (raise [prepare] \
+                 phi_max or lower handoff)",
                 job.settings.phi_max,
                 job.settings.handoff * job.pressure
             ));

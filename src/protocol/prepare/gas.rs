@@ -54,7 +54,8 @@ pub(super) fn gas(job: &PrepareJob) -> Result<System, String> {
         }
         if !placed {
             return Err(format!(
-                "could not place grain {} of {} without overlap at phi_gas = {}",
+                "could not place grain {} of {} without overlap at phi_gas = {} (lower \
+                 [prepare] phi_gas)",
                 i + 1,
                 job.n,
                 job.settings.phi_gas
