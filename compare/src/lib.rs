@@ -2,13 +2,15 @@
 //! into, and the cross-code comparison built on it: quantity-by-quantity checks against a
 //! reference result with derived tolerances ([`tolerance`]), a catalogue of likely causes
 //! ([`catalogue`]), reports ([`report`]), plots ([`plot`]) and a teaching page ([`explain`]).
-//! It depends only on the schema, so it judges results from any code.
+//! It depends only on the schema, so it judges results from any code. [`figure`] draws every
+//! figure of crossdem (these plots and the main crate's), with its own embedded font.
 //!
 //! Units: SI (Pa, m, s). Sign convention: compression positive for stress and strain.
 
 pub mod catalogue;
 pub mod check;
 pub mod explain;
+pub mod figure;
 pub mod plot;
 pub mod quantity;
 pub mod report;

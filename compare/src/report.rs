@@ -233,8 +233,8 @@ fn cell(s: &str) -> String {
 }
 
 /// The Markdown report: summary, plots, per run every check with its tolerance and reason, the
-/// likely causes with explanations and fixes. `plots_note` says how the plots were drawn.
-pub fn markdown(c: &Comparison, plots_note: &str) -> String {
+/// likely causes with explanations and fixes.
+pub fn markdown(c: &Comparison) -> String {
     let mut out = String::new();
     let _ = writeln!(out, "# crossdem compare report\n");
     let _ = writeln!(
@@ -265,7 +265,7 @@ pub fn markdown(c: &Comparison, plots_note: &str) -> String {
             r.not_available
         );
     }
-    let _ = writeln!(out, "\n## Plots\n\n{plots_note}\n");
+    let _ = writeln!(out, "\n## Plots\n\nEach as PNG and SVG in this folder.\n");
     let _ = writeln!(
         out,
         "![affine and relaxed moduli per code](affine_relaxed.svg)\n\n\
@@ -368,15 +368,14 @@ pub fn csv(c: &Comparison) -> String {
 /// explain.md to `dir` (created if needed). Returns the files written.
 pub fn write_reports(c: &Comparison, dir: &Path, explain: bool) -> std::io::Result<Vec<PathBuf>> {
     std::fs::create_dir_all(dir)?;
-    let plots = crate::plot::write_plots(c, dir)?;
-    let mut files = plots.files.clone();
+    let mut files = crate::plot::write_plots(c, dir)?;
     let mut write = |name: &str, text: String| -> std::io::Result<()> {
         let p = dir.join(name);
         std::fs::write(&p, text)?;
         files.push(p);
         Ok(())
     };
-    write("report.md", markdown(c, &plots.note))?;
+    write("report.md", markdown(c))?;
     write("report.csv", csv(c))?;
     write("report.json", c.to_json())?;
     if explain {
@@ -426,7 +425,7 @@ mod tests {
     #[test]
     fn markdown_and_csv_list_every_check_with_its_reason() {
         let c = failing();
-        let md = markdown(&c, "note");
+        let md = markdown(&c);
         assert!(md.contains("| `uniaxial.affine.yz` |"));
         assert!(md.contains("## Not available"));
         assert!(md.contains("fix in yade:"));

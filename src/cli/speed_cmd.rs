@@ -105,7 +105,8 @@ pub fn speed_vs_error(a: SpeedArgs) -> anyhow::Result<()> {
     };
     let rep = run_ladder(&packing, &path, &settings, |line| eprintln!("{line}"))
         .map_err(anyhow::Error::msg)?;
-    let (_, note) = write_plot(&rep, &a.out)?;
+    write_plot(&rep, &a.out)?;
+    let note = "Plot: speed_vs_error.png and speed_vs_error.svg.";
     std::fs::write(a.out.join("speed_vs_error.csv"), to_csv(&rep))?;
     let title = format!(
         "{} ({} grains, alpha {}, strain {:e})",
@@ -114,7 +115,7 @@ pub fn speed_vs_error(a: SpeedArgs) -> anyhow::Result<()> {
         a.alpha,
         spec.strain
     );
-    let md = to_markdown(&rep, &title, &note);
+    let md = to_markdown(&rep, &title, note);
     std::fs::write(a.out.join("speed_vs_error.md"), &md)?;
     println!("{md}");
     Ok(())

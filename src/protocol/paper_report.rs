@@ -1,7 +1,7 @@
-//! The study's figures (PNG and SVG, drawn with the compare crate's renderer and font handling)
-//! and its report, which sets each headline number beside the paper's.
+//! The study's figures (PNG and SVG, drawn with the shared figure module
+//! `crate::compare::figure`) and its report, which sets each headline number beside the paper's.
 
-use crate::compare::plot::{font_available, label, render, Res};
+use crate::compare::figure::{colour, label, legend_dot, render, Draw, Res, GREY};
 use crate::protocol::emt::{emt, emt_paper, fit_z, z_eq2, PowerFit};
 use crate::protocol::paper::{moduli_of, mu_iso, PaperResult};
 use crate::protocol::scene::Scene;
@@ -38,10 +38,9 @@ struct Figure {
     series: Vec<Series>,
 }
 
-const BLUE_: RGBColor = RGBColor(31, 119, 180);
-const ORANGE: RGBColor = RGBColor(255, 127, 14);
-const GREEN_: RGBColor = RGBColor(44, 160, 44);
-const GREY: RGBColor = RGBColor(90, 90, 90);
+const BLUE_: RGBColor = colour(0);
+const ORANGE: RGBColor = colour(1);
+const GREEN_: RGBColor = colour(2);
 
 fn range(v: impl Iterator<Item = f64>, log: bool) -> (f64, f64) {
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
@@ -60,7 +59,13 @@ fn range(v: impl Iterator<Item = f64>, log: bool) -> (f64, f64) {
     }
 }
 
-fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, f: &Figure, text: bool) -> Res {
+impl Draw for Figure {
+    fn draw<DB: DrawingBackend>(&self, root: DrawingArea<DB, Shift>) -> Res {
+        draw(root, self)
+    }
+}
+
+fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, f: &Figure) -> Res {
     let e = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
     root.fill(&WHITE).map_err(e)?;
     let xs = f.series.iter().flat_map(|s| s.points.iter().map(|p| p.0));
@@ -68,39 +73,23 @@ fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, f: &Figure, text: bool
     let (x0, x1) = range(xs, f.log_x);
     let (y0, y1) = range(ys, f.log_y);
     let (w, h) = root.dim_in_pixel();
-    label(
-        &root,
-        text,
-        &f.title,
-        (w as i32 / 2, 18),
-        HPos::Center,
-        18.0,
-    )?;
-    label(
-        &root,
-        text,
-        &f.x,
-        (w as i32 / 2, h as i32 - 12),
-        HPos::Center,
-        15.0,
-    )?;
-    label(&root, text, &f.y, (8, 40), HPos::Left, 15.0)?;
+    label(&root, &f.title, (w as i32 / 2, 18), HPos::Center, 18.0)?;
+    let at = (w as i32 / 2, h as i32 - 12);
+    label(&root, &f.x, at, HPos::Center, 15.0)?;
+    label(&root, &f.y, (8, 40), HPos::Left, 15.0)?;
     let mut b = ChartBuilder::on(&root);
     b.margin_top(50)
         .margin_right(200)
         .margin_left(20)
         .margin_bottom(30)
-        .x_label_area_size(if text { 30 } else { 0 })
-        .y_label_area_size(if text { 70 } else { 0 });
+        .x_label_area_size(30)
+        .y_label_area_size(70);
     macro_rules! body {
         ($chart:expr) => {{
             let mut chart = $chart;
             let mut mesh = chart.configure_mesh();
-            mesh.light_line_style(BLACK.mix(0.05));
-            if !text {
-                mesh.disable_x_axis().disable_y_axis();
-            }
-            mesh.x_label_formatter(&|v| format!("{v:.3}"))
+            mesh.light_line_style(BLACK.mix(0.05))
+                .x_label_formatter(&|v| format!("{v:.3}"))
                 .y_label_formatter(&|v| format!("{v:.3e}"))
                 .draw()
                 .map_err(e)?;
@@ -155,8 +144,7 @@ fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, f: &Figure, text: bool
         } else {
             s.colour.filled()
         };
-        root.draw(&Circle::new((x, y), 5, style)).map_err(e)?;
-        label(&root, text, &s.name, (x + 12, y), HPos::Left, 13.0)?;
+        legend_dot(&root, (x, y), 5, style, &s.name, (12, 13.0))?;
     }
     Ok(())
 }
@@ -172,7 +160,6 @@ fn series(name: &str, points: Vec<(f64, f64)>, mark: Mark, colour: RGBColor) -> 
 
 /// Write fig1 to fig4b as PNG and SVG into `out`; returns the files.
 pub fn write_figures(scene: &Scene, r: &PaperResult, out: &Path) -> anyhow::Result<Vec<PathBuf>> {
-    let text = font_available();
     let m = &scene.material;
     let rows = &r.pressures;
     let p: Vec<f64> = rows.iter().map(|x| x.moduli.pressure).collect();
@@ -345,13 +332,7 @@ pub fn write_figures(scene: &Scene, r: &PaperResult, out: &Path) -> anyhow::Resu
     ));
     let mut files = Vec::new();
     for (name, f) in &figs {
-        files.extend(render(
-            out,
-            name,
-            (900, 600),
-            |root| draw(root, f, text),
-            |root| draw(root, f, true),
-        )?);
+        files.extend(render(out, name, (900, 600), f)?);
     }
     Ok(files)
 }
@@ -560,9 +541,6 @@ pub fn write_report(
         if let Some(n) = f.file_name() {
             let _ = writeln!(s, "- {}", n.to_string_lossy());
         }
-    }
-    if !font_available() {
-        s += "\nNo TTF font was found: the PNG figures have no text (the SVGs do).\n";
     }
     crate::io::write_atomic(path, s.as_bytes())?;
     Ok(())
