@@ -130,7 +130,8 @@ pub fn speed_vs_error(a: SpeedArgs) -> anyhow::Result<()> {
     };
     let rep = run_ladder(&packing, &path, &settings, |line| eprintln!("{line}"))
         .map_err(anyhow::Error::msg)?;
-    let (_, note) = write_plot(&rep, &a.out)?;
+    write_plot(&rep, &a.out)?;
+    let note = "Plot: speed_vs_error.png and speed_vs_error.svg.";
     write_atomic(&a.out.join("speed_vs_error.csv"), to_csv(&rep).as_bytes())?;
     let title = format!(
         "{} ({} grains, alpha {}, strain {:e})",
@@ -139,7 +140,7 @@ pub fn speed_vs_error(a: SpeedArgs) -> anyhow::Result<()> {
         a.alpha,
         spec.strain
     );
-    let md = to_markdown(&rep, &title, &note);
+    let md = to_markdown(&rep, &title, note);
     write_atomic(&a.out.join("speed_vs_error.md"), md.as_bytes())?;
     println!("{md}");
     Ok(())
