@@ -148,7 +148,7 @@ fn speed_vs_error_rows_at_tight_tolerances_are_converged_and_exact_to_1e_3() {
     );
     let out = dir.path().join("speed");
     let o = std::process::Command::new(bin)
-        .args(["speed-vs-error", "--codes", "", "--tols", "1e-6,1e-8"])
+        .args(["speed-vs-error", "--codes", "none", "--tols", "1e-6,1e-8"])
         .args(["--dt-factors", "0.5", "--packing"])
         .arg(prepared.join("packing.csv"))
         .arg("--out")

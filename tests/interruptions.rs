@@ -294,7 +294,10 @@ fn a_preparation_killed_after_a_fire_scaling_step_resumes_there() {
     // at the default cadence no relaxation of 300 grains is long enough for a checkpoint inside
     // it: checkpoint 3 is the one after scaling step 3
     let left = kill_inside_fire_stage(&[], 3, "scaling step 3,");
-    assert_eq!(whole_checkpoints(&left), ["4-fire.after-3.csv"], "{left:?}");
+    // the kill may land between the new checkpoint's CSV and the removal of the one before
+    let whole = whole_checkpoints(&left);
+    assert_eq!(whole.last(), Some(&"4-fire.after-3.csv"), "{left:?}");
+    assert!(whole.len() <= 2, "{left:?}");
     assert!(!left.iter().any(|f| f.ends_with(".vel.csv")), "{left:?}");
 }
 
@@ -306,14 +309,16 @@ fn a_preparation_killed_inside_a_fire_relaxation_resumes_there() {
         20,
         "relaxing after scaling step 2:",
     );
-    // one whole checkpoint (the kill may also catch the next one half-written: its velocities
-    // and sidecar without its CSV, which the rerun ignores and overwrites)
-    let whole = whole_checkpoints(&left);
-    assert_eq!(whole.len(), 1, "{left:?}");
-    let vel = whole[0].replace(".csv", ".vel.csv");
+    // one whole checkpoint, or two when the kill lands before the older one is removed (the
+    // kill may also catch the next one half-written: its velocities and sidecar without its CSV,
+    // which the rerun ignores and overwrites); the newest whole one has its velocities
+    let mut whole = whole_checkpoints(&left);
+    whole.sort_by_key(|f| f.len());
+    assert!((1..=2).contains(&whole.len()), "{left:?}");
+    let newest = whole.last().unwrap();
+    let vel = newest.replace(".csv", ".vel.csv");
     assert!(
         left.contains(&vel),
-        "no velocities beside {}: {left:?}",
-        whole[0]
+        "no velocities beside {newest}: {left:?}"
     );
 }

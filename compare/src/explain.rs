@@ -83,6 +83,44 @@ const SUMMARY: [&str; 16] = [
     "z_no_rattlers",
 ];
 
+/// The page's table of the summary quantities: the reference's value and each code's value,
+/// relative difference and verdict.
+fn differences_table(c: &Comparison) -> String {
+    let mut out = String::new();
+    let _ = writeln!(out, "\n## Measured differences on this packing\n");
+    let others: Vec<&str> = c.runs.iter().skip(1).map(|r| r.label.as_str()).collect();
+    let _ = write!(out, "| quantity | {} (reference) |", c.reference);
+    for o in &others {
+        let _ = write!(out, " {o} |");
+    }
+    let _ = writeln!(out);
+    let _ = writeln!(out, "|---|---|{}", "---|".repeat(others.len()));
+    for q in SUMMARY {
+        let refv = c
+            .checks
+            .iter()
+            .find(|k| k.run != c.reference && k.quantity == q)
+            .and_then(|k| k.reference);
+        let _ = write!(out, "| `{q}` | {} |", fmt_value(refv));
+        for o in &others {
+            let k = c.checks_of(o).find(|k| k.quantity == q);
+            let text = match k {
+                Some(k) if k.verdict == Verdict::NotAvailable => "not available".to_string(),
+                Some(k) => format!(
+                    "{} ({}, {})",
+                    fmt_value(k.value),
+                    fmt_diff(k.diff),
+                    k.verdict.label()
+                ),
+                None => "-".into(),
+            };
+            let _ = write!(out, " {text} |");
+        }
+        let _ = writeln!(out);
+    }
+    out
+}
+
 /// The teaching page (Markdown).
 pub fn teaching_page(c: &Comparison) -> String {
     let mut out = String::new();
@@ -116,37 +154,7 @@ pub fn teaching_page(c: &Comparison) -> String {
     for p in parts() {
         let _ = writeln!(out, "- **{}**: {}", p.title, p.paper);
     }
-    let _ = writeln!(out, "\n## Measured differences on this packing\n");
-    let others: Vec<&str> = c.runs.iter().skip(1).map(|r| r.label.as_str()).collect();
-    let _ = write!(out, "| quantity | {} (reference) |", c.reference);
-    for o in &others {
-        let _ = write!(out, " {o} |");
-    }
-    let _ = writeln!(out);
-    let _ = writeln!(out, "|---|---|{}", "---|".repeat(others.len()));
-    for q in SUMMARY {
-        let refv = c
-            .checks
-            .iter()
-            .find(|k| k.run != c.reference && k.quantity == q)
-            .and_then(|k| k.reference);
-        let _ = write!(out, "| `{q}` | {} |", fmt_value(refv));
-        for o in &others {
-            let k = c.checks_of(o).find(|k| k.quantity == q);
-            let text = match k {
-                Some(k) if k.verdict == Verdict::NotAvailable => "not available".to_string(),
-                Some(k) => format!(
-                    "{} ({}, {})",
-                    fmt_value(k.value),
-                    fmt_diff(k.diff),
-                    k.verdict.label()
-                ),
-                None => "-".into(),
-            };
-            let _ = write!(out, " {text} |");
-        }
-        let _ = writeln!(out);
-    }
+    out += &differences_table(c);
     for run in &c.runs {
         let Some(r) = c.result(&run.label) else {
             continue;

@@ -4,6 +4,7 @@
 use crate::compare::figure::{colour, label, legend_dot, render, Draw, Res, GREY};
 use crate::harness::paper::{moduli_of, mu_iso, PaperResult};
 use crate::harness::scene::Scene;
+use crate::material::Material;
 use crate::protocol::emt::{emt, emt_paper, fit_z, z_eq2, PowerFit};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -160,6 +161,17 @@ fn series(name: &str, points: Vec<(f64, f64)>, mark: Mark, colour: RGBColor) -> 
 
 /// Write fig1 to fig4b as PNG and SVG into `out`; returns the files.
 pub fn write_figures(scene: &Scene, r: &PaperResult, out: &Path) -> anyhow::Result<Vec<PathBuf>> {
+    let mut figs = pressure_figures(scene, r);
+    figs.extend(alpha_figures(scene, r, out)?);
+    let mut files = Vec::new();
+    for (name, f) in &figs {
+        files.extend(render(out, name, (900, 600), f)?);
+    }
+    Ok(files)
+}
+
+/// Figures 1a, 1b, 2 and 3: moduli and coordination against pressure, with EMT.
+fn pressure_figures(scene: &Scene, r: &PaperResult) -> Vec<(&'static str, Figure)> {
     let m = &scene.material;
     let rows = &r.pressures;
     let p: Vec<f64> = rows.iter().map(|x| x.moduli.pressure).collect();
@@ -181,7 +193,7 @@ pub fn write_figures(scene: &Scene, r: &PaperResult, out: &Path) -> anyhow::Resu
     let pts = |f: &dyn Fn(usize) -> f64| -> Vec<(f64, f64)> {
         (0..rows.len()).map(|k| (p[k], f(k))).collect()
     };
-    let mut figs: Vec<(&str, Figure)> = Vec::new();
+    let mut figs: Vec<(&'static str, Figure)> = Vec::new();
     for (name, which, title) in [
         ("fig1a", 0usize, "Fig. 1a: bulk modulus K(p)"),
         ("fig1b", 1, "Fig. 1b: shear modulus mu(p)"),
@@ -203,41 +215,7 @@ pub fn write_figures(scene: &Scene, r: &PaperResult, out: &Path) -> anyhow::Resu
             },
         ));
     }
-    let z: Vec<f64> = rows.iter().map(|x| x.moduli.z).collect();
-    let mut zs = vec![
-        series("Z", pts(&|k| z[k]), Mark::Filled, BLUE_),
-        series(
-            "Z no rattlers",
-            pts(&|k| rows[k].moduli.z_no_rattlers),
-            Mark::Open,
-            GREEN_,
-        ),
-        series(
-            "Eq. 2 as printed",
-            grid.iter().map(|&q| (q, z_eq2(q))).collect(),
-            Mark::Dashed,
-            GREY,
-        ),
-    ];
-    if let Some(fit) = fit_z(&p, &z) {
-        zs.push(series(
-            "fit Z0 + (p/p0)^beta",
-            grid.iter().map(|&q| (q, fit.z(q))).collect(),
-            Mark::Line,
-            ORANGE,
-        ));
-    }
-    figs.push((
-        "fig2",
-        Figure {
-            title: "Fig. 2: coordination number Z(p)".into(),
-            x: "p (Pa)".into(),
-            y: "Z".into(),
-            log_x: true,
-            log_y: false,
-            series: zs,
-        },
-    ));
+    figs.push(("fig2", z_figure(r, &grid)));
     let memt: Vec<(f64, f64)> = (0..rows.len())
         .map(|k| {
             let mm = &rows[k].moduli;
@@ -278,6 +256,58 @@ pub fn write_figures(scene: &Scene, r: &PaperResult, out: &Path) -> anyhow::Resu
             ],
         },
     ));
+    figs
+}
+
+/// Figure 2: Z(p) with and without rattlers, the paper's Eq. 2 and the fit.
+fn z_figure(r: &PaperResult, grid: &[f64]) -> Figure {
+    let rows = &r.pressures;
+    let p: Vec<f64> = rows.iter().map(|x| x.moduli.pressure).collect();
+    let pts = |f: &dyn Fn(usize) -> f64| -> Vec<(f64, f64)> {
+        (0..rows.len()).map(|k| (p[k], f(k))).collect()
+    };
+    let z: Vec<f64> = rows.iter().map(|x| x.moduli.z).collect();
+    let mut zs = vec![
+        series("Z", pts(&|k| z[k]), Mark::Filled, BLUE_),
+        series(
+            "Z no rattlers",
+            pts(&|k| rows[k].moduli.z_no_rattlers),
+            Mark::Open,
+            GREEN_,
+        ),
+        series(
+            "Eq. 2 as printed",
+            grid.iter().map(|&q| (q, z_eq2(q))).collect(),
+            Mark::Dashed,
+            GREY,
+        ),
+    ];
+    if let Some(fit) = fit_z(&p, &z) {
+        zs.push(series(
+            "fit Z0 + (p/p0)^beta",
+            grid.iter().map(|&q| (q, fit.z(q))).collect(),
+            Mark::Line,
+            ORANGE,
+        ));
+    }
+    Figure {
+        title: "Fig. 2: coordination number Z(p)".into(),
+        x: "p (Pa)".into(),
+        y: "Z".into(),
+        log_x: true,
+        log_y: false,
+        series: zs,
+    }
+}
+
+/// Figures 4a and 4b: the alpha scan and the shear stress's relaxation.
+fn alpha_figures(
+    scene: &Scene,
+    r: &PaperResult,
+    out: &Path,
+) -> anyhow::Result<Vec<(&'static str, Figure)>> {
+    let m = &scene.material;
+    let mut figs: Vec<(&'static str, Figure)> = Vec::new();
     let al = &r.alpha;
     let apts = |f: &dyn Fn(&[[f64; 3]; 2], f64) -> f64| -> Vec<(f64, f64)> {
         al.iter()
@@ -330,11 +360,7 @@ pub fn write_figures(scene: &Scene, r: &PaperResult, out: &Path) -> anyhow::Resu
             series: vec![series("sigma_xy", relax, Mark::Line, BLUE_)],
         },
     ));
-    let mut files = Vec::new();
-    for (name, f) in &figs {
-        files.extend(render(out, name, (900, 600), f)?);
-    }
-    Ok(files)
+    Ok(figs)
 }
 
 fn read_series(path: &Path) -> anyhow::Result<Vec<(f64, f64)>> {
@@ -462,6 +488,22 @@ pub fn write_report(
              1.2 at 0.1 MPa and 5.5 at 10 MPa, far above the measured rise of Z."
         }
     );
+    s += &alpha_section(scene, r);
+    s += &emt_and_preparation_sections(m, r);
+    let _ = writeln!(s, "\n## Files\n\n`results.csv`, `alpha.csv`, `relaxation_*.csv`, `moduli/*.json` (crossdem.moduli.v1), `packings/p*/` (packing.csv/.json, stages/, grains.dump, contacts.dump), figures:");
+    for f in figures {
+        if let Some(n) = f.file_name() {
+            let _ = writeln!(s, "- {}", n.to_string_lossy());
+        }
+    }
+    crate::io::write_atomic(path, s.as_bytes())?;
+    Ok(())
+}
+
+/// The report's alpha scan: mu and K at small alpha against alpha = 1, and the scan's table.
+fn alpha_section(scene: &Scene, r: &PaperResult) -> String {
+    let m = &scene.material;
+    let mut s = String::new();
     let a0 = r.alpha.iter().find(|a| a.alpha == 0.0);
     let amin = r.alpha.iter().min_by(|x, y| x.alpha.total_cmp(&y.alpha));
     let a1 = r.alpha.iter().find(|a| a.alpha == 1.0);
@@ -499,6 +541,12 @@ pub fn write_report(
             );
         }
     }
+    s
+}
+
+/// The report's affine moduli against EMT and the preparation's stages.
+fn emt_and_preparation_sections(m: &Material, r: &PaperResult) -> String {
+    let mut s = String::new();
     let _ = writeln!(s, "\n**Affine moduli against EMT** (Z = 6, phi = 0.64; and modified with the measured Z, phi):\n\n| p | K aff / EMT | mu aff / EMT | K aff / mEMT | mu aff / mEMT | K rel / mEMT | mu rel / mEMT |\n|---|---|---|---|---|---|---|");
     for row in &r.pressures {
         let mm = &row.moduli;
@@ -536,14 +584,7 @@ pub fn write_report(
             b.z
         );
     }
-    let _ = writeln!(s, "\n## Files\n\n`results.csv`, `alpha.csv`, `relaxation_*.csv`, `moduli/*.json` (crossdem.moduli.v1), `packings/p*/` (packing.csv/.json, stages/, grains.dump, contacts.dump), figures:");
-    for f in figures {
-        if let Some(n) = f.file_name() {
-            let _ = writeln!(s, "- {}", n.to_string_lossy());
-        }
-    }
-    crate::io::write_atomic(path, s.as_bytes())?;
-    Ok(())
+    s
 }
 
 fn list(v: &[f64]) -> String {

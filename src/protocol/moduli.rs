@@ -228,62 +228,7 @@ fn run_with_law<L: ContactLaw + Copy>(
             }
         }
     }
-    let bar = if s.progress {
-        ProgressBar::new(jobs.len() as u64)
-    } else {
-        ProgressBar::hidden()
-    };
-    bar.set_style(
-        ProgressStyle::with_template("moduli {bar:30} {pos}/{len} runs {elapsed} {msg}")
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
-    );
-    // the reference relaxed at zero strain: a leftover imbalance of the packing relaxes in every
-    // run alike, which the central differences cancel but the one-sided ones (the direction
-    // measure) do not, unless they start from this state's stress
-    let (reference, probes): (Result<Probe, String>, Vec<Result<Probe, String>>) = rayon::join(
-        || {
-            probe(
-                &base,
-                law,
-                &base_pairs,
-                &Matrix3::zeros(),
-                spec,
-                method,
-                false,
-            )
-        },
-        || {
-            jobs.par_iter()
-                .map(|&(t, a, sign)| {
-                    let record = s.record == Some(t) && a == e && sign > 0.0;
-                    let p = probe(
-                        &base,
-                        law,
-                        &base_pairs,
-                        &t.strain(a * sign),
-                        spec,
-                        method,
-                        record,
-                    );
-                    bar.inc(1);
-                    p
-                })
-                .collect()
-        },
-    );
-    let reference_relaxed = reference?.relaxed;
-    bar.finish_and_clear();
-    let mut probes_ok = Vec::with_capacity(probes.len());
-    for p in probes {
-        probes_ok.push(p?);
-    }
-    let find = |t: TestKind, a: f64, sign: f64| -> &Probe {
-        let k = jobs
-            .iter()
-            .position(|j| j.0 == t && j.1 == a && j.2 == sign)
-            .expect("every job ran");
-        &probes_ok[k]
-    };
+    let (reference_relaxed, probes_ok) = run_probes(&base, law, &base_pairs, &jobs, s, method)?;
     let mut tests = Tests {
         uniaxial: None,
         pure_shear: None,
@@ -292,81 +237,19 @@ fn run_with_law<L: ContactLaw + Copy>(
     let mut unconverged = Vec::new();
     let mut drifts = Vec::new();
     let mut series = Vec::new();
+    let done = Done {
+        jobs: &jobs,
+        probes: &probes_ok,
+    };
     for t in TestKind::ALL {
-        let (p, m) = (find(t, e, 1.0), find(t, e, -1.0));
-        let aff = (p.affine - m.affine) * 0.5;
-        let rel = (p.relaxed - m.relaxed) * 0.5;
-        let mut extra = Map::new();
-        if s.linearity {
-            let (p2, m2) = (find(t, 2.0 * e, 1.0), find(t, 2.0 * e, -1.0));
-            let aff2 = (p2.affine - m2.affine) * 0.5;
-            let rel2 = (p2.relaxed - m2.relaxed) * 0.5;
-            let lin = |d1: &Matrix3<f64>, d2: &Matrix3<f64>| {
-                let (s1, s2) = (t.signal(d1), t.signal(d2) / 2.0);
-                ((s2 - s1) / s1).abs()
-            };
-            extra.insert("linearity_affine".into(), json!(lin(&aff, &aff2)));
-            extra.insert("linearity_relaxed".into(), json!(lin(&rel, &rel2)));
-        }
-        let runs: Vec<&Probe> = jobs
-            .iter()
-            .zip(&probes_ok)
-            .filter(|(j, _)| j.0 == t)
-            .map(|(_, p)| p)
-            .collect();
-        for (j, pr) in jobs.iter().zip(&probes_ok).filter(|(j, _)| j.0 == t) {
-            if !pr.converged {
-                unconverged.push((t.key().to_string(), j.1 * j.2, pr.steps, pr.residual));
-            }
-            if let Some(why) = &pr.drift {
-                drifts.push(format!("{} at strain {:e}: {why}", t.key(), j.1 * j.2));
-            }
-        }
-        let base_stress = symmetric(&snap.stress);
-        extra.insert(
-            "direction_affine".into(),
-            json!(direction(t, &p.affine, &m.affine, &base_stress)),
+        let tr = test_result(
+            t,
+            s,
+            &done,
+            &symmetric(&snap.stress),
+            &reference_relaxed,
+            (&mut unconverged, &mut drifts, &mut series),
         );
-        extra.insert(
-            "direction_relaxed".into(),
-            json!(direction(t, &p.relaxed, &m.relaxed, &reference_relaxed)),
-        );
-        extra.insert(
-            "initial_imbalance".into(),
-            json!(p.initial_imbalance.min(m.initial_imbalance)),
-        );
-        extra.insert("relax_steps_each".into(), json!([p.steps, m.steps]));
-        extra.insert("residual_each".into(), json!([p.residual, m.residual]));
-        extra.insert(
-            "converged".into(),
-            json!(runs.iter().all(|r| r.converged && r.drift.is_none())),
-        );
-        extra.insert(
-            "contacts_opened".into(),
-            json!(runs.iter().map(|r| r.opened).max().unwrap_or(0)),
-        );
-        extra.insert(
-            "contacts_closed".into(),
-            json!(runs.iter().map(|r| r.closed).max().unwrap_or(0)),
-        );
-        extra.insert(
-            "contacts_slid".into(),
-            json!(runs.iter().map(|r| r.sliding).max().unwrap_or(0)),
-        );
-        extra.insert(
-            "wall_s".into(),
-            json!(runs.iter().map(|r| r.wall_s).sum::<f64>()),
-        );
-        if !p.series.is_empty() {
-            series = p.series.clone();
-        }
-        let tr = TestResult {
-            affine_dstress: rows(&symmetric(&aff)),
-            relaxed_dstress: rows(&symmetric(&rel)),
-            relax_steps: p.steps.max(m.steps),
-            residual: p.residual.max(m.residual),
-            extra,
-        };
         match t {
             TestKind::Uniaxial => tests.uniaxial = Some(tr),
             TestKind::PureShear => tests.pure_shear = Some(tr),
@@ -392,6 +275,182 @@ fn run_with_law<L: ContactLaw + Copy>(
         series,
         unconverged,
     })
+}
+
+/// One probe of the tests.
+type Job = (TestKind, f64, f64);
+
+/// Run every job (test, amplitude, sign) in parallel beside the reference relaxed at zero strain;
+/// returns that reference's relaxed stress and the probes in job order.
+fn run_probes<L: ContactLaw + Copy>(
+    base: &System,
+    law: L,
+    base_pairs: &[(usize, usize)],
+    jobs: &[Job],
+    s: &ModuliSettings,
+    method: RelaxMethod,
+) -> Result<(Matrix3<f64>, Vec<Probe>), String> {
+    let spec = &s.spec;
+    let e = spec.strain;
+    let bar = if s.progress {
+        ProgressBar::new(jobs.len() as u64)
+    } else {
+        ProgressBar::hidden()
+    };
+    bar.set_style(
+        ProgressStyle::with_template("moduli {bar:30} {pos}/{len} runs {elapsed} {msg}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    // the reference relaxed at zero strain: a leftover imbalance of the packing relaxes in every
+    // run alike, which the central differences cancel but the one-sided ones (the direction
+    // measure) do not, unless they start from this state's stress
+    let (reference, probes): (Result<Probe, String>, Vec<Result<Probe, String>>) = rayon::join(
+        || {
+            probe(
+                base,
+                law,
+                base_pairs,
+                &Matrix3::zeros(),
+                spec,
+                method,
+                false,
+            )
+        },
+        || {
+            jobs.par_iter()
+                .map(|&(t, a, sign)| {
+                    let record = s.record == Some(t) && a == e && sign > 0.0;
+                    let p = probe(
+                        base,
+                        law,
+                        base_pairs,
+                        &t.strain(a * sign),
+                        spec,
+                        method,
+                        record,
+                    );
+                    bar.inc(1);
+                    p
+                })
+                .collect()
+        },
+    );
+    bar.finish_and_clear();
+    let mut probes_ok = Vec::with_capacity(probes.len());
+    for p in probes {
+        probes_ok.push(p?);
+    }
+    Ok((reference?.relaxed, probes_ok))
+}
+
+/// The finished probes, looked up by job.
+struct Done<'a> {
+    jobs: &'a [Job],
+    probes: &'a [Probe],
+}
+
+impl Done<'_> {
+    fn find(&self, t: TestKind, a: f64, sign: f64) -> &Probe {
+        let k = self
+            .jobs
+            .iter()
+            .position(|j| j.0 == t && j.1 == a && j.2 == sign)
+            .expect("every job ran");
+        &self.probes[k]
+    }
+}
+
+/// One test's central differences and extras from its probes; its unconverged runs, drifts and
+/// recorded series go to `out`.
+fn test_result(
+    t: TestKind,
+    s: &ModuliSettings,
+    done: &Done,
+    base_stress: &Matrix3<f64>,
+    reference_relaxed: &Matrix3<f64>,
+    out: (
+        &mut Vec<(String, f64, u64, f64)>,
+        &mut Vec<String>,
+        &mut Vec<SeriesPoint>,
+    ),
+) -> TestResult {
+    let (unconverged, drifts, series) = out;
+    let e = s.spec.strain;
+    let (jobs, probes_ok) = (done.jobs, done.probes);
+    let find = |t: TestKind, a: f64, sign: f64| done.find(t, a, sign);
+    let (p, m) = (find(t, e, 1.0), find(t, e, -1.0));
+    let aff = (p.affine - m.affine) * 0.5;
+    let rel = (p.relaxed - m.relaxed) * 0.5;
+    let mut extra = Map::new();
+    if s.linearity {
+        let (p2, m2) = (find(t, 2.0 * e, 1.0), find(t, 2.0 * e, -1.0));
+        let aff2 = (p2.affine - m2.affine) * 0.5;
+        let rel2 = (p2.relaxed - m2.relaxed) * 0.5;
+        let lin = |d1: &Matrix3<f64>, d2: &Matrix3<f64>| {
+            let (s1, s2) = (t.signal(d1), t.signal(d2) / 2.0);
+            ((s2 - s1) / s1).abs()
+        };
+        extra.insert("linearity_affine".into(), json!(lin(&aff, &aff2)));
+        extra.insert("linearity_relaxed".into(), json!(lin(&rel, &rel2)));
+    }
+    let runs: Vec<&Probe> = jobs
+        .iter()
+        .zip(probes_ok)
+        .filter(|(j, _)| j.0 == t)
+        .map(|(_, p)| p)
+        .collect();
+    for (j, pr) in jobs.iter().zip(probes_ok).filter(|(j, _)| j.0 == t) {
+        if !pr.converged {
+            unconverged.push((t.key().to_string(), j.1 * j.2, pr.steps, pr.residual));
+        }
+        if let Some(why) = &pr.drift {
+            drifts.push(format!("{} at strain {:e}: {why}", t.key(), j.1 * j.2));
+        }
+    }
+    extra.insert(
+        "direction_affine".into(),
+        json!(direction(t, &p.affine, &m.affine, base_stress)),
+    );
+    extra.insert(
+        "direction_relaxed".into(),
+        json!(direction(t, &p.relaxed, &m.relaxed, reference_relaxed)),
+    );
+    extra.insert(
+        "initial_imbalance".into(),
+        json!(p.initial_imbalance.min(m.initial_imbalance)),
+    );
+    extra.insert("relax_steps_each".into(), json!([p.steps, m.steps]));
+    extra.insert("residual_each".into(), json!([p.residual, m.residual]));
+    extra.insert(
+        "converged".into(),
+        json!(runs.iter().all(|r| r.converged && r.drift.is_none())),
+    );
+    extra.insert(
+        "contacts_opened".into(),
+        json!(runs.iter().map(|r| r.opened).max().unwrap_or(0)),
+    );
+    extra.insert(
+        "contacts_closed".into(),
+        json!(runs.iter().map(|r| r.closed).max().unwrap_or(0)),
+    );
+    extra.insert(
+        "contacts_slid".into(),
+        json!(runs.iter().map(|r| r.sliding).max().unwrap_or(0)),
+    );
+    extra.insert(
+        "wall_s".into(),
+        json!(runs.iter().map(|r| r.wall_s).sum::<f64>()),
+    );
+    if !p.series.is_empty() {
+        *series = p.series.clone();
+    }
+    TestResult {
+        affine_dstress: rows(&symmetric(&aff)),
+        relaxed_dstress: rows(&symmetric(&rel)),
+        relax_steps: p.steps.max(m.steps),
+        residual: p.residual.max(m.residual),
+        extra,
+    }
 }
 
 /// A crossdem result around `tests`: the reference state from `snap`, the moduli from the tests,

@@ -117,8 +117,8 @@ fn mix(v: &mut [nalgebra::Vector3<f64>], f: &[nalgebra::Vector3<f64>], a: f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::packing::Packing;
     use crate::material::Material;
+    use crate::packing::Packing;
     use crate::physics::Hertz;
     use crate::space::Cell;
     use nalgebra::Vector3;

@@ -107,8 +107,8 @@ pub fn verlet_step<L: ContactLaw>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::packing::Packing;
     use crate::material::Material;
+    use crate::packing::Packing;
     use crate::physics::Hertz;
     use crate::space::Cell;
 
