@@ -189,7 +189,7 @@ fn step_stage<L: ContactLaw>(scene: &BenchScene, law: L, stage: Stage) -> CodeRu
 fn affine_relax_stage(scene: &BenchScene) -> Result<CodeRun, String> {
     let spec = scene.spec_for(Stage::AffineRelax);
     let m = &spec.material;
-    let law = HertzMindlin::from_material(&m, spec.alpha, spec.friction);
+    let law = HertzMindlin::from_material(m, spec.alpha, spec.friction);
     let mut sys = System::from_packing(&scene.packing, m, spec.skin);
     let mut c = Contacts::new(law);
     sys.compute_forces(&mut c, spec.dt, false);
@@ -225,12 +225,12 @@ pub fn bench_engine(scene: &BenchScene) -> Result<Vec<Measured>, String> {
     let m = &scene.spec.material;
     let threads = rayon::current_num_threads();
     let n = scene.packing.len();
-    let fr = HertzMindlin::from_material(&m, scene.spec.alpha, scene.spec.friction);
+    let fr = HertzMindlin::from_material(m, scene.spec.alpha, scene.spec.friction);
     let runs = [
         (Stage::Frictional, step_stage(scene, fr, Stage::Frictional)),
         (
             Stage::Frictionless,
-            step_stage(scene, Hertz::from_material(&m), Stage::Frictionless),
+            step_stage(scene, Hertz::from_material(m), Stage::Frictionless),
         ),
         (Stage::AffineRelax, affine_relax_stage(scene)?),
     ];

@@ -139,7 +139,7 @@ fn run_gas_here(s: &GasSettings, m: &Material) -> Result<GasRun, String> {
     let m_small = m.density * 4.0 / 3.0 * std::f64::consts::PI * r_small.powi(3);
     let t_contact = hertz_contact_time(0.5 * m_small, 0.5 * r_small, m.e_star(), 4.0 * s.speed);
     let dt = t_contact / s.steps_per_contact;
-    let mut c = Contacts::new(Hertz::from_material(&m));
+    let mut c = Contacts::new(Hertz::from_material(m));
     sys.compute_forces(&mut c, dt, false);
     let energy = |sys: &System, c: &Contacts<Hertz>| {
         kinetic_energy(sys, false) + normal_elastic_energy(sys, c).0

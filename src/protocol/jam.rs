@@ -62,7 +62,7 @@ fn relax_here(
     max_steps: u64,
 ) -> Result<(Packing, RelaxOutcome), String> {
     let mut sys = System::from_packing(p, m, 0.1 * p.max_radius());
-    let mut c = Contacts::new(Hertz::from_material(&m));
+    let mut c = Contacts::new(Hertz::from_material(m));
     let mut total = RelaxOutcome {
         steps: 0,
         residual: f64::INFINITY,

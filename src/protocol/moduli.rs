@@ -148,7 +148,7 @@ pub struct ModuliRun {
     /// The recorded relaxation, if asked for.
     pub series: Vec<SeriesPoint>,
     /// Runs that did not reach the tolerance: (test, amplitude, steps, residual).
-    pub unconverged: Vec<(String, f64, u64, f64)>,
+    pub unconverged: Vec<Unconverged>,
 }
 
 /// One strained copy of the reference state: the affine and relaxed stress and how it went.
@@ -277,6 +277,9 @@ fn run_with_law<L: ContactLaw + Copy>(
     })
 }
 
+/// A run that did not reach its tolerance: test, signed strain, steps, residual.
+pub type Unconverged = (String, f64, u64, f64);
+
 /// One probe of the tests.
 type Job = (TestKind, f64, f64);
 
@@ -369,7 +372,7 @@ fn test_result(
     base_stress: &Matrix3<f64>,
     reference_relaxed: &Matrix3<f64>,
     out: (
-        &mut Vec<(String, f64, u64, f64)>,
+        &mut Vec<Unconverged>,
         &mut Vec<String>,
         &mut Vec<SeriesPoint>,
     ),

@@ -32,7 +32,7 @@ pub struct StepRun {
 /// the relaxation's blow-up guard (non-finite state, or kinetic energy above ten times the start).
 pub fn undamped_run(p: &Packing, m: &Material, factor: f64, steps: u64) -> StepRun {
     let mut sys = System::from_packing(p, m, 0.1 * p.max_radius());
-    let mut c = Contacts::new(Hertz::from_material(&m));
+    let mut c = Contacts::new(Hertz::from_material(m));
     sys.compute_forces(&mut c, 0.0, false);
     let dt_crit = frictionless_dt_crit(&sys, &c);
     let (e_el, _) = normal_elastic_energy(&sys, &c);
@@ -92,7 +92,7 @@ pub struct ListCheck {
 /// per-grain forces with the brute-force search on the final positions.
 pub fn list_after_motion(p: &Packing, m: &Material, eps: &Matrix3<f64>, steps: u64) -> ListCheck {
     let mut sys = System::from_packing(p, m, 0.1 * p.max_radius());
-    let mut c = Contacts::new(Hertz::from_material(&m));
+    let mut c = Contacts::new(Hertz::from_material(m));
     sys.compute_forces(&mut c, 0.0, false);
     let builds0 = sys.nl.builds;
     let dt = 0.5 * frictionless_dt_crit(&sys, &c);
