@@ -7,8 +7,9 @@ use crate::io::Packing;
 use crate::linear::{apply, bulk, shear, stiffness, Stiffness, Voigt6};
 use crate::measure::{self, rows};
 use crate::physics::ContactLaw;
-use crate::protocol::moduli::{crossdem_result, ModuliRun, ModuliSettings, TestKind};
-use crate::system::{Contacts, System};
+use crate::protocol::moduli::{
+    crossdem_result, reference_state, ModuliRun, ModuliSettings, TestKind,
+};
 use serde_json::{json, Map, Value};
 use std::path::Path;
 use std::time::Instant;
@@ -65,9 +66,7 @@ pub fn run_exact<L: ContactLaw>(
 ) -> Result<ModuliRun, String> {
     let start = Instant::now();
     let spec = &s.spec;
-    let mut base = System::from_packing(packing, &spec.material, spec.skin);
-    let mut c0 = Contacts::new(law);
-    base.compute_forces(&mut c0, spec.dt, false);
+    let (base, c0) = reference_state(packing, spec, law);
     let snap = measure::snapshot(&base, &c0);
     let st = stiffness(&base, &c0)?;
     let e = spec.strain;

@@ -209,9 +209,7 @@ fn run_with_law<L: ContactLaw + Copy>(
     };
     let start = Instant::now();
     let spec = &s.spec;
-    let mut base = System::from_packing(packing, &spec.material, spec.skin);
-    let mut c0 = Contacts::new(law);
-    base.compute_forces(&mut c0, spec.dt, false);
+    let (base, c0) = reference_state(packing, spec, law);
     let snap = measure::snapshot(&base, &c0);
     let base_pairs = measure::contact_pairs(&base, &c0);
     let e = spec.strain;
@@ -454,6 +452,19 @@ fn test_result(
         residual: p.residual.max(m.residual),
         extra,
     }
+}
+
+/// The packing as given, at rest, with its forces evaluated once (no history advanced): the
+/// reference state of every test.
+pub fn reference_state<L: ContactLaw>(
+    packing: &Packing,
+    spec: &TestSpec,
+    law: L,
+) -> (System, Contacts<L>) {
+    let mut base = System::from_packing(packing, &spec.material, spec.skin);
+    let mut c0 = Contacts::new(law);
+    base.compute_forces(&mut c0, spec.dt, false);
+    (base, c0)
 }
 
 /// A crossdem result around `tests`: the reference state from `snap`, the moduli from the tests,
