@@ -24,7 +24,7 @@ pub struct DumpContact {
 }
 
 /// The `BOX BOUNDS` item of a cell in LAMMPS form (a along x, b in the xy plane); None otherwise.
-fn box_bounds(cell: &Cell) -> Option<String> {
+pub(crate) fn box_bounds(cell: &Cell) -> Option<String> {
     let h = cell.matrix();
     let (lx, ly, lz) = (h[(0, 0)], h[(1, 1)], h[(2, 2)]);
     if h[(1, 0)] != 0.0 || h[(2, 0)] != 0.0 || h[(2, 1)] != 0.0 {

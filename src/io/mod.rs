@@ -1,12 +1,16 @@
-//! Files at the edges: the packing format, atomic writes, results reused by fingerprint and input
+//! Files at the edges: the packing formats (crossdem's and the codes'), atomic writes, the
+//! output-folder lock, results reused by fingerprint and input
 //! errors that name their place.
 
 pub mod atomic;
 pub mod dump;
 pub mod error;
+pub mod formats;
+pub mod lock;
 pub mod packing;
 pub mod reuse;
 
 pub use atomic::write_atomic;
 pub use error::InputError;
+pub use formats::{read_any, write_any, Format, ReadOptions};
 pub use packing::{Packing, PackingFile};

@@ -44,7 +44,12 @@ impl PackingFile for Packing {
             cell,
             meta,
         };
-        check_cell(&p, &json_path)?;
+        let key = if p.meta.contains_key("L") || p.cell.is_orthorhombic() {
+            "L"
+        } else {
+            "h"
+        };
+        check_cell(&p, &json_path, key)?;
         Ok(p)
     }
 
@@ -84,19 +89,15 @@ impl PackingFile for Packing {
     }
 }
 
-/// Refuse a cell thinner than two largest diameters (a grain would touch its own image).
-fn check_cell(p: &Packing, json_path: &Path) -> Result<(), InputError> {
+/// Refuse a cell thinner than two largest diameters (a grain would touch its own image), naming
+/// the file and the field (`key`) that gave the cell.
+pub(crate) fn check_cell(p: &Packing, path: &Path, key: &str) -> Result<(), InputError> {
     let d = 2.0 * p.max_radius();
     let w = p.cell.perpendicular_widths();
-    let key = if p.meta.contains_key("L") || p.cell.is_orthorhombic() {
-        "L"
-    } else {
-        "h"
-    };
     for (k, wk) in w.iter().enumerate() {
         if *wk < 2.0 * d {
             return Err(InputError::field(
-                json_path,
+                path,
                 key,
                 format!(
                     "cell width {wk:e} m along cell vector {k} is thinner than two largest diameters ({:e} m)",
