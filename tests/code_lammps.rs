@@ -9,7 +9,7 @@ mod common;
 use common::fcc::LatticeSum;
 use crossdem::codes::lammps::output::read_contacts;
 use crossdem::codes::lammps::Lammps;
-use crossdem::codes::{is_installed, run_code, ReferenceCode, TestSpec};
+use crossdem::codes::{is_installed, run_code, Launcher, ReferenceCode, TestSpec};
 use crossdem::compare::{ModuliResult, ModuliSet};
 use crossdem::dynamics::Damping;
 use crossdem::io::{Packing, PackingFile};
@@ -110,7 +110,16 @@ fn run_fcc(alpha: f64, np: usize) -> (ModuliResult, Packing) {
     let p = Packing::read(&path).unwrap();
     let spec = fcc_spec(&p, alpha);
     let dir = tempfile::tempdir().unwrap();
-    let r = run_code(&Lammps, &p, &path, &spec, dir.path(), TIMEOUT, np).unwrap();
+    let r = run_code(
+        &Lammps,
+        &p,
+        &path,
+        &spec,
+        dir.path(),
+        TIMEOUT,
+        &Launcher::mpirun(np),
+    )
+    .unwrap();
     (r, p)
 }
 
@@ -162,7 +171,7 @@ fn run_planted(path: &Path, p: &Packing, spec: &TestSpec) -> ModuliResult {
     std::fs::write(d.join("setup.lmp"), planted).unwrap();
     let log = std::fs::File::create(d.join("log.txt")).unwrap();
     let status = Lammps
-        .command(d, 1)
+        .command(d, &Launcher::default())
         .current_dir(d)
         .stdin(Stdio::null())
         .stdout(log.try_clone().unwrap())
@@ -294,7 +303,16 @@ fn random500_with_friction_agrees_with_crossdem() {
     let p = Packing::read(&path).unwrap();
     let spec = random_spec(&p);
     let dir = tempfile::tempdir().unwrap();
-    let l = run_code(&Lammps, &p, &path, &spec, dir.path(), TIMEOUT, 1).unwrap();
+    let l = run_code(
+        &Lammps,
+        &p,
+        &path,
+        &spec,
+        dir.path(),
+        TIMEOUT,
+        &Launcher::default(),
+    )
+    .unwrap();
     let c = crossdem_result(&p, &path, &spec);
     assert_eq!(
         lammps_contacts(dir.path(), &p),

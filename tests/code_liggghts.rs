@@ -10,7 +10,7 @@ mod common;
 
 use common::fcc::LatticeSum;
 use crossdem::codes::liggghts::{Liggghts, INPUT};
-use crossdem::codes::{run_code, ReferenceCode, TestSpec};
+use crossdem::codes::{run_code, Launcher, ReferenceCode, TestSpec};
 use crossdem::compare::ModuliResult;
 use crossdem::io::{Packing, PackingFile};
 use crossdem::material::Material;
@@ -36,7 +36,7 @@ fn run(p: &Packing, spec: &TestSpec, dir: &Path, np: usize) -> ModuliResult {
         spec,
         dir,
         Duration::from_secs(600),
-        np,
+        &Launcher::mpirun(np),
     )
     .unwrap_or_else(|e| panic!("LIGGGHTS run failed: {e:#}"))
 }
@@ -191,7 +191,7 @@ fn plant_poisson_and_run(p: &Packing, path: &Path, spec: &TestSpec, dir: &Path) 
     .unwrap();
     let log = std::fs::File::create(dir.join("log.txt")).unwrap();
     let status = Liggghts
-        .command(dir, 1)
+        .command(dir, &Launcher::default())
         .current_dir(dir)
         .stdout(log.try_clone().unwrap())
         .stderr(log)
@@ -318,7 +318,7 @@ fn random_packing_matches_crossdem() {
         &spec,
         dir.path(),
         Duration::from_secs(600),
-        1,
+        &Launcher::default(),
     )
     .unwrap_or_else(|e| panic!("LIGGGHTS run failed: {e:#}"));
     assert_common(&r);

@@ -11,7 +11,7 @@
 mod common;
 
 use common::fcc::LatticeSum;
-use crossdem::codes::{is_installed, run_code, yade::Yade, ReferenceCode, TestSpec};
+use crossdem::codes::{is_installed, run_code, yade::Yade, Launcher, ReferenceCode, TestSpec};
 use crossdem::compare::{ModuliResult, ModuliSet};
 use crossdem::dynamics::Damping;
 use crossdem::io::{Packing, PackingFile};
@@ -48,7 +48,16 @@ fn spec(p: &Packing) -> TestSpec {
 
 fn run(p: &Packing, path: &Path, spec: &TestSpec, dir: &Path) -> ModuliResult {
     let _one = ONE_YADE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
-    run_code(&Yade, p, path, spec, dir, Duration::from_secs(600), 1).expect("yade run")
+    run_code(
+        &Yade,
+        p,
+        path,
+        spec,
+        dir,
+        Duration::from_secs(600),
+        &Launcher::default(),
+    )
+    .expect("yade run")
 }
 
 /// Emit, plant `nu = 0.25` in the input (and `max_steps` relaxation steps), run and parse.
@@ -69,7 +78,7 @@ fn run_planted(p: &Packing, path: &Path, spec: &TestSpec, max_steps: u64) -> Mod
     let _one = ONE_YADE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let log = std::fs::File::create(dir.path().join("log.txt")).unwrap();
     let status = Yade
-        .command(dir.path(), 1)
+        .command(dir.path(), &Launcher::default())
         .current_dir(dir.path())
         .stdin(Stdio::null())
         .stdout(log.try_clone().unwrap())

@@ -24,6 +24,9 @@ pub struct BenchArgs {
     /// Use this packing instead of the default one.
     #[arg(long)]
     pub packing: Option<PathBuf>,
+    /// How --packing is read (any format of `crossdem convert`).
+    #[command(flatten)]
+    pub format: super::convert_cmd::PackingFormat,
     /// Reference codes: `all` (every installed one; the others are listed), `none` or a comma
     /// list of lammps, liggghts, yade (each must be installed).
     #[arg(long, default_value = "all")]
@@ -160,10 +163,10 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
     let (names, missing) = codes_to_run(&a.codes, &a.executables)?;
     let codes = named(all(), &names);
     let given = match &a.packing {
-        Some(p) => Some(Packing::read(p)?),
+        Some(p) => Some(a.format.read(p)?),
         None => None,
     };
-    super::common::create_out(&a.out)?;
+    let _lock = crate::io::lock::lock_folder(&a.out)?;
     for line in &missing {
         eprintln!("not run: {line}");
     }

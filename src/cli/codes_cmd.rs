@@ -1,9 +1,11 @@
 //! `crossdem emit` and `crossdem run`: the reference codes from the command line.
 
 use super::common::{check_law, check_runs, parse_strain, Executables, Failed};
-use crate::codes::{by_name, is_installed, not_installed, run_code, TestSpec};
+use super::convert_cmd::PackingFormat;
+use crate::codes::runner::write_run_script;
+use crate::codes::{by_name, is_installed, not_installed, run_code, Launcher, TestSpec};
 use crate::compare::ModuliResult;
-use crate::io::{InputError, Packing, PackingFile};
+use crate::io::{InputError, Packing};
 use crate::material::Material;
 use clap::Args;
 use std::path::PathBuf;
@@ -15,9 +17,16 @@ pub struct CodeArgs {
     /// Reference code: lammps, liggghts or yade.
     #[arg(long)]
     pub code: String,
-    /// Packing CSV (with its JSON sidecar beside it).
+    /// Packing: a CSV (with its JSON sidecar beside it) or a file of `--from`'s formats.
     #[arg(long)]
     pub packing: PathBuf,
+    /// How --packing is read.
+    #[command(flatten)]
+    pub format: PackingFormat,
+    /// Command that starts LAMMPS and LIGGGHTS (e.g. `srun -n 64`); default `mpirun
+    /// --allow-run-as-root -np N` when --np N > 1, else none. Written into DIR/run.sh.
+    #[arg(long, value_name = "CMD")]
+    pub launcher: Option<String>,
     /// Tangential stiffness multiplier alpha.
     #[arg(long, default_value_t = 1.0)]
     pub alpha: f64,
@@ -73,7 +82,7 @@ fn prepare(a: &CodeArgs) -> anyhow::Result<(Packing, TestSpec)> {
     if a.max_steps == 0 {
         return Err(InputError::flag("--max-steps", "must be >= 1").into());
     }
-    let packing = Packing::read(&a.packing)?;
+    let packing = a.format.read(&a.packing)?;
     let mut spec =
         TestSpec::for_packing(&packing, Material::default(), a.alpha, a.friction, strain);
     spec.tol = a.tol;
@@ -88,6 +97,8 @@ pub fn emit(a: EmitArgs) -> anyhow::Result<()> {
     let (packing, spec) = prepare(&a.common)?;
     std::fs::create_dir_all(&a.common.out)?;
     code.emit(&packing, &a.common.packing, &spec, &a.common.out)?;
+    let launcher = Launcher::from_flags(a.common.launcher.as_deref(), 1)?;
+    write_run_script(&a.common.out, &code.command(&a.common.out, &launcher))?;
     eprintln!(
         "wrote {} run directory {}",
         code.name(),
@@ -113,7 +124,7 @@ pub fn run(a: RunArgs) -> anyhow::Result<()> {
         &spec,
         &a.common.out,
         Duration::from_secs_f64(a.timeout),
-        a.np,
+        &Launcher::from_flags(a.common.launcher.as_deref(), a.np)?,
     )?;
     let json = serde_json::to_string_pretty(&r)?;
     crate::io::write_atomic(&a.common.out.join("result.json"), json.as_bytes())?;

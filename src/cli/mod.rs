@@ -4,6 +4,7 @@ pub mod bench_cmd;
 pub mod codes_cmd;
 pub mod common;
 pub mod compare_cmd;
+pub mod convert_cmd;
 pub mod lattice_cmd;
 pub mod moduli_cmd;
 pub mod paper_cmd;
@@ -36,6 +37,9 @@ pub enum Command {
     Emit(codes_cmd::EmitArgs),
     /// Emit, run an installed reference code and print its results as crossdem.moduli.v1 JSON.
     Run(codes_cmd::RunArgs),
+    /// Convert a packing between crossdem's CSV and the codes' files (LAMMPS data and dump, YADE
+    /// text, extended XYZ).
+    Convert(convert_cmd::ConvertArgs),
     /// Write a slightly compressed FCC crystal packing (a case with known answers).
     Fcc(lattice_cmd::FccArgs),
     /// Check crossdem.moduli.v1 results against a reference result; write reports and plots.
@@ -58,6 +62,7 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
         Command::Moduli(a) => moduli_cmd::moduli(a),
         Command::Emit(a) => codes_cmd::emit(a),
         Command::Run(a) => codes_cmd::run(a),
+        Command::Convert(a) => convert_cmd::convert(a),
         Command::Fcc(a) => lattice_cmd::fcc(a),
         Command::Compare(a) => compare_cmd::compare(a),
         Command::Prepare(a) => prepare_cmd::run(a),

@@ -2,7 +2,7 @@
 
 use super::common::{check_law, check_range, parse_strain, Failed};
 use crate::dynamics::Damping;
-use crate::io::{InputError, Packing, PackingFile};
+use crate::io::InputError;
 use crate::material::Material;
 use crate::physics::timestep::check_step;
 use crate::protocol::moduli::{run_moduli, ModuliSettings, RelaxChoice};
@@ -17,6 +17,9 @@ pub struct ModuliArgs {
     /// Packing CSV (with its JSON sidecar beside it), static and frictionless-prepared.
     #[arg(long)]
     pub packing: PathBuf,
+    /// How --packing is read (any format of `crossdem convert`).
+    #[command(flatten)]
+    pub format: super::convert_cmd::PackingFormat,
     /// Tangential stiffness multiplier alpha (0: frictionless law, no history, no rotations).
     #[arg(long, default_value_t = 1.0)]
     pub alpha: f64,
@@ -111,7 +114,7 @@ pub fn moduli(a: ModuliArgs) -> anyhow::Result<()> {
     )?;
     let relax = parse_relax(&a.relax, parse_damping(&a.damping)?)?;
     set_threads(a.threads)?;
-    let packing = Packing::read(&a.packing)?;
+    let packing = a.format.read(&a.packing)?;
     let mut spec =
         TestSpec::for_packing(&packing, Material::default(), a.alpha, a.friction, strain);
     spec.tol = a.tol;

@@ -48,6 +48,7 @@ pub fn run(a: PaperArgs) -> anyhow::Result<()> {
     scene
         .validate()
         .map_err(|(k, m)| InputError::field(std::path::Path::new("<scene>"), &k, m))?;
+    let _lock = crate::io::lock::lock_folder(&a.out)?;
     let result = run_paper(&scene, &a.out, true).map_err(anyhow::Error::msg)?;
     let figures = write_figures(&scene, &result, &a.out)?;
     write_report(&scene, &result, &figures, &a.out.join("report.md"))?;

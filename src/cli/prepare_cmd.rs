@@ -88,6 +88,7 @@ pub fn run(a: PrepareArgs) -> anyhow::Result<()> {
         stop_after: None,
         checkpoint_every: a.checkpoint_every,
     };
+    let _lock = crate::io::lock::lock_folder(&a.out)?;
     let done = prepare(&job)
         .map_err(anyhow::Error::msg)?
         .expect("no stop_after");

@@ -20,6 +20,9 @@ pub struct SpeedArgs {
     /// to the output directory.
     #[arg(long)]
     pub packing: Option<PathBuf>,
+    /// How --packing is read (any format of `crossdem convert`).
+    #[command(flatten)]
+    pub format: super::convert_cmd::PackingFormat,
     /// Reference codes: `all` (every installed one; the others are listed), `none` or a comma
     /// list of lammps, liggghts, yade (each must be installed).
     #[arg(long, default_value = "all")]
@@ -96,7 +99,7 @@ pub fn speed_vs_error(a: SpeedArgs) -> anyhow::Result<()> {
     let (names, missing) = codes_to_run(&a.codes, &a.executables)?;
     let codes = named(all(), &names);
     let given = match &a.packing {
-        Some(p) => Some((Packing::read(p)?, p.clone())),
+        Some(p) => Some((a.format.read(p)?, p.clone())),
         None => None,
     };
     if let Some((packing, path)) = &given {

@@ -24,6 +24,13 @@ pub struct ValidateArgs {
     /// Packing CSV; without it `prepare` makes 250 grains at 100 kPa first (in DIR/prepare/).
     #[arg(long)]
     pub packing: Option<PathBuf>,
+    /// How --packing is read (any format of `crossdem convert`).
+    #[command(flatten)]
+    pub format: super::convert_cmd::PackingFormat,
+    /// Command that starts LAMMPS and LIGGGHTS (e.g. `srun -n 64`); default `mpirun
+    /// --allow-run-as-root -np N` when --np N > 1.
+    #[arg(long, value_name = "CMD")]
+    pub launcher: Option<String>,
     /// Codes to run beside crossdem: `all` (every installed one; the others are listed), `none`
     /// (crossdem alone, nothing compared) or a comma list of lammps, liggghts, yade (each must be
     /// installed).
@@ -151,7 +158,7 @@ fn inputs(a: &ValidateArgs) -> anyhow::Result<Inputs> {
         (None, None) => None,
     };
     let packing = match path {
-        Some(p) => Some((Packing::read(&p)?, p)),
+        Some(p) => Some((a.format.read(&p)?, p)),
         None => None,
     };
     Ok(Inputs {
@@ -186,7 +193,7 @@ fn run_codes(
                     spec,
                     &dir,
                     Duration::from_secs_f64(a.timeout),
-                    a.np,
+                    &codes::Launcher::from_flags(a.launcher.as_deref(), a.np)?,
                 )
             },
         );
@@ -223,7 +230,7 @@ fn report_not_run(out: &Path, lines: &[String]) -> anyhow::Result<()> {
 /// an installed code failed to run. Codes `--codes all` found not installed are listed, not failed.
 pub fn validate(a: ValidateArgs) -> anyhow::Result<()> {
     let inputs = inputs(&a)?;
-    super::common::create_out(&a.out)?;
+    let _lock = crate::io::lock::lock_folder(&a.out)?;
     let (packing, packing_path) = match inputs.packing {
         Some(pp) => pp,
         None => {

@@ -9,7 +9,7 @@ pub mod runner;
 pub mod yade;
 
 pub use crate::spec::TestSpec;
-pub use runner::{assemble_result, executable, is_installed, not_installed, run_code};
+pub use runner::{assemble_result, executable, is_installed, not_installed, run_code, Launcher};
 
 use crate::compare::ModuliResult;
 use crate::io::{InputError, Packing};
@@ -55,9 +55,9 @@ pub trait ReferenceCode: Sync {
         spec: &TestSpec,
         dir: &Path,
     ) -> anyhow::Result<()>;
-    /// The command that runs an emitted directory, with `np` MPI processes where the code has MPI.
-    /// It is started with `dir` as its working directory; stdout and stderr go to `dir/log.txt`.
-    fn command(&self, dir: &Path, np: usize) -> Command;
+    /// The command that runs an emitted directory, under `launcher` where the code has MPI. It is
+    /// started with `dir` as its working directory; stdout and stderr go to `dir/log.txt`.
+    fn command(&self, dir: &Path, launcher: &Launcher) -> Command;
     /// Read a finished run directory into a result (`wall_s` is set by the runner).
     fn parse(
         &self,

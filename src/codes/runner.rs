@@ -4,7 +4,7 @@
 use super::{ReferenceCode, TestSpec};
 use crate::compare::verdict::record_verdict;
 use crate::compare::{Moduli, ModuliResult, Tests, SCHEMA};
-use crate::io::Packing;
+use crate::io::{InputError, Packing};
 use crate::measure::coordination;
 use anyhow::{bail, Context};
 use serde_json::{Map, Value};
@@ -123,8 +123,110 @@ pub fn run_logged(
     }
 }
 
+/// How LAMMPS and LIGGGHTS are started: the words put before the program (`mpirun
+/// --allow-run-as-root -np 4`, `srun -n 64`, `mpiexec -f hosts -n 64`), none for a serial run.
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub struct Launcher {
+    words: Vec<String>,
+}
+
+impl Launcher {
+    /// The default: `mpirun --allow-run-as-root -np N` for `np` > 1, none for one process.
+    pub fn mpirun(np: usize) -> Launcher {
+        if np <= 1 {
+            return Launcher::default();
+        }
+        let words = ["mpirun", "--allow-run-as-root", "-np", &np.to_string()];
+        Launcher {
+            words: words.iter().map(|w| w.to_string()).collect(),
+        }
+    }
+
+    /// `--launcher CMD`: words split as a shell splits them (single and double quotes, backslash);
+    /// an empty CMD runs the program alone.
+    pub fn parse(s: &str) -> Result<Launcher, InputError> {
+        let mut words = Vec::new();
+        let mut word: Option<String> = None;
+        let mut quote = None;
+        let mut chars = s.chars();
+        while let Some(c) = chars.next() {
+            match (quote, c) {
+                (None, c) if c.is_whitespace() => words.extend(word.take()),
+                (None, '\\') | (Some('"'), '\\') => match chars.next() {
+                    Some(n) => word.get_or_insert_with(String::new).push(n),
+                    None => return Err(InputError::flag("--launcher", "ends with a backslash")),
+                },
+                (None, '\'' | '"') => {
+                    quote = Some(c);
+                    word.get_or_insert_with(String::new);
+                }
+                (Some(q), c) if c == q => quote = None,
+                (_, c) => word.get_or_insert_with(String::new).push(c),
+            }
+        }
+        if quote.is_some() {
+            return Err(InputError::flag(
+                "--launcher",
+                format!("unclosed quote in {s:?}"),
+            ));
+        }
+        words.extend(word);
+        Ok(Launcher { words })
+    }
+
+    /// `--launcher CMD` when given, else the default for `--np` ([`Launcher::mpirun`]).
+    pub fn from_flags(launcher: Option<&str>, np: usize) -> Result<Launcher, InputError> {
+        match launcher {
+            Some(s) => Launcher::parse(s),
+            None => Ok(Launcher::mpirun(np)),
+        }
+    }
+
+    /// The command that starts `program` under this launcher.
+    pub fn command(&self, program: &Path) -> Command {
+        match self.words.split_first() {
+            Some((first, rest)) => {
+                let mut c = Command::new(first);
+                c.args(rest).arg(program);
+                c
+            }
+            None => Command::new(program),
+        }
+    }
+}
+
+/// A word as a POSIX shell reads it back: bare when it holds only safe characters, else in single
+/// quotes.
+fn shell_word(w: &str) -> String {
+    let safe = |c: char| c.is_ascii_alphanumeric() || "-_./=:,+@%".contains(c);
+    if !w.is_empty() && w.chars().all(safe) {
+        w.to_string()
+    } else {
+        format!("'{}'", w.replace('\'', "'\\''"))
+    }
+}
+
+/// The file that reruns a run directory by hand (or through a batch queue: `sbatch run.sh`).
+pub const RUN_SCRIPT: &str = "run.sh";
+
+/// Write `dir/run.sh`: `#!/bin/sh` and one line that runs `cmd` in the directory with its output
+/// in `log.txt`, as crossdem runs it.
+pub fn write_run_script(dir: &Path, cmd: &Command) -> std::io::Result<()> {
+    let mut words = vec![shell_word(&cmd.get_program().to_string_lossy())];
+    words.extend(cmd.get_args().map(|a| shell_word(&a.to_string_lossy())));
+    let text = format!(
+        "#!/bin/sh\ncd \"$(dirname \"$0\")\" && exec {} >log.txt 2>&1\n",
+        words.join(" ")
+    );
+    let path = dir.join(RUN_SCRIPT);
+    crate::io::write_atomic(&path, text.as_bytes())?;
+    use std::os::unix::fs::PermissionsExt;
+    std::fs::set_permissions(&path, std::fs::Permissions::from_mode(0o755))
+}
+
 /// Emit, run and parse: the whole `crossdem run` for one code. The run directory keeps the input,
-/// the code's log (`log.txt`) and its raw output files.
+/// the code's log (`log.txt`), its raw output files and `run.sh`; LAMMPS and LIGGGHTS start under
+/// `launcher`.
 pub fn run_code(
     code: &dyn ReferenceCode,
     packing: &Packing,
@@ -132,16 +234,19 @@ pub fn run_code(
     spec: &TestSpec,
     dir: &Path,
     timeout: Duration,
-    np: usize,
+    launcher: &Launcher,
 ) -> anyhow::Result<ModuliResult> {
     if !is_installed(code) {
         bail!("{}", not_installed(code));
     }
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     code.emit(packing, packing_path, spec, dir)?;
+    let cmd = code.command(dir, launcher);
+    write_run_script(dir, &cmd)
+        .with_context(|| format!("cannot write {}", dir.join(RUN_SCRIPT).display()))?;
     let log_path = dir.join("log.txt");
     let start = Instant::now();
-    let status = run_logged(code.command(dir, np), dir, code.name(), timeout, |_| {})?;
+    let status = run_logged(cmd, dir, code.name(), timeout, |_| {})?;
     let wall = start.elapsed().as_secs_f64();
     let parsed = code.parse(dir, packing, packing_path, spec);
     if !status.success() && parsed.is_err() {
@@ -222,4 +327,29 @@ fn reached_tolerance(tests: &Tests, extra: &Map<String, Value>, tol: f64) -> boo
                 None => t.residual < tol,
             },
         )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_launcher_is_split_as_a_shell_splits_it_and_written_back_the_same() {
+        let l = Launcher::parse(r#"srun -n 64 --export="A B" 'x y'\ z"#).unwrap();
+        assert_eq!(l.words, ["srun", "-n", "64", "--export=A B", "x y z"]);
+        assert_eq!(Launcher::parse("  ").unwrap(), Launcher::default());
+        assert_eq!(Launcher::mpirun(1), Launcher::default());
+        assert_eq!(
+            Launcher::from_flags(None, 4).unwrap().words,
+            ["mpirun", "--allow-run-as-root", "-np", "4"]
+        );
+        assert!(Launcher::parse("srun 'oops").is_err());
+        let c = l.command(Path::new("lmp"));
+        let words: Vec<String> = std::iter::once(c.get_program())
+            .chain(c.get_args())
+            .map(|w| shell_word(&w.to_string_lossy()))
+            .collect();
+        let back = Launcher::parse(&words.join(" ")).unwrap();
+        assert_eq!(back.words, [&l.words[..], &["lmp".to_string()]].concat());
+    }
 }

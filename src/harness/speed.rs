@@ -4,7 +4,7 @@
 //!
 //! mu is the pure-shear modulus, or the biaxial one where a code has no pure-shear test.
 
-use crate::codes::{run_code, ReferenceCode, TestSpec};
+use crate::codes::{run_code, Launcher, ReferenceCode, TestSpec};
 use crate::compare::{ModuliResult, ModuliSet};
 use crate::dynamics::Damping;
 use crate::io::Packing;
@@ -264,7 +264,15 @@ pub fn run_ladder(
                     continue;
                 }
                 let dir = s.work_dir.join(format!("{}-dt{f}-tol{tol:e}", code.name()));
-                match run_code(*code, packing, path, &spec, &dir, s.timeout, s.np) {
+                match run_code(
+                    *code,
+                    packing,
+                    path,
+                    &spec,
+                    &dir,
+                    s.timeout,
+                    &Launcher::mpirun(s.np),
+                ) {
                     Ok(r) => match point(code.name(), "relax", tol, f, &r) {
                         Some(p) => progress(&file(&mut rep, p, &r)),
                         None => rep

@@ -1,7 +1,7 @@
 //! The golden check of emitted run directories: `crossdem emit --code CODE --packing
 //! reference_inputs/packings/NAME.csv` with the default flags must write, byte for byte, the
 //! committed `reference_inputs/NAME/CODE/` (emission is deterministic: no timestamps, no absolute
-//! paths). After an intended change of an emitter, run the golden tests with `CROSSDEM_BLESS=1`
+//! paths; `run.sh` names the program found on PATH, so the `CROSSDEM_*` executables are unset). After an intended change of an emitter, run the golden tests with `CROSSDEM_BLESS=1`
 //! to rewrite the committed directories, and review the diff.
 
 use std::collections::BTreeSet;
@@ -26,6 +26,9 @@ fn files(dir: &Path) -> BTreeSet<String> {
 fn emit(code: &str, name: &str, out: &Path) {
     let status = Command::new(env!("CARGO_BIN_EXE_crossdem"))
         .current_dir(root())
+        .env_remove("CROSSDEM_LMP")
+        .env_remove("CROSSDEM_LIGGGHTS")
+        .env_remove("CROSSDEM_YADE")
         .args(["emit", "--code", code, "--packing"])
         .arg(format!("reference_inputs/packings/{name}.csv"))
         .arg("--out")

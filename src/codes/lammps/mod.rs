@@ -97,18 +97,10 @@ impl ReferenceCode for Lammps {
         Ok(())
     }
 
-    fn command(&self, _dir: &Path, np: usize) -> Command {
-        if np > 1 {
-            let mut c = Command::new("mpirun");
-            c.args(["--allow-run-as-root", "-np", &np.to_string()])
-                .arg(super::runner::executable(self));
-            c.args(["-in", DRIVER]);
-            c
-        } else {
-            let mut c = Command::new(super::runner::executable(self));
-            c.args(["-in", DRIVER]);
-            c
-        }
+    fn command(&self, _dir: &Path, launcher: &super::Launcher) -> Command {
+        let mut c = launcher.command(&super::runner::executable(self));
+        c.args(["-in", DRIVER]);
+        c
     }
 
     fn parse(

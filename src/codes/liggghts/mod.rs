@@ -100,19 +100,10 @@ impl ReferenceCode for Liggghts {
     ) -> anyhow::Result<()> {
         emit::write_run_dir(packing, packing_path, spec, dir)
     }
-    fn command(&self, _dir: &Path, np: usize) -> Command {
-        let script = ["-in", INPUT, "-log", LOG];
-        if np > 1 {
-            let mut c = Command::new("mpirun");
-            c.args(["--allow-run-as-root", "-np", &np.to_string()])
-                .arg(crate::codes::runner::executable(self))
-                .args(script);
-            c
-        } else {
-            let mut c = Command::new(crate::codes::runner::executable(self));
-            c.args(script);
-            c
-        }
+    fn command(&self, _dir: &Path, launcher: &crate::codes::Launcher) -> Command {
+        let mut c = launcher.command(&crate::codes::runner::executable(self));
+        c.args(["-in", INPUT, "-log", LOG]);
+        c
     }
     fn parse(
         &self,

@@ -57,8 +57,9 @@ impl ReferenceCode for Yade {
         )?;
         Ok(())
     }
-    /// YADE has no MPI path here (`np` is ignored); one OpenMP thread keeps runs deterministic.
-    fn command(&self, _dir: &Path, _np: usize) -> Command {
+    /// YADE has no MPI path here (the launcher is not used); one OpenMP thread keeps runs
+    /// deterministic.
+    fn command(&self, _dir: &Path, _launcher: &crate::codes::Launcher) -> Command {
         let mut c = Command::new(crate::codes::runner::executable(self));
         c.args(["-j1", "-n", "-x", INPUT]);
         c
