@@ -448,3 +448,39 @@ fn run_starts_the_code_under_the_launcher_and_run_sh_reruns_it() {
         "run.sh did not rerun LAMMPS"
     );
 }
+
+/// LAMMPS's own files of a triclinic packing, whose grains LAMMPS wraps into the tilted box: a
+/// data file (image flags), a dump of scaled positions with image flags and diameters, and one of
+/// unwrapped positions, all in a shuffled column order. Each reads back to the CSV's cell (the
+/// dump's through its bounding box) and positions (to rounding: LAMMPS wrapped and crossdem
+/// unwrapped them).
+#[test]
+fn lammps_triclinic_files_read_back_the_cell_and_the_grains() {
+    let d = tempfile::tempdir().unwrap();
+    let csv = triclinic(d.path());
+    let deck = d.path().join("deck");
+    lammps_rewrites(
+        &csv,
+        &deck,
+        "write_data tri.data\n\
+         write_dump all custom scaled.dump ix zs id iy diameter xs iz ys modify format float %.17g\n\
+         write_dump all custom unwrapped.dump yu radius id xu zu modify format float %.17g",
+    );
+    let want = Packing::read(&csv).unwrap();
+    let l = want.cell.matrix()[(0, 0)];
+    for file in ["tri.data", "scaled.dump", "unwrapped.dump"] {
+        let got = read_any(&deck.join(file), &ReadOptions::default()).unwrap();
+        assert_eq!(got.ids, want.ids, "{file}");
+        assert_eq!(got.radius, want.radius, "{file}");
+        for (x, y) in got.cell.matrix().iter().zip(want.cell.matrix().iter()) {
+            assert!(
+                (x - y).abs() <= 2.0 * f64::EPSILON * l,
+                "{file}: cell {x:e} vs {y:e}"
+            );
+        }
+        let worst = (0..want.len())
+            .map(|i| (got.pos[i] - want.pos[i]).amax())
+            .fold(0.0, f64::max);
+        assert!(worst < 1e-12 * l, "{file}: positions off by {worst:e} m");
+    }
+}

@@ -127,6 +127,7 @@ fn inputs(a: &ValidateArgs) -> anyhow::Result<Inputs> {
     parse_strain(&a.strain)?;
     check_range("--tol", a.tol, 1e-16, 1.0, "tol must be in [1e-16, 1]")?;
     check_runs(a.timeout, a.np)?;
+    codes::Launcher::from_flags(a.launcher.as_deref(), a.np)?;
     a.executables.apply()?;
     let choice = parse_codes(&a.codes)?;
     let (names, missing) = match &a.against {

@@ -101,10 +101,10 @@ impl Format {
             && (second.contains("Lattice=") || second.contains("Properties="))
         {
             Ok(Format::ExtXyz)
+        } else if text.lines().any(|l| l.trim_start().starts_with("Atoms")) {
+            Ok(Format::LammpsData) // its first line is a free comment, perhaps starting with #
         } else if first.starts_with('#') {
             Ok(Format::YadeText)
-        } else if text.lines().any(|l| l.trim_start().starts_with("Atoms")) {
-            Ok(Format::LammpsData)
         } else {
             let names: Vec<&str> = FORMATS.iter().map(|f| f.name()).collect();
             Err(InputError::file(
@@ -439,4 +439,82 @@ fn read_text(path: &Path) -> Result<String, InputError> {
         return Err(InputError::file(path, "empty file"));
     }
     Ok(text)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn read(name: &str, text: &str, opts: ReadOptions) -> Result<Packing, InputError> {
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join(name);
+        std::fs::write(&p, text).unwrap();
+        read_any(&p, &opts)
+    }
+
+    #[test]
+    fn a_data_file_with_an_origin_image_flags_and_a_hash_title_reads_to_known_positions() {
+        let text = "# a title\n\n2 atoms\n-1e-3 1e-3 xlo xhi\n0 2e-3 ylo yhi\n0 2e-3 zlo zhi\n\
+                    5e-4 0 0 xy xz yz\n\nAtoms # sphere\n\n2 1 2e-4 2500 0 1e-3 1e-3 1 0 -1\n\
+                    1 1 2e-4 2500 -9e-4 1e-4 1e-4\n\nVelocities\n\n1 0 0 0 0 0 0\n";
+        let p = read("a", text, ReadOptions::default()).unwrap();
+        assert_eq!(p.ids, [1, 2]);
+        assert_eq!(p.radius, [1e-4, 1e-4]);
+        // x - xlo, then + a - c with a = (2e-3, 0, 0), b = (5e-4, 2e-3, 0), c = (0, 0, 2e-3)
+        assert_eq!(p.pos[1], Vector3::new(1e-3 + 2e-3, 1e-3, 1e-3 - 2e-3));
+        assert_eq!(p.cell.vectors()[1], [5e-4, 2e-3, 0.0]);
+    }
+
+    #[test]
+    fn a_dump_reads_its_last_frame_or_the_one_asked_for_in_any_column_order() {
+        let frame = |t: u32, x: &str| {
+            format!(
+                "ITEM: TIMESTEP\n{t}\nITEM: NUMBER OF ATOMS\n2\nITEM: BOX BOUNDS xy xz yz pp pp pp\n\
+                 -2e-4 2e-3 -2e-4\n0 2e-3 0\n0 2e-3 0\nITEM: ATOMS diameter zs id ys xs\n\
+                 2e-4 0.5 7 0.5 {x}\n2e-4 0.1 3 0.1 0.1\n"
+            )
+        };
+        let text = frame(0, "0.25") + &frame(100, "0.5");
+        let last = read("d", &text, ReadOptions::default()).unwrap();
+        // bounding box: xlo = -2e-4 - min(0, xy) = 0, xhi = 2e-3 - max(0, xy) = 2e-3, xy = -2e-4
+        assert_eq!(last.cell.vectors()[1], [-2e-4, 2e-3, 0.0]);
+        assert_eq!(last.ids, [3, 7]);
+        assert_eq!(last.radius, [1e-4, 1e-4]);
+        assert_eq!(last.pos[1], last.cell.to_cart(&Vector3::new(0.5, 0.5, 0.5)));
+        let first = ReadOptions {
+            frame: Some(0),
+            ..Default::default()
+        };
+        let p = read("d", &text, first).unwrap();
+        assert_eq!(p.pos[1], p.cell.to_cart(&Vector3::new(0.25, 0.5, 0.5)));
+    }
+
+    #[test]
+    fn extxyz_and_yade_text_read_cells_origins_and_diameters() {
+        let xyz = "2\nLattice=\"2e-3 0 0 0 2e-3 0 0 0 2e-3\" Origin=\"-1e-3 0 0\" \
+                   Properties=species:S:1:pos:R:3:diameter:R:1:id:I:1\n\
+                   X -1e-3 0 0 2e-4 9\nX 0 0 0 2e-4 4\n";
+        let p = read("x", xyz, ReadOptions::default()).unwrap();
+        assert_eq!(p.ids, [4, 9]);
+        assert_eq!(p.pos, [Vector3::new(1e-3, 0.0, 0.0), Vector3::zeros()]);
+        assert_eq!(p.radius, [1e-4, 1e-4]);
+        let yade = "#format id_x_y_z_r_matId\n# cell 2e-3 2e-3 2e-3\n0 1e-4 1e-4 1e-4 1e-4 0\n\
+                    5 5e-4 1e-4 1e-4 1e-4 0\n";
+        let p = read("y", yade, ReadOptions::default()).unwrap();
+        assert_eq!(p.ids, [1, 6]);
+        assert_eq!(p.cell.vectors()[2], [0.0, 0.0, 2e-3]);
+        let flag = ReadOptions {
+            cell: Some(parse_cell("3e-3,3e-3,3e-3").unwrap()),
+            ..Default::default()
+        };
+        assert_eq!(
+            read("y", yade, flag).unwrap().cell.volume(),
+            3e-3f64.powi(3)
+        );
+        assert!(parse_cell("1,2").is_err());
+        assert_eq!(
+            Format::sniff(Path::new("a"), "#format x_y_z_r\n").unwrap(),
+            Format::YadeText
+        );
+    }
 }
