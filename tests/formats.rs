@@ -307,17 +307,22 @@ fn wait_for_lock(dir: &Path, pid: u32) {
     }
 }
 
+/// A preparation long enough (a few seconds) to be caught holding its folder.
+fn prepare_args(dir: &Path) -> Vec<&str> {
+    vec![
+        "prepare",
+        "--n",
+        "400",
+        "--pressure",
+        "1e5",
+        "--out",
+        s(dir),
+    ]
+}
+
 fn prepare_into(dir: &Path) -> std::process::Child {
     crossdem()
-        .args([
-            "prepare",
-            "--n",
-            "400",
-            "--pressure",
-            "1e5",
-            "--out",
-            s(dir),
-        ])
+        .args(prepare_args(dir))
         .stdout(Stdio::null())
         .stderr(Stdio::null())
         .spawn()
@@ -331,15 +336,7 @@ fn a_second_process_is_refused_and_a_killed_one_does_not_block() {
     let mut first = prepare_into(&out);
     wait_for_lock(&out, first.id());
     for args in [
-        vec![
-            "prepare",
-            "--n",
-            "400",
-            "--pressure",
-            "1e5",
-            "--out",
-            s(&out),
-        ],
+        prepare_args(&out),
         vec!["validate", "--codes", "none", "--out", s(&out)],
     ] {
         let (code, _, err) = run(&args);
