@@ -481,3 +481,41 @@ fn lammps_triclinic_files_read_back_the_cell_and_the_grains() {
         assert!(worst < 1e-12 * l, "{file}: positions off by {worst:e} m");
     }
 }
+
+/// YADE's own `export.textExt` of a packing, with the cell in its comment as `docs/formats.md`
+/// shows: read back with ids in body order, the cell exact, and positions and radii to YADE's
+/// six digits (`%g`).
+#[test]
+fn a_yade_export_reads_back_to_six_digits() {
+    let d = tempfile::tempdir().unwrap();
+    let csv = root().join("reference_inputs/packings/random500.csv");
+    let script = format!(
+        "import csv, json\nfrom yade import export\n\
+         L = json.load(open({json:?}))['L']\nO.periodic = True\nO.cell.setBox(*L)\n\
+         for row in csv.DictReader(open({csv:?})):\n\
+         \x20   O.bodies.append(sphere([float(row[k]) for k in 'xyz'], float(row['r'])))\n\
+         export.textExt('yade.txt', 'x_y_z_r', comment='cell %r %r %r' % tuple(O.cell.size))\n",
+        json = s(&csv.with_extension("json")),
+        csv = s(&csv),
+    );
+    std::fs::write(d.path().join("export.py"), script).unwrap();
+    let yade = std::env::var("CROSSDEM_YADE").unwrap_or_else(|_| "yade".into());
+    let o = Command::new(&yade)
+        .args(["-j1", "-n", "-x", "export.py"])
+        .current_dir(d.path())
+        .output()
+        .unwrap_or_else(|e| panic!("cannot run {yade} (YADE is needed for this test): {e}"));
+    assert!(
+        o.status.success(),
+        "yade: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let want = Packing::read(&csv).unwrap();
+    let got = read_any(&d.path().join("yade.txt"), &ReadOptions::default()).unwrap();
+    assert_eq!(got.ids, want.ids);
+    assert_eq!(got.cell, want.cell);
+    for i in 0..want.len() {
+        assert!((got.radius[i] / want.radius[i] - 1.0).abs() < 1e-6);
+        assert!((got.pos[i] - want.pos[i]).amax() <= 5e-6 * want.pos[i].amax());
+    }
+}
