@@ -519,3 +519,48 @@ fn a_yade_export_reads_back_to_six_digits() {
         assert!((got.pos[i] - want.pos[i]).amax() <= 5e-6 * want.pos[i].amax());
     }
 }
+
+/// LIGGGHTS's own `write_dump` of a packing (positions `%.17g`) holds the box only to six digits
+/// (`%g`); with the exact cell given by `--cell` the dump gives the CSV's moduli bit for bit.
+#[test]
+fn a_liggghts_dump_with_its_cell_given_gives_the_csvs_moduli() {
+    let d = tempfile::tempdir().unwrap();
+    let csv = root().join("reference_inputs/packings/random500.csv");
+    ok(&[
+        "emit",
+        "--code",
+        "liggghts",
+        "--packing",
+        s(&csv),
+        "--out",
+        s(d.path()),
+    ]);
+    let input = "atom_style granular\natom_modify map array\nboundary p p p\nnewton off\n\
+                 communicate single vel yes\nunits si\nread_data packing.data\n\
+                 write_dump all custom liggghts.dump id type x y z radius \
+                 modify format \"%d %d %.17g %.17g %.17g %.17g\"\n";
+    std::fs::write(d.path().join("in.write"), input).unwrap();
+    let liggghts = std::env::var("CROSSDEM_LIGGGHTS").unwrap_or_else(|_| "liggghts".into());
+    let o = Command::new(&liggghts)
+        .args(["-in", "in.write", "-log", "none"])
+        .current_dir(d.path())
+        .output()
+        .unwrap_or_else(|e| panic!("cannot run {liggghts} (LIGGGHTS is needed): {e}"));
+    assert!(
+        o.status.success(),
+        "liggghts: {}",
+        String::from_utf8_lossy(&o.stdout)
+    );
+    let dump = d.path().join("liggghts.dump");
+    let want = Packing::read(&csv).unwrap();
+    let l = want.cell.matrix()[(0, 0)];
+    let bare = read_any(&dump, &ReadOptions::default()).unwrap();
+    assert_eq!(bare.pos, want.pos);
+    let lb = bare.cell.matrix()[(0, 0)];
+    assert!(
+        lb != l && (lb / l - 1.0).abs() < 5e-6,
+        "box {lb:e} vs {l:e}"
+    );
+    let cell = format!("{l:e},{l:e},{l:e}");
+    assert_eq!(moduli(&dump, &["--cell", &cell]), moduli(&csv, &[]));
+}

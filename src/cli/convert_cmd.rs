@@ -16,7 +16,8 @@ pub struct PackingFormat {
     /// Frame of a dump or extended XYZ file, from 0 (default: the last).
     #[arg(long, value_name = "K")]
     pub frame: Option<usize>,
-    /// Cell of a YADE text file: Lx,Ly,Lz or the cell vectors ax,ay,az,bx,by,bz,cx,cy,cz (m).
+    /// Cell of a YADE text file, or one that replaces a dump's or extended XYZ's: Lx,Ly,Lz or the
+    /// cell vectors ax,ay,az,bx,by,bz,cx,cy,cz (m).
     #[arg(long, value_name = "CELL")]
     pub cell: Option<String>,
 }

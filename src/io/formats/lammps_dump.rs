@@ -7,6 +7,9 @@
 //! = ylo + min(0, yz)`, `yhi_bound = yhi + max(0, yz)`); they are converted back to `xlo xhi ylo
 //! yhi` before the cell is formed. The last frame is read unless a frame (from 0) is asked for.
 //!
+//! LIGGGHTS (3.8) writes the bounds with `%g`, six digits: give its exact cell with `--cell`, which
+//! replaces the box's.
+//!
 //! Written as one frame of `id type radius x y z` with `{:e}` numbers: orthogonal cells and every
 //! position round-trip bit for bit; a triclinic cell's lengths go through the bounding box
 //! (`(lx + m) - m`), which can move their last bit. Scaled coordinates (`xs`) cannot be exact.
@@ -109,8 +112,14 @@ fn frame_starts(lines: &[&str]) -> Vec<usize> {
         .collect()
 }
 
-/// Read frame `frame` (from 0; None: the last) of a dump.
-pub(super) fn read(path: &Path, text: &str, frame: Option<usize>) -> Result<Grains, InputError> {
+/// Read frame `frame` (from 0; None: the last) of a dump; `cell` (`--cell`) replaces the box's
+/// cell, whose corner stays the origin of unscaled positions.
+pub(super) fn read(
+    path: &Path,
+    text: &str,
+    frame: Option<usize>,
+    cell: Option<super::Cell>,
+) -> Result<Grains, InputError> {
     let lines: Vec<&str> = text.lines().collect();
     let starts = frame_starts(&lines);
     if starts.is_empty() {
@@ -134,11 +143,16 @@ pub(super) fn read(path: &Path, text: &str, frame: Option<usize>) -> Result<Grai
         ));
     };
     let end = starts.get(f + 1).copied().unwrap_or(lines.len());
-    read_frame(path, &lines[..end], start)
+    read_frame(path, &lines[..end], start, cell)
 }
 
 /// Parse one frame: `lines[start..]` up to the end of the slice.
-fn read_frame(path: &Path, lines: &[&str], start: usize) -> Result<Grains, InputError> {
+fn read_frame(
+    path: &Path,
+    lines: &[&str],
+    start: usize,
+    given: Option<super::Cell>,
+) -> Result<Grains, InputError> {
     let mut natoms = None;
     let mut cell = None;
     let mut k = start;
@@ -171,14 +185,18 @@ fn read_frame(path: &Path, lines: &[&str], start: usize) -> Result<Grains, Input
             cell = Some(box_cell(path, line, head, &lines[k..k + 3])?);
         } else if let Some(cols) = item.strip_prefix("ATOMS") {
             let frame_line = start + 1;
-            let boxed = cell.ok_or_else(|| {
-                InputError::at(
-                    path,
-                    frame_line,
-                    "BOX BOUNDS",
-                    "missing box: this frame has no ITEM: BOX BOUNDS",
-                )
-            })?;
+            let boxed = match (given, cell) {
+                (Some(c), b) => (c, b.map_or(Vector3::zeros(), |b| b.1)),
+                (None, Some(b)) => b,
+                (None, None) => {
+                    return Err(InputError::at(
+                        path,
+                        frame_line,
+                        "BOX BOUNDS",
+                        "missing box: this frame has no ITEM: BOX BOUNDS (or give --cell)",
+                    ))
+                }
+            };
             let n = natoms.ok_or_else(|| {
                 InputError::at(
                     path,

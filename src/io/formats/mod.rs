@@ -125,7 +125,8 @@ pub struct ReadOptions {
     pub from: Option<Format>,
     /// The frame of a dump or extended XYZ, from 0 (None: the last).
     pub frame: Option<usize>,
-    /// The cell of a YADE text file (or one that overrides an extended XYZ's `Lattice`).
+    /// The cell of a YADE text file (or one that replaces a dump's box or an extended XYZ's
+    /// `Lattice`).
     pub cell: Option<Cell>,
 }
 
@@ -152,7 +153,12 @@ pub fn read_any(path: &Path, opts: &ReadOptions) -> Result<Packing, InputError> 
             ),
         ));
     }
-    if opts.cell.is_some() && !matches!(format, Format::YadeText | Format::ExtXyz) {
+    if opts.cell.is_some()
+        && !matches!(
+            format,
+            Format::YadeText | Format::ExtXyz | Format::LammpsDump
+        )
+    {
         return Err(InputError::flag(
             "--cell",
             format!(
@@ -168,7 +174,7 @@ pub fn read_any(path: &Path, opts: &ReadOptions) -> Result<Packing, InputError> 
     let text = read_text(path)?;
     let grains = match format {
         Format::LammpsData => lammps_data::read(path, &text)?,
-        Format::LammpsDump => lammps_dump::read(path, &text, opts.frame)?,
+        Format::LammpsDump => lammps_dump::read(path, &text, opts.frame, opts.cell)?,
         Format::YadeText => yade_text::read(path, &text, opts.cell)?,
         Format::ExtXyz => extxyz::read(path, &text, opts.frame, opts.cell)?,
         Format::Csv => unreachable!("read above"),
