@@ -138,6 +138,20 @@ fn moduli(packing: &Path, extra: &[&str]) -> serde_json::Value {
     v
 }
 
+/// Run a reference code's `program` (or the executable its `CROSSDEM_<PROGRAM>` names) with
+/// `args` in `dir`; it must succeed.
+fn run_code_program(program: &str, args: &[&str], dir: &Path) {
+    let var = format!("CROSSDEM_{}", program.to_uppercase());
+    let exe = std::env::var(var).unwrap_or_else(|_| program.into());
+    let o = Command::new(&exe)
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .unwrap_or_else(|e| panic!("cannot run {exe} (this test needs it): {e}"));
+    let out = String::from_utf8_lossy(&o.stdout) + String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{exe} failed: {out}");
+}
+
 /// Emit crossdem's LAMMPS deck of `csv` into `dir`, then run `lmp` there on an input that reads
 /// its data file and goes on with `commands` (LAMMPS writing the packing, not crossdem).
 fn lammps_rewrites(csv: &Path, dir: &Path, commands: &str) {
@@ -154,17 +168,7 @@ fn lammps_rewrites(csv: &Path, dir: &Path, commands: &str) {
         "units si\natom_style sphere\nboundary p p p\nread_data packing.data\n{commands}\n"
     );
     std::fs::write(dir.join("in.write"), input).unwrap();
-    let lmp = std::env::var("CROSSDEM_LMP").unwrap_or_else(|_| "lmp".into());
-    let o = Command::new(&lmp)
-        .args(["-in", "in.write", "-log", "none"])
-        .current_dir(dir)
-        .output()
-        .unwrap_or_else(|e| panic!("cannot run {lmp} (LAMMPS is needed for this test): {e}"));
-    assert!(
-        o.status.success(),
-        "lmp failed: {}",
-        String::from_utf8_lossy(&o.stdout)
-    );
+    run_code_program("lmp", &["-in", "in.write", "-log", "none"], dir);
 }
 
 /// `lmp` reads the data file crossdem emits for LAMMPS and writes it back with `write_data`
@@ -499,17 +503,7 @@ fn a_yade_export_reads_back_to_six_digits() {
         csv = s(&csv),
     );
     std::fs::write(d.path().join("export.py"), script).unwrap();
-    let yade = std::env::var("CROSSDEM_YADE").unwrap_or_else(|_| "yade".into());
-    let o = Command::new(&yade)
-        .args(["-j1", "-n", "-x", "export.py"])
-        .current_dir(d.path())
-        .output()
-        .unwrap_or_else(|e| panic!("cannot run {yade} (YADE is needed for this test): {e}"));
-    assert!(
-        o.status.success(),
-        "yade: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    run_code_program("yade", &["-j1", "-n", "-x", "export.py"], d.path());
     let want = Packing::read(&csv).unwrap();
     let got = read_any(&d.path().join("yade.txt"), &ReadOptions::default()).unwrap();
     assert_eq!(got.ids, want.ids);
@@ -540,17 +534,7 @@ fn a_liggghts_dump_with_its_cell_given_gives_the_csvs_moduli() {
                  write_dump all custom liggghts.dump id type x y z radius \
                  modify format \"%d %d %.17g %.17g %.17g %.17g\"\n";
     std::fs::write(d.path().join("in.write"), input).unwrap();
-    let liggghts = std::env::var("CROSSDEM_LIGGGHTS").unwrap_or_else(|_| "liggghts".into());
-    let o = Command::new(&liggghts)
-        .args(["-in", "in.write", "-log", "none"])
-        .current_dir(d.path())
-        .output()
-        .unwrap_or_else(|e| panic!("cannot run {liggghts} (LIGGGHTS is needed): {e}"));
-    assert!(
-        o.status.success(),
-        "liggghts: {}",
-        String::from_utf8_lossy(&o.stdout)
-    );
+    run_code_program("liggghts", &["-in", "in.write", "-log", "none"], d.path());
     let dump = d.path().join("liggghts.dump");
     let want = Packing::read(&csv).unwrap();
     let l = want.cell.matrix()[(0, 0)];
