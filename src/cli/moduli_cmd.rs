@@ -99,6 +99,22 @@ pub fn set_threads(threads: Option<usize>) -> Result<(), InputError> {
 
 /// Run the tests and print the result.
 pub fn moduli(a: ModuliArgs) -> anyhow::Result<()> {
+    let (json, why) = compute(&a, true)?;
+    println!("{json}");
+    if !why.is_empty() {
+        return Err(Failed {
+            code: 1,
+            message: why.join("; "),
+        }
+        .into());
+    }
+    Ok(())
+}
+
+/// Run the tests: the result as the pretty JSON `moduli` prints (also written to `--out`) and the
+/// reasons it is a failure (empty when it converged). `progress`: show progress bars. The Python
+/// module calls this, so that its numbers are the command's.
+pub fn compute(a: &ModuliArgs, progress: bool) -> anyhow::Result<(String, Vec<String>)> {
     check_law(a.alpha, a.friction)?;
     let strain = parse_strain(&a.strain)?;
     check_range("--tol", a.tol, 1e-16, 1.0, "tol must be in [1e-16, 1]")?;
@@ -137,7 +153,7 @@ pub fn moduli(a: ModuliArgs) -> anyhow::Result<()> {
         relax,
         linearity: !a.no_linearity,
         record: None,
-        progress: true,
+        progress,
     };
     let run = if strain.is_none() {
         let (run, search) =
@@ -164,7 +180,6 @@ pub fn moduli(a: ModuliArgs) -> anyhow::Result<()> {
     if let Some(out) = &a.out {
         crate::io::write_atomic(out, json.as_bytes()).map_err(out_error)?;
     }
-    println!("{json}");
     let mut why = Vec::new();
     if !run.unconverged.is_empty() {
         let list: Vec<String> = run
@@ -184,12 +199,5 @@ pub fn moduli(a: ModuliArgs) -> anyhow::Result<()> {
     if !failures.is_empty() {
         why.push(format!("not converged: {}", failures.join("; ")));
     }
-    if !why.is_empty() {
-        return Err(Failed {
-            code: 1,
-            message: why.join("; "),
-        }
-        .into());
-    }
-    Ok(())
+    Ok((json, why))
 }

@@ -4,7 +4,7 @@
 use super::common::check_range;
 use crate::harness::scene::Scene;
 use crate::protocol::prepare::checkpoint;
-use crate::protocol::prepare::{prepare, Method, PrepareJob};
+use crate::protocol::prepare::{prepare, Method, PrepareJob, Prepared};
 use clap::Args;
 use std::path::PathBuf;
 
@@ -41,14 +41,48 @@ pub struct PrepareArgs {
 
 /// Run the preparation and print a one-line summary per stage.
 pub fn run(a: PrepareArgs) -> anyhow::Result<()> {
-    let scene = match &a.config {
-        Some(p) => Scene::read(p)?,
-        None => Scene::default(),
-    };
     if a.print_config {
-        print!("{}", scene.to_toml());
+        print!("{}", scene(&a)?.to_toml());
         return Ok(());
     }
+    let done = prepared(&a, true)?;
+    for s in &done.stages {
+        println!(
+            "{:<18} {:>9} steps {:>8.1} s  phi {:.4}  p {:.4e} Pa  Z {:.3}{}",
+            s.name,
+            s.steps,
+            s.wall_s,
+            s.phi,
+            s.pressure,
+            s.z,
+            if s.resumed { "  (resumed)" } else { "" }
+        );
+    }
+    let m = &done.packing.meta;
+    println!(
+        "wrote {}: phi {} Z {} Z_nr {} p {} Pa imbalance {}",
+        done.path.display(),
+        m["phi"],
+        m["z"],
+        m["z_no_rattlers"],
+        m["pressure"],
+        m["imbalance"]
+    );
+    Ok(())
+}
+
+/// The scene of `--config`, or the default one.
+fn scene(a: &PrepareArgs) -> anyhow::Result<Scene> {
+    Ok(match &a.config {
+        Some(p) => Scene::read(p)?,
+        None => Scene::default(),
+    })
+}
+
+/// Check the flags and prepare the packing (`--print-config` is not looked at); `progress`: show
+/// progress bars. The Python module calls this, so that its packings are the command's.
+pub fn prepared(a: &PrepareArgs, progress: bool) -> anyhow::Result<Prepared> {
+    let scene = scene(a)?;
     let (n, pressure) = (a.n.unwrap_or(0), a.pressure.unwrap_or(f64::NAN));
     check_range("--n", n as f64, 20.0, 1e8, "need at least 20 grains")?;
     check_range(
@@ -84,34 +118,11 @@ pub fn run(a: PrepareArgs) -> anyhow::Result<()> {
         radii: scene.grains.radii,
         settings: scene.prepare,
         dir: a.out.clone(),
-        progress: true,
+        progress,
         stop_after: None,
         checkpoint_every: a.checkpoint_every,
     };
-    let done = prepare(&job)
+    Ok(prepare(&job)
         .map_err(anyhow::Error::msg)?
-        .expect("no stop_after");
-    for s in &done.stages {
-        println!(
-            "{:<18} {:>9} steps {:>8.1} s  phi {:.4}  p {:.4e} Pa  Z {:.3}{}",
-            s.name,
-            s.steps,
-            s.wall_s,
-            s.phi,
-            s.pressure,
-            s.z,
-            if s.resumed { "  (resumed)" } else { "" }
-        );
-    }
-    let m = &done.packing.meta;
-    println!(
-        "wrote {}: phi {} Z {} Z_nr {} p {} Pa imbalance {}",
-        done.path.display(),
-        m["phi"],
-        m["z"],
-        m["z_no_rattlers"],
-        m["pressure"],
-        m["imbalance"]
-    );
-    Ok(())
+        .expect("no stop_after"))
 }
