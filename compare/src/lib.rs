@@ -11,6 +11,7 @@ pub mod catalogue;
 pub mod check;
 pub mod explain;
 pub mod figure;
+pub mod html;
 pub mod plot;
 pub mod quantity;
 pub mod report;

@@ -100,7 +100,7 @@ pub fn fmt_diff(v: Option<f64>) -> String {
     }
 }
 
-fn fmt_tol(c: &Check) -> String {
+pub(crate) fn fmt_tol(c: &Check) -> String {
     let t = c.tolerance.rel;
     if c.verdict == Verdict::NotAvailable {
         "-".into()
@@ -111,7 +111,7 @@ fn fmt_tol(c: &Check) -> String {
     }
 }
 
-fn cause_or_note(c: &Check) -> String {
+pub(crate) fn cause_or_note(c: &Check) -> String {
     if let Some(n) = &c.note {
         n.clone()
     } else if c.verdict.deviates() && c.causes.is_empty() {

@@ -51,8 +51,14 @@ pub fn run(a: PaperArgs) -> anyhow::Result<()> {
     let result = run_paper(&scene, &a.out, true).map_err(anyhow::Error::msg)?;
     let figures = write_figures(&scene, &result, &a.out)?;
     write_report(&scene, &result, &figures, &a.out.join("report.md"))?;
+    crate::compare::html::write_markdown(
+        &a.out.join("report.md"),
+        &figures,
+        "Headline numbers against the paper",
+        &a.out.join("report.html"),
+    )?;
     println!(
-        "wrote {} (results.csv, alpha.csv, relaxation_*.csv, packings/, figures, report.md) in {:.1} s",
+        "wrote {} (results.csv, alpha.csv, relaxation_*.csv, packings/, figures, report.md, report.html) in {:.1} s",
         a.out.display(),
         result.wall_s
     );

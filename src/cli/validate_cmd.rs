@@ -287,6 +287,11 @@ pub fn validate(a: ValidateArgs) -> anyhow::Result<()> {
     print!("{}", compare::terminal_table(&comparison));
     compare::write_reports(&comparison, &a.out, true)
         .with_context(|| format!("cannot write the reports to {}", a.out.display()))?;
+    compare::html::write_comparison(
+        &comparison,
+        &a.out,
+        &[inputs.missing.clone(), errors.clone()].concat(),
+    )?;
     report_not_run(&a.out, &[inputs.missing, errors.clone()].concat())?;
     verdict(&comparison, &errors, &a.out)
 }
