@@ -199,3 +199,13 @@ def test_validate_returns_the_report(tmp_path, run_cli, fcc):
     assert r["crossdem"]["schema"] == "crossdem.moduli.v1"
     with pytest.raises(ValueError, match="--codes"):
         crossdem.validate(fcc, codes="abaqus")
+
+
+def test_the_readme_python_example_runs(capsys):
+    from conftest import ROOT
+
+    text = (ROOT / "README.md").read_text()
+    block = text.split("<!-- python-example -->\n```python\n", 1)[1].split("\n```", 1)[0]
+    exec(compile(block, "README.md", "exec"), {})
+    k, *shape = capsys.readouterr().out.split()
+    assert float(k) > 0 and "".join(shape) == "(6,6)"

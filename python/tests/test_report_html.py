@@ -4,7 +4,6 @@ packing with every reference code, and for `paper --quick`: the page loads witho
 errors, every figure renders with a non-zero size, the verdict text is the report's, the tables
 sort, and a screenshot of the first screen is kept in the target folder (a CI artifact)."""
 
-import json
 import os
 import pathlib
 
@@ -105,9 +104,11 @@ def test_paper_report_in_the_browser(browser, run_cli):
     run_cli("paper", "--quick", "--out", out)
     page = open_report(browser, out / "report.html", "paper.png")
     md = (out / "report.md").read_text()
-    head = md.split("## Headline numbers against the paper\n", 1)[1].split("\n## ", 1)[0]
-    expected = " ".join(head.split()).replace("**", "").replace("`", "")
+    section = md.split("## Headline numbers against the paper\n", 1)[1]
+    first_paragraph = section.strip().split("\n\n", 1)[0]
+    expected = " ".join(first_paragraph.split()).replace("**", "").replace("`", "")
+    assert expected.startswith("K/mu relaxed:")
     assert page.locator("#verdict").inner_text() == expected
     svgs = [f for f in os.listdir(out) if f.endswith(".svg")]
     check_figures(page, len(svgs))
-    assert json.loads(json.dumps(page.title())) .startswith("crossdem paper")
+    assert page.title().startswith("crossdem paper")

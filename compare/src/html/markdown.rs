@@ -1,8 +1,8 @@
 //! A Markdown report (the subset crossdem writes: `#` headings, paragraphs, `- ` lists, pipe
 //! tables, `**bold**` and `` `code` ``) as a report.html page: each `##` heading a section, every
-//! table sortable, the SVG figures inline in a last section. The summary verdict first: the
-//! section named in `verdict_section` (e.g. "Headline numbers against the paper") is shown at the
-//! top, in `#verdict`, and stays in its place too.
+//! table sortable, the SVG figures inline in a last section. The summary verdict first: the first
+//! paragraph of the section named in `verdict_section` (e.g. "Headline numbers against the
+//! paper") is shown at the top, in `#verdict`, and the section stays in its place too.
 
 use super::{escape, figures, page, table, Cell, Figure, Headline, Section};
 use std::fmt::Write as _;
@@ -99,7 +99,7 @@ fn plain(lines: &[&str]) -> String {
 }
 
 /// The page of a Markdown report: `# title`, then the text before the first `##` as the
-/// summary, the section `verdict_section` also shown first as the verdict, each `##` a section,
+/// summary, the first paragraph of the section `verdict_section` also shown first as the verdict, each `##` a section,
 /// and the figures last.
 pub fn markdown_page(md: &str, figs: &[Figure], verdict_section: &str) -> String {
     let lines: Vec<&str> = md.lines().collect();
@@ -126,7 +126,13 @@ pub fn markdown_page(md: &str, figs: &[Figure], verdict_section: &str) -> String
         let name = lines[at][3..].trim();
         let body = &lines[at + 1..end];
         if name == verdict_section {
-            verdict.text = plain(body);
+            let para: Vec<&str> = body
+                .iter()
+                .copied()
+                .skip_while(|l| l.trim().is_empty())
+                .take_while(|l| !l.trim().is_empty())
+                .collect();
+            verdict.text = plain(&para);
         }
         sections.push(Section {
             id: format!("s-{name}"),
