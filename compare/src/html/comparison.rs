@@ -90,9 +90,9 @@ fn explanation(c: &Comparison, checks: &[&Check]) -> String {
         }
         seen.push(id);
         if let Some(cause) = cat.get(id) {
-            let _ = write!(
+            let _ = writeln!(
                 s,
-                "<p><b>Likely cause: {}</b> ({}). {}</p>\n",
+                "<p><b>Likely cause: {}</b> ({}). {}</p>",
                 escape(&cause.title),
                 escape(&cause.id),
                 escape(&cause.explanation)
@@ -130,12 +130,12 @@ fn explanation(c: &Comparison, checks: &[&Check]) -> String {
 fn summary(c: &Comparison, dirs: &[(String, String)], not_run: &[String]) -> String {
     let mut s = String::new();
     if let Some(r) = c.result(&c.reference) {
-        let _ = write!(
+        let _ = writeln!(
             s,
             "<p>Reference <code>{}</code>. Packing: {} grains, {} contacts, Z = {:.4}, phi = {:.4}, \
              pressure {} Pa; alpha {}, friction {}, strain {:e}. SI units, compression positive. \
              Relative difference = (value - reference) / scale; pass: |diff| &lt;= tol, marginal: \
-             &lt;= 3 tol, fail otherwise (docs/tolerances.md).</p>\n",
+             &lt;= 3 tol, fail otherwise (docs/tolerances.md).</p>",
             escape(&c.reference),
             r.n,
             r.contacts,

@@ -106,9 +106,9 @@ pub fn figures(figs: &[Figure]) -> String {
     let mut s = String::new();
     for f in figs {
         let svg = f.svg.find("<svg").map_or("", |k| &f.svg[k..]);
-        let _ = write!(
+        let _ = writeln!(
             s,
-            "<figure class=\"fig\">{svg}<figcaption>{}</figcaption></figure>\n",
+            "<figure class=\"fig\">{svg}<figcaption>{}</figcaption></figure>",
             escape(&f.caption)
         );
     }
