@@ -128,7 +128,7 @@ fn long_functions(text: &str, limit: usize) -> Vec<(usize, usize)> {
 #[test]
 fn no_source_file_over_600_lines_and_no_function_over_120() {
     let mut bad = Vec::new();
-    for dir in ["src", "compare/src", "crates/engine/src"] {
+    for dir in ["src", "compare/src", "crates/engine/src", "python/src"] {
         for f in rust_files(&root().join(dir)) {
             let text = fs::read_to_string(&f).unwrap();
             let n = text.lines().count();
