@@ -6,6 +6,7 @@ sort, and a screenshot of the first screen is kept in the target folder (a CI ar
 
 import os
 import pathlib
+import shutil
 
 import pytest
 from playwright.sync_api import sync_playwright
@@ -81,6 +82,7 @@ def check_sorting(page):
 
 def test_validate_report_in_the_browser(browser, fcc):
     out = target_dir() / "python-tests" / "validate"
+    shutil.rmtree(out, ignore_errors=True)  # run the codes again: no result reused from before
     report = crossdem.validate(fcc, codes=("lammps", "liggghts", "yade"), out=out)
     page = open_report(browser, out / "report.html", "validate.png")
     verdict = page.locator("#verdict")
