@@ -68,6 +68,7 @@ fn validate_prepares_a_packing_and_all_four_codes_agree() {
     }
     for f in [
         "report.md",
+        "report.html",
         "report.csv",
         "affine_relaxed.png",
         "reldiff.svg",
