@@ -115,7 +115,14 @@ fn the_study_writes_every_file_and_they_parse() {
         .collect();
     assert_eq!(rows.len(), 3);
     for (row, target) in rows.iter().zip(&scene.study.pressures) {
-        assert_eq!(row.len(), 17);
+        assert_eq!(row.len(), 21);
+        // the appended sound speeds: v_p^2 rho* = K + 4/3 mu, v_s^2 rho* = mu (five-mode mu)
+        let rho = row[1] * scene.material.density;
+        let (mua, mur) = (row[4] / row[10], row[5] / row[11]);
+        assert!((row[17].powi(2) * rho / (row[4] + 4.0 / 3.0 * mua) - 1.0).abs() < 1e-12);
+        assert!((row[18].powi(2) * rho / (row[5] + 4.0 / 3.0 * mur) - 1.0).abs() < 1e-12);
+        assert!((row[19].powi(2) * rho / mua - 1.0).abs() < 1e-12);
+        assert!((row[20].powi(2) * rho / mur - 1.0).abs() < 1e-12);
         assert!(((row[0] - target) / target).abs() < 1e-3);
         assert!(row.iter().all(|v| v.is_finite()));
     }
@@ -134,7 +141,15 @@ fn the_study_writes_every_file_and_they_parse() {
         let m: usize = contacts.lines().nth(3).unwrap().parse().unwrap();
         assert_eq!(contacts.lines().count(), 9 + m);
     }
-    for f in ["fig1a", "fig1b", "fig2", "fig3", "fig4a", "fig4b"] {
+    for f in [
+        "fig1a",
+        "fig1b",
+        "fig2",
+        "fig3",
+        "fig4a",
+        "fig4b",
+        "sound_speeds",
+    ] {
         for ext in ["png", "svg"] {
             let path = dir.path().join(format!("{f}.{ext}"));
             assert!(std::fs::metadata(&path).unwrap().len() > 1000, "{path:?}");

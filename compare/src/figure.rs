@@ -162,7 +162,8 @@ pub enum Axis {
     Y,
 }
 
-/// How decade ticks are labelled: `1e{d}` and `unit`, in `size` px, `gap` px from the axis.
+/// How decade ticks are labelled: 10 with the decade in superscript (10⁻³) and `unit`, in `size`
+/// px, `gap` px from the axis.
 #[derive(Debug, Clone, Copy)]
 pub struct Ticks<'a> {
     /// Appended to each label (e.g. `" s"`).
@@ -198,7 +199,7 @@ pub fn decade_grid<DB: DrawingBackend, CT: CoordTranslate<From = (f64, f64)>>(
         };
         label(
             area,
-            &format!("1e{d}{}", t.unit),
+            &format!("{}{}", crate::ticks::decade(d), t.unit),
             (px + at.0, py + at.1),
             h,
             t.size,
@@ -207,12 +208,20 @@ pub fn decade_grid<DB: DrawingBackend, CT: CoordTranslate<From = (f64, f64)>>(
     Ok(())
 }
 
-/// Encode an RGB buffer as PNG.
-fn write_png(path: &Path, buf: &[u8], (w, h): (u32, u32)) -> std::io::Result<()> {
+/// Encode an RGB buffer as PNG, with its resolution in dots per inch where `dpi` is given.
+fn write_png(path: &Path, buf: &[u8], (w, h): (u32, u32), dpi: Option<f64>) -> std::io::Result<()> {
     let file = std::io::BufWriter::new(std::fs::File::create(path)?);
     let mut enc = png::Encoder::new(file, w, h);
     enc.set_color(png::ColorType::Rgb);
     enc.set_depth(png::BitDepth::Eight);
+    if let Some(dpi) = dpi {
+        let ppm = (dpi / 0.0254).round() as u32;
+        enc.set_pixel_dims(Some(png::PixelDimensions {
+            xppu: ppm,
+            yppu: ppm,
+            unit: png::Unit::Meter,
+        }));
+    }
     let mut w = enc.write_header().map_err(std::io::Error::other)?;
     w.write_image_data(buf).map_err(std::io::Error::other)
 }
@@ -224,6 +233,31 @@ pub fn render(
     size: (u32, u32),
     fig: &impl Draw,
 ) -> std::io::Result<Vec<PathBuf>> {
+    render_at(dir, name, size, fig, None)
+}
+
+/// The print resolution of [`render_print`]: 300 dots per inch.
+pub const PRINT_DPI: f64 = 300.0;
+
+/// As [`render`], for print: the PNG says it is [`PRINT_DPI`] and the SVG's width and height are
+/// in centimetres at that resolution (its drawing units stay pixels, through its viewBox), so a
+/// figure `size.0` = 1004 px wide is a single journal column, 8.5 cm, in both.
+pub fn render_print(
+    dir: &Path,
+    name: &str,
+    size: (u32, u32),
+    fig: &impl Draw,
+) -> std::io::Result<Vec<PathBuf>> {
+    render_at(dir, name, size, fig, Some(PRINT_DPI))
+}
+
+fn render_at(
+    dir: &Path,
+    name: &str,
+    size: (u32, u32),
+    fig: &impl Draw,
+    dpi: Option<f64>,
+) -> std::io::Result<Vec<PathBuf>> {
     register_font();
     let mut buf = vec![0u8; (size.0 * size.1 * 3) as usize];
     {
@@ -231,11 +265,17 @@ pub fn render(
         fig.draw(root).map_err(std::io::Error::other)?;
     }
     let png_path = dir.join(format!("{name}.png"));
-    write_png(&png_path, &buf, size)?;
+    write_png(&png_path, &buf, size, dpi)?;
     let mut text = String::new();
     {
         let root = SVGBackend::with_string(&mut text, size).into_drawing_area();
         fig.draw(root).map_err(std::io::Error::other)?;
+    }
+    if let Some(dpi) = dpi {
+        let cm = |px: u32| format!("{:.2}cm", px as f64 / dpi * 2.54);
+        let old = format!("<svg width=\"{}\" height=\"{}\"", size.0, size.1);
+        let new = format!("<svg width=\"{}\" height=\"{}\"", cm(size.0), cm(size.1));
+        text = text.replacen(&old, &new, 1);
     }
     let svg_path = dir.join(format!("{name}.svg"));
     std::fs::write(&svg_path, text)?;
@@ -323,7 +363,7 @@ mod tests {
         // The frame is drawn, but nothing else right of the labels' column and below the title.
         assert_eq!(ink(&files[0], 0..300, 36..41).unwrap(), 0);
         let svg = std::fs::read_to_string(&files[1]).unwrap();
-        assert_eq!(svg_texts(&svg), ["Title Kp", "1e0 Pa", "1e1 Pa", "1e2 Pa"]);
+        assert_eq!(svg_texts(&svg), ["Title Kp", "10⁰ Pa", "10¹ Pa", "10² Pa"]);
         std::fs::remove_dir_all(&dir).unwrap();
     }
 

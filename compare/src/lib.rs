@@ -8,6 +8,7 @@
 //! Units: SI (Pa, m, s). Sign convention: compression positive for stress and strain.
 
 pub mod catalogue;
+pub mod chart;
 pub mod check;
 pub mod explain;
 pub mod figure;
@@ -17,6 +18,7 @@ pub mod report;
 pub mod schema;
 #[cfg(test)]
 mod synthetic;
+pub mod ticks;
 pub mod tolerance;
 pub mod verdict;
 

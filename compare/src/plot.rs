@@ -273,7 +273,7 @@ mod tests {
             "lammps",
             "yade",
             "liggghts",
-            "1e-16",
+            "10⁻¹⁶",
         ] {
             assert!(texts.iter().any(|t| t == s), "{s} in {texts:?}");
         }

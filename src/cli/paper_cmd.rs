@@ -1,7 +1,9 @@
 //! `crossdem paper`: the paper's whole study from a scene (`--quick`, `--full` or `--config`).
 
-use crate::harness::paper::run_paper;
-use crate::harness::paper_report::{write_figures, write_report};
+use crate::harness::paper_ensemble::run_ensemble;
+use crate::harness::paper_experiment::read_experiment;
+use crate::harness::paper_figures::write_study_figures;
+use crate::harness::paper_report::write_study_report;
 use crate::harness::scene::Scene;
 use crate::io::InputError;
 use clap::Args;
@@ -25,6 +27,10 @@ pub struct PaperArgs {
     /// Seed of the random gas (overrides the scene's).
     #[arg(long)]
     pub seed: Option<u64>,
+    /// Prepare every pressure with K seeds (the --seed or scene's seed and the K - 1 after it),
+    /// each seed's study in DIR/seed<S>/, their mean and standard error in results_ensemble.csv.
+    #[arg(long, value_name = "K")]
+    pub seeds: Option<u64>,
     /// Print the scene (the chosen preset, or the file merged over the --quick values, with --seed)
     /// as TOML and exit.
     #[arg(long)]
@@ -41,6 +47,12 @@ pub fn run(a: PaperArgs) -> anyhow::Result<()> {
     if let Some(s) = a.seed {
         scene.study.seed = s;
     }
+    if let Some(k) = a.seeds {
+        if k == 0 {
+            return Err(InputError::flag("--seeds", "must be >= 1").into());
+        }
+        scene.study.seeds = (0..k).map(|i| scene.study.seed + i).collect();
+    }
     if a.print_config {
         print!("{}", scene.to_toml());
         return Ok(());
@@ -48,13 +60,22 @@ pub fn run(a: PaperArgs) -> anyhow::Result<()> {
     scene
         .validate()
         .map_err(|(k, m)| InputError::field(std::path::Path::new("<scene>"), &k, m))?;
-    let result = run_paper(&scene, &a.out, true).map_err(anyhow::Error::msg)?;
-    let figures = write_figures(&scene, &result, &a.out)?;
-    write_report(&scene, &result, &figures, &a.out.join("report.md"))?;
+    let exp = match &scene.study.experiment {
+        Some(f) => Some(read_experiment(f)?),
+        None => None,
+    };
+    let e = run_ensemble(&scene, &a.out, true).map_err(anyhow::Error::msg)?;
+    let figures = write_study_figures(&scene, &e, exp.as_ref(), &a.out)?;
+    write_study_report(&scene, &e, exp.as_ref(), &figures, &a.out.join("report.md"))?;
     println!(
-        "wrote {} (results.csv, alpha.csv, relaxation_*.csv, packings/, figures, report.md) in {:.1} s",
+        "wrote {} ({}results_ensemble.csv, figures, report.md) in {:.1} s",
         a.out.display(),
-        result.wall_s
+        if e.seeds.len() > 1 {
+            "seed*/ with each seed's study, "
+        } else {
+            "results.csv, alpha.csv, relaxation_*.csv, packings/, "
+        },
+        e.wall_s
     );
     Ok(())
 }

@@ -4,7 +4,11 @@
 
 pub mod bench;
 pub mod paper;
+pub mod paper_ensemble;
+pub mod paper_experiment;
+pub mod paper_figures;
 pub mod paper_report;
+pub mod paper_verdicts;
 pub mod scene;
 pub mod speed;
 pub mod speed_plot;

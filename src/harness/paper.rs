@@ -259,8 +259,16 @@ pub fn moduli_of(r: &ModuliResult) -> [[f64; 3]; 2] {
     [set(&r.moduli.affine), set(&r.moduli.relaxed)]
 }
 
-/// The columns of `results.csv`.
-pub const RESULTS_COLUMNS: [&str; 17] = [
+/// The sound speeds of a packing (the paper's long-wavelength relations), m/s:
+/// v_p = sqrt((K + 4/3 mu) / rho*), v_s = sqrt(mu / rho*), with rho* = phi rho_grain the packing's
+/// density (Pa, kg/m^3).
+pub fn sound_speeds(k: f64, mu: f64, phi: f64, rho_grain: f64) -> (f64, f64) {
+    let rho = phi * rho_grain;
+    (((k + 4.0 / 3.0 * mu) / rho).sqrt(), (mu / rho).sqrt())
+}
+
+/// The columns of `results.csv` (the last four, the sound speeds, appended to the older ones).
+pub const RESULTS_COLUMNS: [&str; 21] = [
     "p",
     "phi",
     "z",
@@ -278,35 +286,55 @@ pub const RESULTS_COLUMNS: [&str; 17] = [
     "memt_k",
     "memt_mu",
     "wall_s",
+    "v_p_aff",
+    "v_p_rel",
+    "v_s_aff",
+    "v_s_rel",
 ];
+
+/// One pressure's row of `results.csv`, in [`RESULTS_COLUMNS`]' order. The sound speeds take mu
+/// as the five-mode isotropic average [`mu_iso`], as K/mu does.
+pub fn results_row(scene: &Scene, row: &PressureRow) -> [f64; 21] {
+    let m = &row.moduli;
+    let [a, l] = moduli_of(m);
+    let (ek, emu) = emt_paper(&scene.material, 1.0, m.pressure);
+    let (mk, mmu) = emt(&scene.material, 1.0, m.phi, m.z, m.pressure);
+    let (mua, mur) = (mu_iso(a[1], a[2]), mu_iso(l[1], l[2]));
+    let rho = scene.material.density;
+    let (vpa, vsa) = sound_speeds(a[0], mua, m.phi, rho);
+    let (vpr, vsr) = sound_speeds(l[0], mur, m.phi, rho);
+    [
+        m.pressure,
+        m.phi,
+        m.z,
+        m.z_no_rattlers,
+        a[0],
+        l[0],
+        a[1],
+        l[1],
+        a[2],
+        l[2],
+        a[0] / mua,
+        l[0] / mur,
+        ek,
+        emu,
+        mk,
+        mmu,
+        row.wall_s,
+        vpa,
+        vpr,
+        vsa,
+        vsr,
+    ]
+}
 
 fn write_results_csv(scene: &Scene, r: &PaperResult, path: &Path) -> Result<(), String> {
     let mut s = RESULTS_COLUMNS.join(",") + "\n";
     for row in &r.pressures {
-        let m = &row.moduli;
-        let [a, l] = moduli_of(m);
-        let (ek, emu) = emt_paper(&scene.material, 1.0, m.pressure);
-        let (mk, mmu) = emt(&scene.material, 1.0, m.phi, m.z, m.pressure);
-        let vals = [
-            m.pressure,
-            m.phi,
-            m.z,
-            m.z_no_rattlers,
-            a[0],
-            l[0],
-            a[1],
-            l[1],
-            a[2],
-            l[2],
-            a[0] / mu_iso(a[1], a[2]),
-            l[0] / mu_iso(l[1], l[2]),
-            ek,
-            emu,
-            mk,
-            mmu,
-            row.wall_s,
-        ];
-        let line: Vec<String> = vals.iter().map(|v| format!("{v:e}")).collect();
+        let line: Vec<String> = results_row(scene, row)
+            .iter()
+            .map(|v| format!("{v:e}"))
+            .collect();
         s += &(line.join(",") + "\n");
     }
     write_atomic(path, s.as_bytes()).map_err(|e| format!("{}: {e}", path.display()))

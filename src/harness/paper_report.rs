@@ -1,379 +1,33 @@
-//! The study's figures (PNG and SVG, drawn with the shared figure module
-//! `crate::compare::figure`) and its report, which sets each headline number beside the paper's.
+//! The study's report, which sets each headline number beside the paper's (its figures:
+//! `paper_figures`). With several seeds the per-pressure tables show the first seed's study and
+//! the verdicts (`paper_verdicts`) the ensemble's means and standard errors.
 
-use crate::compare::figure::{colour, label, legend_dot, render, Draw, Res, GREY};
 use crate::harness::paper::{moduli_of, mu_iso, PaperResult};
+use crate::harness::paper_ensemble::Ensemble;
+use crate::harness::paper_experiment::Experiment;
+use crate::harness::paper_figures::write_study_figures;
 use crate::harness::scene::Scene;
 use crate::material::Material;
 use crate::protocol::emt::{emt, emt_paper, fit_z, z_eq2, PowerFit};
-use plotters::coord::Shift;
-use plotters::prelude::*;
-use plotters::style::text_anchor::HPos;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-/// How a series is drawn.
-#[derive(Debug, Clone, Copy, PartialEq)]
-enum Mark {
-    Line,
-    Dashed,
-    Open,
-    Filled,
-}
-
-/// One series of a figure.
-struct Series {
-    name: String,
-    points: Vec<(f64, f64)>,
-    mark: Mark,
-    colour: RGBColor,
-}
-
-/// One figure: axes, series and whether each axis is logarithmic.
-struct Figure {
-    title: String,
-    x: String,
-    y: String,
-    log_x: bool,
-    log_y: bool,
-    series: Vec<Series>,
-}
-
-const BLUE_: RGBColor = colour(0);
-const ORANGE: RGBColor = colour(1);
-const GREEN_: RGBColor = colour(2);
-
-fn range(v: impl Iterator<Item = f64>, log: bool) -> (f64, f64) {
-    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-    for x in v.filter(|x| x.is_finite() && (!log || *x > 0.0)) {
-        lo = lo.min(x);
-        hi = hi.max(x);
-    }
-    if !lo.is_finite() {
-        return (1.0, 10.0);
-    }
-    if log {
-        (lo / 1.5, hi * 1.5)
-    } else {
-        let pad = 0.08 * (hi - lo).max(hi.abs() * 0.05).max(1e-30);
-        (lo - pad, hi + pad)
-    }
-}
-
-impl Draw for Figure {
-    fn draw<DB: DrawingBackend>(&self, root: DrawingArea<DB, Shift>) -> Res {
-        draw(root, self)
-    }
-}
-
-fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, f: &Figure) -> Res {
-    let e = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
-    root.fill(&WHITE).map_err(e)?;
-    let xs = f.series.iter().flat_map(|s| s.points.iter().map(|p| p.0));
-    let ys = f.series.iter().flat_map(|s| s.points.iter().map(|p| p.1));
-    let (x0, x1) = range(xs, f.log_x);
-    let (y0, y1) = range(ys, f.log_y);
-    let (w, h) = root.dim_in_pixel();
-    label(&root, &f.title, (w as i32 / 2, 18), HPos::Center, 18.0)?;
-    let at = (w as i32 / 2, h as i32 - 12);
-    label(&root, &f.x, at, HPos::Center, 15.0)?;
-    label(&root, &f.y, (8, 40), HPos::Left, 15.0)?;
-    let mut b = ChartBuilder::on(&root);
-    b.margin_top(50)
-        .margin_right(200)
-        .margin_left(20)
-        .margin_bottom(30)
-        .x_label_area_size(30)
-        .y_label_area_size(70);
-    macro_rules! body {
-        ($chart:expr) => {{
-            let mut chart = $chart;
-            let mut mesh = chart.configure_mesh();
-            mesh.light_line_style(BLACK.mix(0.05))
-                .x_label_formatter(&|v| format!("{v:.3}"))
-                .y_label_formatter(&|v| format!("{v:.3e}"))
-                .draw()
-                .map_err(e)?;
-            for s in &f.series {
-                let pts = s.points.iter().copied().filter(|(x, y)| {
-                    x.is_finite()
-                        && y.is_finite()
-                        && (!f.log_x || *x > 0.0)
-                        && (!f.log_y || *y > 0.0)
-                });
-                match s.mark {
-                    Mark::Line => {
-                        chart
-                            .draw_series(LineSeries::new(pts, s.colour.stroke_width(2)))
-                            .map_err(e)?;
-                    }
-                    Mark::Dashed => {
-                        chart
-                            .draw_series(DashedLineSeries::new(pts, 8, 6, s.colour.stroke_width(2)))
-                            .map_err(e)?;
-                    }
-                    Mark::Open => {
-                        chart
-                            .draw_series(pts.map(|p| Circle::new(p, 6, s.colour.stroke_width(2))))
-                            .map_err(e)?;
-                    }
-                    Mark::Filled => {
-                        chart
-                            .draw_series(pts.map(|p| Circle::new(p, 6, s.colour.filled())))
-                            .map_err(e)?;
-                    }
-                }
-            }
-        }};
-    }
-    match (f.log_x, f.log_y) {
-        (true, true) => body!(b
-            .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
-            .map_err(e)?),
-        (true, false) => body!(b
-            .build_cartesian_2d((x0..x1).log_scale(), y0..y1)
-            .map_err(e)?),
-        (false, true) => body!(b
-            .build_cartesian_2d(x0..x1, (y0..y1).log_scale())
-            .map_err(e)?),
-        (false, false) => body!(b.build_cartesian_2d(x0..x1, y0..y1).map_err(e)?),
-    }
-    for (k, s) in f.series.iter().enumerate() {
-        let (x, y) = (w as i32 - 190, 60 + 22 * k as i32);
-        let style = if s.mark == Mark::Open {
-            s.colour.stroke_width(2)
-        } else {
-            s.colour.filled()
-        };
-        legend_dot(&root, (x, y), 5, style, &s.name, (12, 13.0))?;
-    }
-    Ok(())
-}
-
-fn series(name: &str, points: Vec<(f64, f64)>, mark: Mark, colour: RGBColor) -> Series {
-    Series {
-        name: name.into(),
-        points,
-        mark,
-        colour,
-    }
-}
-
-/// Write fig1 to fig4b as PNG and SVG into `out`; returns the files.
+/// Write the figures of one study (one seed, no laboratory data) as PNG and SVG into `out`,
+/// where the study's files are; returns the files.
 pub fn write_figures(scene: &Scene, r: &PaperResult, out: &Path) -> anyhow::Result<Vec<PathBuf>> {
-    let mut figs = pressure_figures(scene, r);
-    figs.extend(alpha_figures(scene, r, out)?);
-    let mut files = Vec::new();
-    for (name, f) in &figs {
-        files.extend(render(out, name, (900, 600), f)?);
-    }
-    Ok(files)
+    write_study_figures(scene, &Ensemble::single(scene, r.clone(), out), None, out)
 }
 
-/// Figures 1a, 1b, 2 and 3: moduli and coordination against pressure, with EMT.
-fn pressure_figures(scene: &Scene, r: &PaperResult) -> Vec<(&'static str, Figure)> {
-    let m = &scene.material;
-    let rows = &r.pressures;
-    let p: Vec<f64> = rows.iter().map(|x| x.moduli.pressure).collect();
-    let ms: Vec<[[f64; 3]; 2]> = rows.iter().map(|x| moduli_of(&x.moduli)).collect();
-    let mu = |k: usize, s: usize| mu_iso(ms[k][s][1], ms[k][s][2]);
-    let pmin = p.iter().cloned().fold(f64::INFINITY, f64::min);
-    let pmax = p.iter().cloned().fold(0.0, f64::max);
-    let grid: Vec<f64> = (0..=40)
-        .map(|i| pmin * (pmax / pmin).powf(i as f64 / 40.0))
-        .collect();
-    let emt_line = |which: usize| -> Vec<(f64, f64)> {
-        grid.iter()
-            .map(|&q| {
-                let (k, u) = emt_paper(m, 1.0, q);
-                (q, if which == 0 { k } else { u })
-            })
-            .collect()
-    };
-    let pts = |f: &dyn Fn(usize) -> f64| -> Vec<(f64, f64)> {
-        (0..rows.len()).map(|k| (p[k], f(k))).collect()
-    };
-    let mut figs: Vec<(&'static str, Figure)> = Vec::new();
-    for (name, which, title) in [
-        ("fig1a", 0usize, "Fig. 1a: bulk modulus K(p)"),
-        ("fig1b", 1, "Fig. 1b: shear modulus mu(p)"),
-    ] {
-        let get = |k: usize, s: usize| if which == 0 { ms[k][s][0] } else { mu(k, s) };
-        figs.push((
-            name,
-            Figure {
-                title: title.into(),
-                x: "p (Pa)".into(),
-                y: if which == 0 { "K (Pa)" } else { "mu (Pa)" }.into(),
-                log_x: true,
-                log_y: true,
-                series: vec![
-                    series("relaxed", pts(&|k| get(k, 1)), Mark::Filled, BLUE_),
-                    series("affine", pts(&|k| get(k, 0)), Mark::Open, ORANGE),
-                    series("EMT (Z=6, phi=0.64)", emt_line(which), Mark::Dashed, GREY),
-                ],
-            },
-        ));
-    }
-    figs.push(("fig2", z_figure(r, &grid)));
-    let memt: Vec<(f64, f64)> = (0..rows.len())
-        .map(|k| {
-            let mm = &rows[k].moduli;
-            (p[k], emt(m, 1.0, mm.phi, mm.z, mm.pressure).1 / p[k].cbrt())
-        })
-        .collect();
-    figs.push((
-        "fig3",
-        Figure {
-            title: "Fig. 3: mu / p^(1/3)".into(),
-            x: "p (Pa)".into(),
-            y: "mu / p^(1/3) (Pa^(2/3))".into(),
-            log_x: true,
-            log_y: false,
-            series: vec![
-                series(
-                    "relaxed",
-                    pts(&|k| mu(k, 1) / p[k].cbrt()),
-                    Mark::Filled,
-                    BLUE_,
-                ),
-                series(
-                    "affine",
-                    pts(&|k| mu(k, 0) / p[k].cbrt()),
-                    Mark::Open,
-                    ORANGE,
-                ),
-                series(
-                    "EMT",
-                    emt_line(1)
-                        .iter()
-                        .map(|(q, v)| (*q, v / q.cbrt()))
-                        .collect(),
-                    Mark::Dashed,
-                    GREY,
-                ),
-                series("modified EMT (Z(p), phi(p))", memt, Mark::Line, GREEN_),
-            ],
-        },
-    ));
-    figs
-}
-
-/// Figure 2: Z(p) with and without rattlers, the paper's Eq. 2 and the fit.
-fn z_figure(r: &PaperResult, grid: &[f64]) -> Figure {
-    let rows = &r.pressures;
-    let p: Vec<f64> = rows.iter().map(|x| x.moduli.pressure).collect();
-    let pts = |f: &dyn Fn(usize) -> f64| -> Vec<(f64, f64)> {
-        (0..rows.len()).map(|k| (p[k], f(k))).collect()
-    };
-    let z: Vec<f64> = rows.iter().map(|x| x.moduli.z).collect();
-    let mut zs = vec![
-        series("Z", pts(&|k| z[k]), Mark::Filled, BLUE_),
-        series(
-            "Z no rattlers",
-            pts(&|k| rows[k].moduli.z_no_rattlers),
-            Mark::Open,
-            GREEN_,
-        ),
-        series(
-            "Eq. 2 as printed",
-            grid.iter().map(|&q| (q, z_eq2(q))).collect(),
-            Mark::Dashed,
-            GREY,
-        ),
-    ];
-    if let Some(fit) = fit_z(&p, &z) {
-        zs.push(series(
-            "fit Z0 + (p/p0)^beta",
-            grid.iter().map(|&q| (q, fit.z(q))).collect(),
-            Mark::Line,
-            ORANGE,
-        ));
-    }
-    Figure {
-        title: "Fig. 2: coordination number Z(p)".into(),
-        x: "p (Pa)".into(),
-        y: "Z".into(),
-        log_x: true,
-        log_y: false,
-        series: zs,
-    }
-}
-
-/// Figures 4a and 4b: the alpha scan and the shear stress's relaxation.
-fn alpha_figures(
+/// Write `report.md` of one study (one seed, no laboratory data).
+pub fn write_report(
     scene: &Scene,
     r: &PaperResult,
-    out: &Path,
-) -> anyhow::Result<Vec<(&'static str, Figure)>> {
-    let m = &scene.material;
-    let mut figs: Vec<(&'static str, Figure)> = Vec::new();
-    let al = &r.alpha;
-    let apts = |f: &dyn Fn(&[[f64; 3]; 2], f64) -> f64| -> Vec<(f64, f64)> {
-        al.iter()
-            .map(|a| (a.alpha, f(&moduli_of(&a.moduli), a.alpha)))
-            .collect()
-    };
-    let ap = scene.study.alpha_pressure;
-    let agrid: Vec<f64> = (0..=20).map(|i| i as f64 / 20.0).collect();
-    figs.push((
-        "fig4a",
-        Figure {
-            title: format!("Fig. 4a: K and mu (biaxial) against alpha at {ap:e} Pa"),
-            x: "alpha".into(),
-            y: "modulus (Pa)".into(),
-            log_x: false,
-            log_y: false,
-            series: vec![
-                series("K affine", apts(&|v, _| v[0][0]), Mark::Open, BLUE_),
-                series("K relaxed", apts(&|v, _| v[1][0]), Mark::Filled, BLUE_),
-                series("mu affine", apts(&|v, _| v[0][2]), Mark::Open, ORANGE),
-                series("mu relaxed", apts(&|v, _| v[1][2]), Mark::Filled, ORANGE),
-                series(
-                    "EMT K",
-                    agrid.iter().map(|&a| (a, emt_paper(m, a, ap).0)).collect(),
-                    Mark::Dashed,
-                    BLUE_,
-                ),
-                series(
-                    "EMT mu",
-                    agrid.iter().map(|&a| (a, emt_paper(m, a, ap).1)).collect(),
-                    Mark::Dashed,
-                    ORANGE,
-                ),
-            ],
-        },
-    ));
-    let series_path = out.join(format!(
-        "relaxation_p{}.csv",
-        crate::harness::paper::label(ap)
-    ));
-    let relax = read_series(&series_path)?;
-    figs.push((
-        "fig4b",
-        Figure {
-            title: format!("Fig. 4b: shear stress after the affine pure-shear step, {ap:e} Pa"),
-            x: "time (s, steps x base step)".into(),
-            y: "sigma_xy (Pa)".into(),
-            log_x: false,
-            log_y: false,
-            series: vec![series("sigma_xy", relax, Mark::Line, BLUE_)],
-        },
-    ));
-    Ok(figs)
-}
-
-fn read_series(path: &Path) -> anyhow::Result<Vec<(f64, f64)>> {
-    let text =
-        std::fs::read_to_string(path).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
-    let mut v = Vec::new();
-    for line in text.lines().skip(1) {
-        let c: Vec<&str> = line.split(',').collect();
-        if c.len() == 8 {
-            v.push((c[1].parse()?, c[5].parse()?));
-        }
-    }
-    Ok(v)
+    figures: &[PathBuf],
+    path: &Path,
+) -> anyhow::Result<()> {
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let e = Ensemble::single(scene, r.clone(), dir);
+    write_study_report(scene, &e, None, figures, path)
 }
 
 fn mean_sd(v: &[f64]) -> (f64, f64) {
@@ -393,19 +47,21 @@ fn fit_line(name: &str, f: Option<PowerFit>) -> String {
     }
 }
 
-/// Write `report.md`.
-pub fn write_report(
+/// Write `report.md` of a study over its seeds, with the laboratory data where given.
+pub fn write_study_report(
     scene: &Scene,
-    r: &PaperResult,
+    e: &Ensemble,
+    exp: Option<&Experiment>,
     figures: &[PathBuf],
     path: &Path,
 ) -> anyhow::Result<()> {
+    let r = e.first();
     let m = &scene.material;
     let mut s = String::new();
     let _ = writeln!(
         s,
         "# crossdem paper: Makse, Gland, Johnson & Schwartz, PRL 83, 5070 (1999)\n\n\
-         N = {}, radii {:?} m, G = {:e} Pa, nu = {}, preparation `{}`, seed {}, friction {} in \
+         N = {}, radii {:?} m, G = {:e} Pa, nu = {}, preparation `{}`, seed {}{}, friction {} in \
          the moduli tests, strain 1e-3 x mean overlap ratio, relaxation by local damping (alpha > 0) or FIRE (alpha = 0) to imbalance {:e}. \
          Wall time of this run: {:.1} s (work reused from an earlier run is not counted).\n\n\
          Units: Pa; compression positive. mu is the five-mode isotropic average \
@@ -415,10 +71,11 @@ pub fn write_report(
         m.shear_modulus,
         m.poisson,
         scene.study.method.name(),
-        scene.study.seed,
+        e.seeds[0],
+        seeds_note(e),
         scene.moduli.friction,
         scene.moduli.tol,
-        r.wall_s
+        e.wall_s
     );
     let _ = writeln!(
         s,
@@ -490,7 +147,21 @@ pub fn write_report(
     );
     s += &alpha_section(scene, r);
     s += &emt_and_preparation_sections(m, r);
-    let _ = writeln!(s, "\n## Files\n\n`results.csv`, `alpha.csv`, `relaxation_*.csv`, `moduli/*.json` (crossdem.moduli.v1), `packings/p*/` (packing.csv/.json, stages/, grains.dump, contacts.dump), figures:");
+    s += &crate::harness::paper_verdicts::sections(scene, e, exp);
+    let _ = writeln!(
+        s,
+        "\n## Files\n\n{}`results.csv`, `alpha.csv`, `relaxation_*.csv`, `moduli/*.json` (crossdem.moduli.v1), `packings/p*/` (packing.csv/.json, stages/, grains.dump, contacts.dump){}, figures:",
+        if e.seeds.len() > 1 {
+            "`results_ensemble.csv` (per pressure, each quantity's mean and standard error over the seeds); per seed in `seed<S>/`: "
+        } else {
+            "`results_ensemble.csv`, "
+        },
+        if e.sizes.is_empty() {
+            ""
+        } else {
+            "; `finite_size.csv` and the scan's studies in `sizes/n<N>/`"
+        }
+    );
     for f in figures {
         if let Some(n) = f.file_name() {
             let _ = writeln!(s, "- {}", n.to_string_lossy());
@@ -585,6 +256,19 @@ fn emt_and_preparation_sections(m: &Material, r: &PaperResult) -> String {
         );
     }
     s
+}
+
+/// After the seed in the report's first line: the other seeds, where there are some.
+fn seeds_note(e: &Ensemble) -> String {
+    if e.seeds.len() < 2 {
+        return String::new();
+    }
+    format!(
+        " (of the {} seeds {:?}; the tables per pressure are this seed's, the verdicts below the \
+         ensemble's)",
+        e.seeds.len(),
+        e.seeds
+    )
 }
 
 fn list(v: &[f64]) -> String {

@@ -34,6 +34,16 @@ pub struct Study {
     pub seed: u64,
     /// Preparation method.
     pub method: Method,
+    /// Seeds of an ensemble: every pressure is prepared with each (empty: `seed` alone).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub seeds: Vec<u64>,
+    /// Grain counts of a finite-size scan of K/mu and Z (empty: none).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub sizes: Vec<usize>,
+    /// A laboratory data file to overlay (CSV: `p` and any of `K, mu, v_p, v_s`, SI units), its
+    /// path relative to the scene file.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub experiment: Option<std::path::PathBuf>,
 }
 
 /// The moduli tests.
@@ -87,6 +97,9 @@ impl Default for Study {
             alpha_pressure: 1e5,
             seed: 1,
             method: Method::Fire,
+            seeds: Vec::new(),
+            sizes: Vec::new(),
+            experiment: None,
         }
     }
 }
@@ -131,8 +144,17 @@ impl Scene {
         s
     }
 
+    /// The seeds of the study: `study.seeds`, or `study.seed` alone.
+    pub fn seeds(&self) -> Vec<u64> {
+        if self.study.seeds.is_empty() {
+            vec![self.study.seed]
+        } else {
+            self.study.seeds.clone()
+        }
+    }
+
     /// Read a scene from TOML (keys not given take their defaults); unknown keys and bad values
-    /// are errors naming the key.
+    /// are errors naming the key. A relative `study.experiment` is taken relative to the file.
     pub fn read(path: &Path) -> Result<Scene, InputError> {
         let text = std::fs::read_to_string(path)
             .map_err(|e| InputError::file(path, format!("cannot read: {e}")))?;
@@ -150,6 +172,12 @@ impl Scene {
         })?;
         s.validate()
             .map_err(|(key, msg)| InputError::field(path, &key, msg))?;
+        let mut s = s;
+        if let (Some(e), Some(dir)) = (&s.study.experiment, path.parent()) {
+            if e.is_relative() {
+                s.study.experiment = Some(dir.join(e));
+            }
+        }
         Ok(s)
     }
 
@@ -196,6 +224,15 @@ impl Scene {
                     st.pressures, st.alpha_pressure
                 ),
             );
+        }
+        let mut seeds = st.seeds.clone();
+        seeds.sort_unstable();
+        seeds.dedup();
+        if seeds.len() != st.seeds.len() {
+            return bad("study.seeds", format!("must differ, got {:?}", st.seeds));
+        }
+        if let Some(n) = st.sizes.iter().find(|n| **n < 20) {
+            return bad("study.sizes", format!("must be >= 20 grains each, got {n}"));
         }
         self.prepare
             .validate()
