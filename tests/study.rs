@@ -34,7 +34,9 @@ fn fcc_sound_speeds_are_the_direction_averages_of_its_stiffness() {
     let r = 5e-5;
     let p = crossdem::lattice::fcc(3, r, 1e-3);
     let lat = LatticeSum::of(&p, &m, 1.0);
-    let mut c = [[[[0.0; 3]; 3]; 3]; 3];
+    // C_ijkl = dsigma_ij under the symmetric unit strain (e_k e_l + e_l e_k) / 2:
+    // C_iijj sums the traces of the diagonal strains' responses, C_ijij the kl-th component of each
+    let (mut iijj, mut ijij) = (0.0, 0.0);
     for k in 0..3 {
         for l in 0..3 {
             let mut e = Matrix3::zeros();
@@ -42,18 +44,10 @@ fn fcc_sound_speeds_are_the_direction_averages_of_its_stiffness() {
             e[(l, k)] += 0.5;
             let ds = lat.affine_dstress(&e);
             let ds = (ds + ds.transpose()) * 0.5;
-            for i in 0..3 {
-                for j in 0..3 {
-                    c[i][j][k][l] = ds[(i, j)];
-                }
+            if k == l {
+                iijj += ds.trace();
             }
-        }
-    }
-    let (mut iijj, mut ijij) = (0.0, 0.0);
-    for i in 0..3 {
-        for j in 0..3 {
-            iijj += c[i][i][j][j];
-            ijij += c[i][j][i][j];
+            ijij += ds[(k, l)];
         }
     }
     let set = lat.affine_moduli(1.0);

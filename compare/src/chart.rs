@@ -477,7 +477,7 @@ mod tests {
     /// and one legend entry per series; the PNG is 300 dpi and the SVG 8.5 cm wide.
     #[test]
     fn a_chart_has_its_ticks_units_and_legend() {
-        let p = vec![1e5, 1e6, 1e7];
+        let p = [1e5, 1e6, 1e7];
         let k: Vec<(f64, f64)> = p.iter().map(|q| (*q, 1e8 * (q / 1e5f64).cbrt())).collect();
         let c = Chart {
             title: "K(p)".into(),

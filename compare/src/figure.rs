@@ -119,6 +119,13 @@ pub fn decades(values: impl Iterator<Item = f64>) -> (i32, i32) {
     (lo, if hi > lo { hi } else { lo + 1 })
 }
 
+/// The decades lo..hi widened to span at least three (four labelled decade ticks), the extra
+/// decades split between the ends (the upper end first).
+pub fn four_decades((lo, hi): (i32, i32)) -> (i32, i32) {
+    let missing = (3 - (hi - lo)).max(0);
+    (lo - missing / 2, hi + missing - missing / 2)
+}
+
 /// One element (a marker, a path) in chart coordinates.
 pub fn one<DB, CT, B, E>(chart: &mut ChartContext<DB, CT>, e: E) -> Res
 where
@@ -395,6 +402,8 @@ mod tests {
         assert_eq!(decades([2e5, 3e8].into_iter()), (5, 9));
         assert_eq!(decades([1e3].into_iter()), (3, 4));
         assert_eq!(decades([0.0, -1.0].into_iter()), (0, 1));
+        assert_eq!(four_decades((3, 4)), (2, 5));
+        assert_eq!(four_decades((5, 9)), (5, 9));
     }
 
     #[test]

@@ -40,7 +40,7 @@ fn draw_affine_relaxed<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, c: &Com
             .iter()
             .flat_map(move |(m, _)| Stage::ALL.map(|s| value(&r.result, *m, s)))
     });
-    let (lo, hi) = decades(all.flatten());
+    let (lo, hi) = crate::figure::four_decades(decades(all.flatten()));
     let (ylo, yhi) = (10f64.powi(lo), 10f64.powi(hi));
     let mut chart = ChartBuilder::on(&root)
         .margin_left(90)

@@ -80,7 +80,7 @@ pub fn read_experiment(path: &Path) -> Result<Experiment, InputError> {
             let msg = "unknown column: want p and any of K, mu, v_p, v_s (SI units)";
             return Err(InputError::at(path, hl + 1, name, msg));
         }
-        if cols.iter().any(|c| *c == q) {
+        if cols.contains(&q) {
             return Err(InputError::at(path, hl + 1, name, "column given twice"));
         }
         cols.push(q);

@@ -4,7 +4,8 @@
 
 use super::speed::{Point, SpeedReport};
 use crate::compare::figure::{
-    colour, decade_grid, decades, err, frame, label, local, path, render, Axis, Draw, Res, Ticks,
+    colour, decade_grid, decades, err, four_decades, frame, label, local, path, render, Axis, Draw,
+    Res, Ticks,
 };
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -42,9 +43,9 @@ fn panel<DB: DrawingBackend>(
     error: impl Fn(&Point) -> f64,
 ) -> Res {
     let errs = r.points.iter().map(|p| error(p).max(ERROR_FLOOR));
-    let (elo, ehi) = decades(errs.chain([1e-3, 1e-2]));
+    let (elo, ehi) = four_decades(decades(errs.chain([1e-3, 1e-2])));
     let walls = r.points.iter().map(|p| p.wall_s).chain([r.exact_wall_s]);
-    let (tlo, thi) = decades(walls);
+    let (tlo, thi) = four_decades(decades(walls));
     let (x0, x1, y0, y1) = (
         10f64.powi(elo),
         10f64.powi(ehi),
@@ -130,14 +131,19 @@ impl Draw for SpeedPlot<'_> {
         text(&legend, "wall time (s)", (10, 30), HPos::Left)?;
         for (k, c) in curves(&r.points).iter().enumerate() {
             let col = colour(k);
+            // the sample as the curve is drawn: a line through a marker
+            let line = PathElement::new(vec![(10, y), (30, y)], col.stroke_width(2));
+            legend.draw(&line).map_err(err)?;
             legend
-                .draw(&Rectangle::new([(10, y - 5), (30, y + 5)], col.filled()))
+                .draw(&Circle::new((20, y), 4, col.filled()))
                 .map_err(err)?;
             text(&legend, c, (36, y), HPos::Left)?;
             y += 22;
         }
-        let dash = PathElement::new(vec![(10, y), (30, y)], BLACK.stroke_width(2));
-        legend.draw(&dash).map_err(err)?;
+        for x in [10, 24] {
+            let dash = PathElement::new(vec![(x, y), (x + 7, y)], BLACK.stroke_width(2));
+            legend.draw(&dash).map_err(err)?;
+        }
         text(&legend, "crossdem exact (dashed)", (36, y), HPos::Left)
     }
 }
