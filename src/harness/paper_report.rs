@@ -148,25 +148,7 @@ pub fn write_study_report(
     s += &alpha_section(scene, r);
     s += &emt_and_preparation_sections(m, r);
     s += &crate::harness::paper_verdicts::sections(scene, e, exp);
-    let _ = writeln!(
-        s,
-        "\n## Files\n\n{}`results.csv`, `alpha.csv`, `relaxation_*.csv`, `moduli/*.json` (crossdem.moduli.v1), `packings/p*/` (packing.csv/.json, stages/, grains.dump, contacts.dump){}, figures:",
-        if e.seeds.len() > 1 {
-            "`results_ensemble.csv` (per pressure, each quantity's mean and standard error over the seeds); per seed in `seed<S>/`: "
-        } else {
-            "`results_ensemble.csv`, "
-        },
-        if e.sizes.is_empty() {
-            ""
-        } else {
-            "; `finite_size.csv` and the scan's studies in `sizes/n<N>/`"
-        }
-    );
-    for f in figures {
-        if let Some(n) = f.file_name() {
-            let _ = writeln!(s, "- {}", n.to_string_lossy());
-        }
-    }
+    s += &files_section(e, figures);
     crate::io::write_atomic(path, s.as_bytes())?;
     Ok(())
 }
@@ -254,6 +236,31 @@ fn emt_and_preparation_sections(m: &Material, r: &PaperResult) -> String {
             b.phi,
             b.z
         );
+    }
+    s
+}
+
+/// The report's list of files.
+fn files_section(e: &Ensemble, figures: &[PathBuf]) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "\n## Files\n\n{}`results.csv`, `alpha.csv`, `relaxation_*.csv`, `moduli/*.json` (crossdem.moduli.v1), `packings/p*/` (packing.csv/.json, stages/, grains.dump, contacts.dump){}, figures:",
+        if e.seeds.len() > 1 {
+            "`results_ensemble.csv` (per pressure, each quantity's mean and standard error over the seeds); per seed in `seed<S>/`: "
+        } else {
+            "`results_ensemble.csv`, "
+        },
+        if e.sizes.is_empty() {
+            ""
+        } else {
+            "; `finite_size.csv` and the scan's studies in `sizes/n<N>/`"
+        }
+    );
+    for f in figures {
+        if let Some(n) = f.file_name() {
+            let _ = writeln!(s, "- {}", n.to_string_lossy());
+        }
     }
     s
 }
