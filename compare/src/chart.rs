@@ -511,6 +511,20 @@ mod tests {
         let png = std::fs::read(&files[0]).unwrap();
         let at = png.windows(4).position(|w| w == b"pHYs").unwrap() + 4;
         assert_eq!(&png[at..at + 9], &[0, 0, 0x2e, 0x23, 0, 0, 0x2e, 0x23, 1]);
+        // the error bars: a bar and two caps per point, and the legend's sample
+        // (small bars, not to change the axes' ranges and so their grid lines)
+        let mut plain = c.clone();
+        plain.series[0].err.clear();
+        let mut small = c.clone();
+        small.series[0].err = vec![1e5; 3];
+        let lines = |c: &Chart, name: &str| {
+            let files = c.write(&dir, name).unwrap();
+            std::fs::read_to_string(&files[1])
+                .unwrap()
+                .matches("<polyline")
+                .count()
+        };
+        assert_eq!(lines(&small, "small"), lines(&plain, "plain") + 3 * 3 + 3);
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -176,20 +176,21 @@ pub fn axis(name: &str, unit: Unit, (lo, hi): (f64, f64), log: bool) -> Labelled
         && values
             .iter()
             .all(|v| (v.log10() - v.log10().round()).abs() < 1e-9);
-    let (unit_text, ticks) = if fits || !decades {
-        let u = format!("{}{base}", if fits { prefix(e) } else { "" });
-        let s = if fits { scale } else { 1.0 };
+    let (unit_text, ticks) = if fits {
         let t = if log {
-            values.iter().map(|v| (*v, plain(*v / s))).collect()
+            values.iter().map(|v| (*v, plain(*v / scale))).collect()
         } else {
-            common_decimals(&values, s)
+            common_decimals(&values, scale)
         };
-        (u, t)
-    } else {
+        (format!("{}{base}", prefix(e)), t)
+    } else if decades {
         let t = values
             .iter()
             .map(|v| (*v, decade(v.log10().round() as i32)))
             .collect();
+        (base.to_string(), t)
+    } else {
+        let t = values.iter().map(|v| (*v, times_decade(*v))).collect();
         (base.to_string(), t)
     };
     let title = if unit_text.is_empty() {
@@ -198,6 +199,20 @@ pub fn axis(name: &str, unit: Unit, (lo, hi): (f64, f64), log: bool) -> Labelled
         format!("{name} ({unit_text})")
     };
     Labelled { title, ticks }
+}
+
+/// `v` as a mantissa times a decade: 2×10⁻⁹ (10⁻⁹ where the mantissa is 1, 0 for 0).
+fn times_decade(v: f64) -> String {
+    if v == 0.0 {
+        return "0".into();
+    }
+    let d = (v.abs().log10() + 1e-9).floor() as i32;
+    let m = (v / 10f64.powi(d) * 1e3).round() / 1e3;
+    if m == 1.0 {
+        decade(d)
+    } else {
+        format!("{}×{}", plain(m), decade(d))
+    }
 }
 
 /// Labels of linear ticks divided by `s`, all with the decimals of the finest one (0.0, 0.5, 1.0).
@@ -284,6 +299,10 @@ mod tests {
         assert_eq!(labels(&l), ["0.0", "0.2", "0.4", "0.6", "0.8", "1.0"]);
         let l = axis("Z", Unit::Plain(""), (5.9, 6.3), false);
         check(&l);
+        // tiny pure numbers on a short log axis: mantissa times decade
+        let l = axis("strain", Unit::Plain(""), (1.5e-9, 9e-9), true);
+        check(&l);
+        assert_eq!(labels(&l)[0], "2×10⁻⁹");
         let l = axis("v", Unit::Plain("m/s"), (250.0, 260.0), true);
         check(&l);
         assert_eq!(l.title, "v (m/s)");
