@@ -215,14 +215,23 @@ fn three_seeds_give_means_standard_errors_and_verdicts_in_them() {
     }
     let fig1 = std::fs::read_to_string(out.join("fig1a.svg")).unwrap();
     assert!(svg_texts(&fig1).iter().any(|t| t == "experiment"));
-    // resumed: the same numbers, nothing recomputed
+    // resumed: the same numbers, no moduli result computed again
+    let kept = |s: u64| {
+        let seed = out.join(format!("seed{s}"));
+        ["p1e5_alpha0", "p1e5_alpha1", "p1e7_alpha1"]
+            .iter()
+            .map(|f| seed.join(format!("moduli/{f}.json")))
+            .map(|f| std::fs::metadata(f).unwrap().modified().unwrap())
+            .collect::<Vec<_>>()
+    };
+    let before: Vec<_> = (1..=3).map(kept).collect();
     let again = crossdem(&args);
     assert!(again.status.success(), "{}", text(&again.stderr));
     assert_eq!(
         std::fs::read_to_string(out.join("results_ensemble.csv")).unwrap(),
         ens
     );
-    assert!(!text(&again.stderr).contains("FIRE steps"), "recomputed");
+    assert_eq!((1..=3).map(kept).collect::<Vec<_>>(), before, "recomputed");
 }
 
 /// A bad laboratory file stops `paper` before anything is written: exit 2, one line naming the
