@@ -26,7 +26,8 @@ pub struct Labelled {
 pub const MIN_TICKS: usize = 4;
 
 /// Ticks of a log axis over lo..hi (lo > 0): decades (every second or third one where there are
-/// more than ten), else 1-2-5 or 1..9 per decade, else linear steps; at least [`MIN_TICKS`].
+/// more than ten), else 1-2-5 or 1..9 per decade, and linear steps over less than a decade; at
+/// least [`MIN_TICKS`].
 pub fn log_ticks(lo: f64, hi: f64) -> Vec<f64> {
     let (a, b) = (lo.log10(), hi.log10());
     let (d0, d1) = ((a - 1e-9).ceil() as i32, (b + 1e-9).floor() as i32);
@@ -38,6 +39,10 @@ pub fn log_ticks(lo: f64, hi: f64) -> Vec<f64> {
             .step_by(step)
             .map(|d| 10f64.powi(*d))
             .collect();
+    }
+    if hi < 10.0 * lo {
+        // less than a decade: evenly spaced values read better than 1..9 crowding one end
+        return linear_ticks(lo, hi);
     }
     for mantissas in [
         &[1.0, 2.0, 5.0][..],
@@ -281,7 +286,7 @@ mod tests {
         let l = axis("K", Unit::Si("Pa"), (1.5e8, 1.2e9), true);
         check(&l);
         assert_eq!(l.title, "K (GPa)");
-        assert_eq!(labels(&l), ["0.2", "0.3", "0.5", "1"]);
+        assert_eq!(labels(&l), ["0.2", "0.4", "0.6", "0.8", "1", "1.2"]);
         let l = axis("|relative difference|", Unit::Plain(""), (1e-16, 1.0), true);
         check(&l);
         assert_eq!(labels(&l)[0], "10⁻¹⁶");
@@ -299,10 +304,13 @@ mod tests {
         assert_eq!(labels(&l), ["0.0", "0.2", "0.4", "0.6", "0.8", "1.0"]);
         let l = axis("Z", Unit::Plain(""), (5.9, 6.3), false);
         check(&l);
-        // tiny pure numbers on a short log axis: mantissa times decade
-        let l = axis("strain", Unit::Plain(""), (1.5e-9, 9e-9), true);
+        // tiny pure numbers on a log axis: mantissa times decade
+        let l = axis("strain", Unit::Plain(""), (1.5e-9, 9e-8), true);
         check(&l);
         assert_eq!(labels(&l)[0], "2×10⁻⁹");
+        // N from 48 to 187: 60, 80, ... 180, not 50, 60, ... 100 and nothing beyond
+        let l = axis("N", Unit::Plain(""), (48.0, 187.0), true);
+        assert_eq!(labels(&l), ["60", "80", "100", "120", "140", "160", "180"]);
         let l = axis("v", Unit::Plain("m/s"), (250.0, 260.0), true);
         check(&l);
         assert_eq!(l.title, "v (m/s)");
