@@ -23,7 +23,7 @@ fn apart(s: Stat, target: f64) -> String {
     if s.sem.is_finite() && s.sem > 0.0 {
         format!("{:+.1} SE", (s.mean - target) / s.sem)
     } else if s.sem == 0.0 {
-        format!("{:+.3e} with SE 0 (the seeds agree)", s.mean - target)
+        format!("{:+.3} with SE 0 (the seeds agree)", s.mean - target)
     } else {
         "no SE (one seed)".into()
     }
