@@ -13,5 +13,6 @@ pub mod spec;
 
 pub use crossdem_compare as compare;
 pub use crossdem_engine::{
-    dynamics, lattice, linear, material, measure, parallel, physics, space, system, EngineError,
+    dynamics, lattice, linear, material, measure, parallel, physics, progress, space, system,
+    EngineError,
 };

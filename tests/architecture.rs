@@ -27,19 +27,53 @@ fn rust_files(dir: &Path) -> Vec<PathBuf> {
     out
 }
 
+/// The lines (numbered from 1) of `text` that name one of `forbidden` (comments skipped).
+fn lines_naming(text: &str, forbidden: &[&str]) -> Vec<(usize, String)> {
+    text.lines()
+        .enumerate()
+        .filter(|(_, line)| {
+            let code = line.split("//").next().unwrap_or("");
+            forbidden.iter().any(|m| code.contains(m))
+        })
+        .map(|(n, line)| (n + 1, line.trim().to_string()))
+        .collect()
+}
+
 /// The lines of `dir`'s sources that name one of `forbidden` (comments skipped).
 fn imports_of(dir: &str, forbidden: &[&str]) -> Vec<String> {
     let mut hits = Vec::new();
     for f in rust_files(&root().join(dir)) {
         let text = fs::read_to_string(&f).unwrap();
-        for (n, line) in text.lines().enumerate() {
-            let code = line.split("//").next().unwrap_or("");
-            if forbidden.iter().any(|m| code.contains(m)) {
-                hits.push(format!("{}:{}: {}", f.display(), n + 1, line.trim()));
-            }
+        for (n, line) in lines_naming(&text, forbidden) {
+            hits.push(format!("{}:{n}: {line}", f.display()));
         }
     }
     hits
+}
+
+/// What only the command line may do: print, and draw progress bars.
+const PRINTING: [&str; 5] = ["eprintln!", "println!", "eprint!", "print!", "indicatif"];
+
+#[test]
+fn the_engine_and_the_protocols_do_not_print() {
+    let mut hits = imports_of("crates/engine/src", &PRINTING);
+    hits.extend(imports_of("src/protocol", &PRINTING));
+    assert!(
+        hits.is_empty(),
+        "printing below the command line (report through crossdem_engine::progress::Progress):\n{}",
+        hits.join("\n")
+    );
+}
+
+#[test]
+fn the_print_check_sees_a_print() {
+    let text = "fn f() {\n    // eprintln! in a comment is fine\n    eprintln!(\"x\");\n}\n\
+                use indicatif::ProgressBar;\nfn g() { print!(\"y\") }\n";
+    let lines: Vec<usize> = lines_naming(text, &PRINTING)
+        .into_iter()
+        .map(|(n, _)| n)
+        .collect();
+    assert_eq!(lines, [3, 5, 6]);
 }
 
 #[test]

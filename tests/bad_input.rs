@@ -125,38 +125,24 @@ fn out_of_range_flags_are_refused_before_any_work() {
     let dir = tempfile::tempdir().unwrap();
     let p = packing(dir.path(), GOOD_CSV, GOOD_JSON);
     let ps = p.to_str().unwrap();
-    expect_error(
-        &["moduli", "--packing", ps, "--alpha=-1"],
-        "field `--alpha`",
-    );
-    expect_error(
-        &["moduli", "--packing", ps, "--friction=-0.1"],
-        "field `--friction`",
-    );
-    expect_error(
-        &["moduli", "--packing", ps, "--strain", "0.1"],
-        "field `--strain`",
-    );
-    expect_error(
-        &["moduli", "--packing", ps, "--strain", "abc"],
-        "field `--strain`",
-    );
-    expect_error(
-        &["moduli", "--packing", ps, "--tol", "nan"],
-        "field `--tol`",
-    );
-    expect_error(
-        &["moduli", "--packing", ps, "--dt-factor", "1.5"],
-        "stable limit",
-    );
-    expect_error(
-        &["moduli", "--packing", ps, "--relax", "magic"],
-        "field `--relax`",
-    );
-    expect_error(
-        &["moduli", "--packing", ps, "--damping", "local:1.5"],
-        "field `--damping`",
-    );
+    let bad_flags: [(&[&str], &str); 8] = [
+        (&["--alpha=-1"][..], "field `--alpha`"),
+        (&["--friction=-0.1"][..], "field `--friction`"),
+        (&["--strain", "0.1"][..], "field `--strain`"),
+        (&["--strain", "abc"][..], "field `--strain`"),
+        (&["--tol", "nan"][..], "field `--tol`"),
+        (&["--dt-factor", "1.5"][..], "stable limit"),
+        (&["--relax", "magic"][..], "field `--relax`"),
+        (&["--damping", "local:1.5"][..], "field `--damping`"),
+    ];
+    for (flags, want) in bad_flags {
+        let args: Vec<&str> = ["moduli", "--packing", ps]
+            .iter()
+            .chain(flags)
+            .copied()
+            .collect();
+        expect_error(&args, want);
+    }
     expect_error(
         &["run", "--code", "abaqus", "--packing", ps],
         "field `--code`",

@@ -7,6 +7,7 @@
 mod common;
 
 use common::fcc::LatticeSum;
+use common::packing_path;
 use crossdem::codes::lammps::output::read_contacts;
 use crossdem::codes::lammps::Lammps;
 use crossdem::codes::{is_installed, run_code, ReferenceCode, TestSpec};
@@ -23,10 +24,6 @@ use std::process::Stdio;
 use std::time::Duration;
 
 const TIMEOUT: Duration = Duration::from_secs(600);
-
-fn packing_path(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("reference_inputs/packings/{name}.csv"))
-}
 
 fn fcc_path() -> PathBuf {
     packing_path("fcc")
@@ -277,13 +274,10 @@ fn random_spec(p: &Packing) -> TestSpec {
 
 /// crossdem's own result on the packing, relaxed by local damping as for any frictional law.
 fn crossdem_result(p: &Packing, path: &Path, spec: &TestSpec) -> ModuliResult {
-    let settings = ModuliSettings {
-        spec: *spec,
-        relax: RelaxChoice::Damped(Damping::Local { coefficient: 0.7 }),
-        linearity: false,
-        record: None,
-        progress: false,
-    };
+    let settings = ModuliSettings::new(
+        *spec,
+        RelaxChoice::Damped(Damping::Local { coefficient: 0.7 }),
+    );
     run_moduli(p, path, &settings).unwrap().result
 }
 

@@ -9,6 +9,7 @@
 mod common;
 
 use common::fcc::LatticeSum;
+use common::packing_path;
 use crossdem::codes::liggghts::{Liggghts, INPUT};
 use crossdem::codes::{run_code, ReferenceCode, TestSpec};
 use crossdem::compare::ModuliResult;
@@ -21,7 +22,7 @@ use std::sync::OnceLock;
 use std::time::Duration;
 
 fn fcc_path() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("reference_inputs/packings/fcc.csv")
+    packing_path("fcc")
 }
 
 fn fcc() -> Packing {
@@ -217,7 +218,7 @@ fn a_wrong_poisson_ratio_in_the_input_fails_the_checks() {
 // ---- the canonical random packing against the crossdem engine
 
 fn random_path() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("reference_inputs/packings/random500.csv")
+    packing_path("random500")
 }
 
 fn random_spec(p: &Packing) -> TestSpec {
@@ -229,13 +230,7 @@ fn crossdem_random() -> &'static ModuliResult {
     static RESULT: OnceLock<ModuliResult> = OnceLock::new();
     RESULT.get_or_init(|| {
         let p = Packing::read(&random_path()).expect("the committed random packing");
-        let settings = ModuliSettings {
-            spec: random_spec(&p),
-            relax: RelaxChoice::Auto,
-            linearity: false,
-            record: None,
-            progress: false,
-        };
+        let settings = ModuliSettings::new(random_spec(&p), RelaxChoice::Auto);
         run_moduli(&p, &random_path(), &settings)
             .expect("crossdem moduli")
             .result

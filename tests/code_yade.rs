@@ -11,6 +11,7 @@
 mod common;
 
 use common::fcc::LatticeSum;
+use common::packing_path;
 use crossdem::codes::{is_installed, run_code, yade::Yade, ReferenceCode, TestSpec};
 use crossdem::compare::{ModuliResult, ModuliSet};
 use crossdem::dynamics::Damping;
@@ -26,10 +27,6 @@ use std::sync::Mutex;
 use std::time::Duration;
 
 static ONE_YADE_AT_A_TIME: Mutex<()> = Mutex::new(());
-
-fn packing_path(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("reference_inputs/packings/{name}.csv"))
-}
 
 fn fcc_path() -> PathBuf {
     packing_path("fcc")
@@ -85,13 +82,10 @@ fn run_planted(p: &Packing, path: &Path, spec: &TestSpec, max_steps: u64) -> Mod
 /// FIRE can end elsewhere (on one jammed packing it opened 5 contacts in pure shear and gave a
 /// relaxed mu 10 % above both damped runs, which agree to 1e-6).
 fn crossdem(p: &Packing, path: &Path, spec: &TestSpec) -> ModuliResult {
-    let settings = ModuliSettings {
-        spec: *spec,
-        relax: RelaxChoice::Damped(Damping::Local { coefficient: 0.7 }),
-        linearity: false,
-        record: None,
-        progress: false,
-    };
+    let settings = ModuliSettings::new(
+        *spec,
+        RelaxChoice::Damped(Damping::Local { coefficient: 0.7 }),
+    );
     run_moduli(p, path, &settings)
         .expect("crossdem moduli")
         .result

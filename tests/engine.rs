@@ -187,13 +187,7 @@ fn fcc_affine_equals_lattice_sum_and_relaxed_equals_affine() {
     let m = Material::default();
     let mut spec = TestSpec::for_packing(&p, m, 1.0, 0.3, Some(1e-7));
     spec.tol = 1e-12;
-    let s = ModuliSettings {
-        spec,
-        relax: RelaxChoice::Fire,
-        linearity: false,
-        record: None,
-        progress: false,
-    };
+    let s = ModuliSettings::new(spec, RelaxChoice::Fire);
     let run = run_moduli(&p, std::path::Path::new("fcc"), &s).unwrap();
     assert_eq!(run.result.contacts, 6 * p.len());
     let law = mindlin(1.0, 0.3);
@@ -392,7 +386,7 @@ fn one_and_two_threads_give_the_same_bits() {
 
 #[test]
 fn a_time_step_far_above_the_stable_limit_stops_with_step_and_grain() {
-    use crossdem::dynamics::{relax, RelaxMethod, RelaxSettings};
+    use crossdem::dynamics::{relax, Control, RelaxMethod, RelaxSettings};
     let p = crossdem::protocol::jam::random_packing(200, 0.70, 3, crossdem::material::PAPER_RADII);
     let m = Material::default();
     let mut sys = System::from_packing(&p, &m, 1e-5);
@@ -410,7 +404,7 @@ fn a_time_step_far_above_the_stable_limit_stops_with_step_and_grain() {
             fire_dt_max: 1.0,
             check_every: 10,
         };
-        let out = relax(&mut s2, &mut c2, &settings, |_, _, _| {});
+        let out = relax(&mut s2, &mut c2, &settings, |_| Control::Go);
         match (blows, out) {
             (true, Err(b)) => assert!(b.to_string().contains("grain id") && b.step <= 2000, "{b}"),
             (false, Ok(o)) => assert_eq!(o.steps, 2000),

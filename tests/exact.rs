@@ -70,13 +70,7 @@ fn run(p: &Packing, alpha: f64, relax: RelaxChoice, tol: f64, strain: Option<f64
     let mut spec = TestSpec::for_packing(p, Material::default(), alpha, 0.3, strain);
     spec.tol = tol;
     spec.max_steps = 3_000_000;
-    let s = ModuliSettings {
-        spec,
-        relax,
-        linearity: false,
-        record: None,
-        progress: false,
-    };
+    let s = ModuliSettings::new(spec, relax);
     run_moduli(p, Path::new("test.csv"), &s)
         .expect("runs")
         .result

@@ -7,7 +7,7 @@ use crossdem::codes::TestSpec;
 use crossdem::compare::{ModuliResult, ModuliSet};
 use crossdem::dynamics::fire::FIRE_DT_MAX;
 use crossdem::dynamics::watch::Watch;
-use crossdem::dynamics::{relax, Damping, RelaxMethod, RelaxSettings};
+use crossdem::dynamics::{relax, Control, Damping, RelaxMethod, RelaxSettings};
 use crossdem::io::Packing;
 use crossdem::material::Material;
 use crossdem::measure::{self, symmetric};
@@ -32,13 +32,7 @@ fn run(relax: RelaxChoice, tol: f64) -> ModuliResult {
     let p = packing();
     let mut spec = TestSpec::for_packing(p, Material::default(), 1.0, 0.3, None);
     spec.tol = tol;
-    let s = ModuliSettings {
-        spec,
-        relax,
-        linearity: false,
-        record: None,
-        progress: false,
-    };
+    let s = ModuliSettings::new(spec, relax);
     run_moduli(p, Path::new("p.csv"), &s).expect("runs").result
 }
 
@@ -102,7 +96,11 @@ fn uniaxial_fire(dt_max: impl Fn(&TestSpec) -> f64) -> (Option<String>, f64) {
         fire_dt_max: dt_max(&spec),
         check_every: 10,
     };
-    relax(&mut sys, &mut c, &settings, |_, s, c| watch.observe(s, c)).expect("no blow-up");
+    relax(&mut sys, &mut c, &settings, |at| {
+        watch.observe(at.sys, at.contacts);
+        Control::Go
+    })
+    .expect("no blow-up");
     let relaxed = symmetric(&measure::stress_tensor(&sys, &c));
     let work = 0.5 * (affine - s0).component_mul(&eps).sum() * sys.cell.volume();
     let ratio = (relaxed - s0).trace() / (affine - s0).trace();

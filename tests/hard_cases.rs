@@ -55,7 +55,7 @@ fn dynamics_against_exact(p: &Packing, path: &Path, alpha: f64) -> f64 {
 fn near_jamming_and_high_pressure_moduli_match_the_exact_linear_response() {
     let dir = tempfile::tempdir().unwrap();
     for (pressure, overlap) in [(1e3, (3e-6, 3e-5)), (1e8, (5e-3, 5e-2))] {
-        let (p, path, _) = prepared(dir.path(), 250, pressure, false).unwrap();
+        let (p, path, _) = prepared(dir.path(), 250, pressure).unwrap();
         let sv = crossdem::measure::survey::survey(&p, &Material::default(), 1.0);
         // Hertz: delta/d ~ (p / E*)^(2/3): 1e-5 at 1 kPa, 1e-2 at 100 MPa
         assert!(
@@ -74,7 +74,7 @@ fn near_jamming_and_high_pressure_moduli_match_the_exact_linear_response() {
 #[test]
 fn alpha_zero_shear_modulus_is_tiny_and_within_its_uncertainty_of_the_exact_solve() {
     let dir = tempfile::tempdir().unwrap();
-    let (p, path, _) = prepared(dir.path(), 250, 1e4, false).unwrap();
+    let (p, path, _) = prepared(dir.path(), 250, 1e4).unwrap();
     let ([ps, b], r) = alpha_zero_moduli(&p, &path).unwrap();
     let mut ex = settings(&p, 0.0, 1e-10);
     ex.relax = RelaxChoice::Exact;
@@ -200,7 +200,7 @@ fn steps_above_the_stable_limit_are_refused_and_a_blow_up_names_step_and_grain()
     assert!(why.contains("1.10 x the stable limit"), "{why}");
     assert!(check_step(f64::NAN, 1.0).is_err());
     let dir = tempfile::tempdir().unwrap();
-    let (p, _, _) = prepared(dir.path(), 250, 1e4, false).unwrap();
+    let (p, _, _) = prepared(dir.path(), 250, 1e4).unwrap();
     let m = Material::default();
     let calm = undamped_run(&p, &m, 0.9, 5_000);
     assert!(

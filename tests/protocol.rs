@@ -95,7 +95,10 @@ fn a_stopped_run_resumes_without_redoing_its_stages() {
     let other = job(200, 1e6, Method::Fire, b.path());
     let mut other = other;
     other.seed = 8;
-    assert!(prepare(&other).unwrap_err().contains("another preparation"));
+    assert!(prepare(&other)
+        .unwrap_err()
+        .to_string()
+        .contains("another preparation"));
 }
 
 #[test]
@@ -104,7 +107,7 @@ fn the_study_writes_every_file_and_they_parse() {
     let mut scene = Scene::quick();
     scene.grains.n = 150;
     scene.study.alpha = vec![0.5, 1.0];
-    let r = run_paper(&scene, dir.path(), false).unwrap();
+    let r = run_paper(&scene, dir.path(), &crossdem::progress::silent()).unwrap();
     let figs = write_figures(&scene, &r, dir.path()).unwrap();
     write_report(&scene, &r, &figs, &dir.path().join("report.md")).unwrap();
     let text = std::fs::read_to_string(dir.path().join("results.csv")).unwrap();

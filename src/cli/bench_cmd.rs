@@ -60,9 +60,7 @@ fn default_packing(n: usize, out: &Path) -> anyhow::Result<Packing> {
         dir.display()
     );
     let job = PrepareJob::paper(n, DEFAULT_PRESSURE, 1, Method::Servo, dir);
-    let done = prepare(&job)
-        .map_err(anyhow::Error::msg)?
-        .ok_or_else(|| anyhow::anyhow!("the preparation stopped early"))?;
+    let done = prepare(&job)?.ok_or_else(|| anyhow::anyhow!("the preparation stopped early"))?;
     Ok(done.packing)
 }
 

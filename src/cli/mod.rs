@@ -8,6 +8,7 @@ pub mod lattice_cmd;
 pub mod moduli_cmd;
 pub mod paper_cmd;
 pub mod prepare_cmd;
+pub mod progress;
 pub mod speed_cmd;
 pub mod stress_test_cmd;
 pub mod validate_cmd;

@@ -137,11 +137,10 @@ pub fn moduli(a: ModuliArgs) -> anyhow::Result<()> {
         relax,
         linearity: !a.no_linearity,
         record: None,
-        progress: true,
+        progress: super::progress::Bars::reporter(),
     };
     let run = if strain.is_none() {
-        let (run, search) =
-            run_moduli_auto_strain(&packing, &a.packing, &settings).map_err(anyhow::Error::msg)?;
+        let (run, search) = run_moduli_auto_strain(&packing, &a.packing, &settings)?;
         if !search.clean {
             let events = search.tried.iter().map(|t| t.1).min().unwrap_or(0);
             let why = if search.stopped == "plateau" {
@@ -158,7 +157,7 @@ pub fn moduli(a: ModuliArgs) -> anyhow::Result<()> {
         }
         run
     } else {
-        run_moduli(&packing, &a.packing, &settings).map_err(anyhow::Error::msg)?
+        run_moduli(&packing, &a.packing, &settings)?
     };
     let json = serde_json::to_string_pretty(&run.result)?;
     if let Some(out) = &a.out {

@@ -48,7 +48,7 @@ pub fn run(a: PaperArgs) -> anyhow::Result<()> {
     scene
         .validate()
         .map_err(|(k, m)| InputError::field(std::path::Path::new("<scene>"), &k, m))?;
-    let result = run_paper(&scene, &a.out, true).map_err(anyhow::Error::msg)?;
+    let result = run_paper(&scene, &a.out, &super::progress::Bars::reporter())?;
     let figures = write_figures(&scene, &result, &a.out)?;
     write_report(&scene, &result, &figures, &a.out.join("report.md"))?;
     println!(

@@ -84,13 +84,11 @@ pub fn run(a: PrepareArgs) -> anyhow::Result<()> {
         radii: scene.grains.radii,
         settings: scene.prepare,
         dir: a.out.clone(),
-        progress: true,
+        progress: super::progress::Bars::reporter(),
         stop_after: None,
         checkpoint_every: a.checkpoint_every,
     };
-    let done = prepare(&job)
-        .map_err(anyhow::Error::msg)?
-        .expect("no stop_after");
+    let done = prepare(&job)?.expect("no stop_after");
     for s in &done.stages {
         println!(
             "{:<18} {:>9} steps {:>8.1} s  phi {:.4}  p {:.4e} Pa  Z {:.3}{}",

@@ -112,8 +112,7 @@ pub fn speed_vs_error(a: SpeedArgs) -> anyhow::Result<()> {
             let path = a.out.join("packing.csv");
             eprintln!("making a jammed packing of 500 grains ({})", path.display());
             let p = random_packing(500, 0.634, 1, PAPER_RADII);
-            let (q, _) = relax_frictionless(&p, &Material::default(), 1e-12, 2_000_000)
-                .map_err(anyhow::Error::msg)?;
+            let (q, _) = relax_frictionless(&p, &Material::default(), 1e-12, 2_000_000)?;
             q.write(&path)?;
             (q, path)
         }
@@ -128,8 +127,7 @@ pub fn speed_vs_error(a: SpeedArgs) -> anyhow::Result<()> {
         timeout: Duration::from_secs_f64(a.timeout),
         np: a.np,
     };
-    let rep = run_ladder(&packing, &path, &settings, |line| eprintln!("{line}"))
-        .map_err(anyhow::Error::msg)?;
+    let rep = run_ladder(&packing, &path, &settings, |line| eprintln!("{line}"))?;
     write_plot(&rep, &a.out)?;
     let note = "Plot: speed_vs_error.png and speed_vs_error.svg.";
     write_atomic(&a.out.join("speed_vs_error.csv"), to_csv(&rep).as_bytes())?;

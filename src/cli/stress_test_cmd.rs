@@ -27,7 +27,11 @@ pub fn run(a: StressTestArgs) -> anyhow::Result<()> {
     set_threads(a.threads)?;
     let work = a.out.join("work");
     super::common::create_out(&work)?;
-    let rows = run_all(&StressOptions { long: a.long, work });
+    let rows = run_all(&StressOptions {
+        long: a.long,
+        work,
+        progress: super::progress::Bars::reporter(),
+    });
     print!("{}", report::terminal(&rows));
     let files = report::write(&a.out, &rows, a.long)
         .map_err(|e| InputError::field(&a.out, "--out", format!("cannot write the tables: {e}")))?;

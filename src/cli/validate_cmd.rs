@@ -69,9 +69,7 @@ fn demo_packing(dir: &Path) -> anyhow::Result<PathBuf> {
         return Ok(path);
     }
     eprintln!("preparing a packing of 250 grains at 100 kPa (crossdem prepare --method fire)...");
-    let done = prepare(&job)
-        .map_err(anyhow::Error::msg)?
-        .context("the preparation stopped early")?;
+    let done = prepare(&job)?.context("the preparation stopped early")?;
     Ok(done.path)
 }
 
@@ -96,10 +94,7 @@ fn cached(
     label: &str,
     compute: impl FnOnce() -> anyhow::Result<ModuliResult>,
 ) -> anyhow::Result<ModuliResult> {
-    reuse::cached(path, FINGERPRINT, fingerprint, label, || {
-        compute().map_err(|e| format!("{e:#}"))
-    })
-    .map_err(anyhow::Error::msg)
+    reuse::cached(path, FINGERPRINT, fingerprint, label, compute)
 }
 
 /// What a validation runs on, read and checked before anything is written.
@@ -252,11 +247,9 @@ pub fn validate(a: ValidateArgs) -> anyhow::Result<()> {
                 relax: RelaxChoice::Auto,
                 linearity: true,
                 record: None,
-                progress: true,
+                progress: super::progress::Bars::reporter(),
             };
-            Ok(run_moduli(&packing, &packing_path, &settings)
-                .map_err(anyhow::Error::msg)?
-                .result)
+            Ok(run_moduli(&packing, &packing_path, &settings)?.result)
         },
     )?;
     if inputs.golden.is_none() && inputs.wanted.is_empty() {

@@ -38,6 +38,21 @@ pub fn even_part_linearity(
     }
 }
 
+/// The command that runs `code`'s program with `args`, under `mpirun` with `np` processes when
+/// `np > 1`.
+pub fn launch(code: &dyn ReferenceCode, np: usize, args: &[&str]) -> Command {
+    let mut c = if np > 1 {
+        let mut c = Command::new("mpirun");
+        c.args(["--allow-run-as-root", "-np", &np.to_string()])
+            .arg(runner::executable(code));
+        c
+    } else {
+        Command::new(runner::executable(code))
+    };
+    c.args(args);
+    c
+}
+
 /// One reference code.
 pub trait ReferenceCode: Sync {
     /// Short name used on the command line and in results: `lammps`, `liggghts`, `yade`.

@@ -6,13 +6,14 @@
 use crate::codes::bench::{run_bench, BenchCode, BenchScene, CodeRun, Stage};
 use crate::codes::{is_installed, TestSpec};
 use crate::dynamics::fire::FIRE_DT_MAX;
-use crate::dynamics::{relax, verlet_step, Damping, RelaxSettings};
+use crate::dynamics::{relax, verlet_step, Control, Damping, RelaxSettings};
 use crate::io::Packing;
 use crate::material::Material;
 use crate::measure::{kinetic_energy, stress_tensor};
 use crate::physics::{ContactLaw, Hertz, HertzMindlin};
 use crate::protocol::moduli::{RelaxChoice, TestKind};
 use crate::system::{Contacts, System};
+use anyhow::Context;
 use nalgebra::Vector3;
 use rand::{Rng, SeedableRng};
 use std::path::PathBuf;
@@ -186,7 +187,7 @@ fn step_stage<L: ContactLaw>(scene: &BenchScene, law: L, stage: Stage) -> CodeRu
 /// crossdem's `affine_relax`: the moduli tests' uniaxial +e affine step (tangential springs
 /// loaded with the affine displacement) and relaxation by the default method (local damping 0.7
 /// with friction), timed together.
-fn affine_relax_stage(scene: &BenchScene) -> Result<CodeRun, String> {
+fn affine_relax_stage(scene: &BenchScene) -> anyhow::Result<CodeRun> {
     let spec = scene.spec_for(Stage::AffineRelax);
     let m = &spec.material;
     let law = HertzMindlin::from_material(m, spec.alpha, spec.friction);
@@ -199,14 +200,14 @@ fn affine_relax_stage(scene: &BenchScene) -> Result<CodeRun, String> {
     let settings = RelaxSettings {
         method: RelaxChoice::Auto
             .resolve(true)
-            .ok_or("no dynamical relaxation")?,
+            .context("no dynamical relaxation")?,
         tol: spec.tol,
         max_steps: spec.max_steps,
         dt: spec.dt,
         fire_dt_max: FIRE_DT_MAX,
         check_every: 10,
     };
-    let out = relax(&mut sys, &mut c, &settings, |_, _, _| {}).map_err(|b| b.to_string())?;
+    let out = relax(&mut sys, &mut c, &settings, |_| Control::Go)?;
     let loop_s = t.elapsed().as_secs_f64();
     Ok(CodeRun {
         timing: crate::codes::bench::CodeTiming {
@@ -221,7 +222,7 @@ fn affine_relax_stage(scene: &BenchScene) -> Result<CodeRun, String> {
 }
 
 /// crossdem's three stages on the current rayon pool.
-pub fn bench_engine(scene: &BenchScene) -> Result<Vec<Measured>, String> {
+pub fn bench_engine(scene: &BenchScene) -> anyhow::Result<Vec<Measured>> {
     let m = &scene.spec.material;
     let threads = rayon::current_num_threads();
     let n = scene.packing.len();
@@ -273,10 +274,7 @@ pub fn bench_side_by_side(s: &BenchSettings) -> anyhow::Result<BenchReport> {
     let mut all = Vec::new();
     for t in 1..=s.threads {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(t).build()?;
-        all.extend(
-            pool.install(|| bench_engine(scene))
-                .map_err(anyhow::Error::msg)?,
-        );
+        all.extend(pool.install(|| bench_engine(scene))?);
     }
     let mut skipped = Vec::new();
     for &code in &s.codes {

@@ -10,6 +10,7 @@ use crate::harness::scene::Scene;
 use crate::io::dump::{write_contacts, write_grains, DumpContact};
 use crate::io::{reuse, write_atomic, Packing, PackingFile};
 use crate::physics::Hertz;
+use crate::progress::Reporter;
 use crate::protocol::emt::{emt, emt_paper};
 use crate::protocol::moduli::{run_moduli, ModuliSettings, RelaxChoice, SeriesPoint, TestKind};
 use crate::protocol::prepare::{
@@ -17,6 +18,7 @@ use crate::protocol::prepare::{
 };
 use crate::spec::TestSpec;
 use crate::system::{Contacts, System};
+use anyhow::{anyhow, Context};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -66,9 +68,9 @@ pub fn mu_iso(mu_ps: f64, mu_b: f64) -> f64 {
 }
 
 /// Run the study into `out`.
-pub fn run_paper(scene: &Scene, out: &Path, progress: bool) -> Result<PaperResult, String> {
+pub fn run_paper(scene: &Scene, out: &Path, progress: &Reporter) -> anyhow::Result<PaperResult> {
     let t0 = Instant::now();
-    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
+    std::fs::create_dir_all(out).map_err(|e| anyhow!("{}: {e}", out.display()))?;
     let mut pressures = Vec::new();
     let mut first_dir: Option<PathBuf> = None;
     for &p in &scene.study.pressures {
@@ -87,11 +89,11 @@ pub fn run_paper(scene: &Scene, out: &Path, progress: bool) -> Result<PaperResul
             radii: scene.grains.radii,
             settings: scene.prepare.clone(),
             dir: dir.clone(),
-            progress,
+            progress: progress.clone(),
             stop_after: None,
             checkpoint_every: crate::protocol::prepare::checkpoint::EVERY,
         };
-        let prep = prepare(&job)?.ok_or("preparation stopped early")?;
+        let prep = prepare(&job)?.context("preparation stopped early")?;
         write_dumps(scene, &prep.packing, &dir)?;
         let json = out
             .join("moduli")
@@ -121,7 +123,7 @@ pub fn run_paper(scene: &Scene, out: &Path, progress: bool) -> Result<PaperResul
             let row = pressures
                 .iter()
                 .find(|r| r.target == ap)
-                .ok_or("alpha_pressure is one of the pressures")?;
+                .context("alpha_pressure is one of the pressures")?;
             row.moduli.clone()
         } else {
             let json = out
@@ -142,14 +144,14 @@ pub fn run_paper(scene: &Scene, out: &Path, progress: bool) -> Result<PaperResul
 }
 
 /// Copy the pressure-independent stage files of the first preparation into `dir` (if missing).
-fn share_stages(scene: &Scene, src: &Path, dir: &Path) -> Result<(), String> {
+fn share_stages(scene: &Scene, src: &Path, dir: &Path) -> anyhow::Result<()> {
     let names = stage_names(scene.study.method);
     for (k, name) in names.iter().enumerate().take(SHARED_STAGES + 1) {
         let from = stage_path(src, k, name);
         let to = stage_path(dir, k, name);
         if !to.exists() && from.exists() {
-            let p = Packing::read(&from).map_err(|e| e.to_string())?;
-            p.write(&to).map_err(|e| format!("{}: {e}", to.display()))?;
+            let p = Packing::read(&from)?;
+            p.write(&to).map_err(|e| anyhow!("{}: {e}", to.display()))?;
         }
     }
     Ok(())
@@ -166,9 +168,9 @@ fn moduli_cached(
     alpha: f64,
     json: &Path,
     series: Option<&Path>,
-    progress: bool,
-) -> Result<ModuliResult, String> {
-    let packing = Packing::read(packing_path).map_err(|e| e.to_string())?;
+    progress: &Reporter,
+) -> anyhow::Result<ModuliResult> {
+    let packing = Packing::read(packing_path)?;
     let mut spec =
         TestSpec::for_packing(&packing, scene.material, alpha, scene.moduli.friction, None);
     spec.tol = scene.moduli.tol;
@@ -184,7 +186,7 @@ fn moduli_cached(
         },
         linearity: scene.moduli.linearity,
         record: series.map(|_| TestKind::PureShear),
-        progress,
+        progress: progress.clone(),
     };
     let inputs = format!(
         "{:?} {:?} {} {:?}",
@@ -205,7 +207,7 @@ fn moduli_cached(
     })
 }
 
-fn write_series(path: &Path, series: &[SeriesPoint]) -> Result<(), String> {
+fn write_series(path: &Path, series: &[SeriesPoint]) -> anyhow::Result<()> {
     let mut s = String::from("step,time,s_xx,s_yy,s_zz,s_xy,s_xz,s_yz\n");
     for pt in series {
         let t = &pt.stress;
@@ -215,11 +217,11 @@ fn write_series(path: &Path, series: &[SeriesPoint]) -> Result<(), String> {
             pt.step, pt.time, t[0][0], t[1][1], t[2][2], t[0][1], t[0][2], t[1][2]
         );
     }
-    write_atomic(path, s.as_bytes()).map_err(|e| format!("{}: {e}", path.display()))
+    write_atomic(path, s.as_bytes()).map_err(|e| anyhow!("{}: {e}", path.display()))
 }
 
 /// `grains.dump` and `contacts.dump` of a packing in `dir`.
-fn write_dumps(scene: &Scene, p: &Packing, dir: &Path) -> Result<(), String> {
+fn write_dumps(scene: &Scene, p: &Packing, dir: &Path) -> anyhow::Result<()> {
     let mut sys = System::from_packing(p, &scene.material, 0.1 * p.max_radius());
     let mut c = Contacts::new(Hertz::from_material(&scene.material));
     sys.compute_forces(&mut c, 0.0, false);
@@ -238,7 +240,7 @@ fn write_dumps(scene: &Scene, p: &Packing, dir: &Path) -> Result<(), String> {
             });
         }
     }
-    let err = |e: std::io::Error| format!("{}: {e}", dir.display());
+    let err = |e: std::io::Error| anyhow!("{}: {e}", dir.display());
     write_grains(
         &dir.join("grains.dump"),
         &sys.cell,
@@ -280,7 +282,7 @@ pub const RESULTS_COLUMNS: [&str; 17] = [
     "wall_s",
 ];
 
-fn write_results_csv(scene: &Scene, r: &PaperResult, path: &Path) -> Result<(), String> {
+fn write_results_csv(scene: &Scene, r: &PaperResult, path: &Path) -> anyhow::Result<()> {
     let mut s = RESULTS_COLUMNS.join(",") + "\n";
     for row in &r.pressures {
         let m = &row.moduli;
@@ -309,10 +311,10 @@ fn write_results_csv(scene: &Scene, r: &PaperResult, path: &Path) -> Result<(), 
         let line: Vec<String> = vals.iter().map(|v| format!("{v:e}")).collect();
         s += &(line.join(",") + "\n");
     }
-    write_atomic(path, s.as_bytes()).map_err(|e| format!("{}: {e}", path.display()))
+    write_atomic(path, s.as_bytes()).map_err(|e| anyhow!("{}: {e}", path.display()))
 }
 
-fn write_alpha_csv(scene: &Scene, r: &PaperResult, path: &Path) -> Result<(), String> {
+fn write_alpha_csv(scene: &Scene, r: &PaperResult, path: &Path) -> anyhow::Result<()> {
     let mut s = String::from("alpha,k_aff,k_rel,mu_b_aff,mu_b_rel,emt_k,emt_mu\n");
     for row in &r.alpha {
         let [a, l] = moduli_of(&row.moduli);
@@ -323,5 +325,5 @@ fn write_alpha_csv(scene: &Scene, r: &PaperResult, path: &Path) -> Result<(), St
             row.alpha, a[0], l[0], a[2], l[2], ek, emu
         );
     }
-    write_atomic(path, s.as_bytes()).map_err(|e| format!("{}: {e}", path.display()))
+    write_atomic(path, s.as_bytes()).map_err(|e| anyhow!("{}: {e}", path.display()))
 }

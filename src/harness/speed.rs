@@ -9,6 +9,7 @@ use crate::compare::{ModuliResult, ModuliSet};
 use crate::dynamics::Damping;
 use crate::io::Packing;
 use crate::protocol::moduli::{run_moduli, ModuliSettings, RelaxChoice};
+use anyhow::Context;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
@@ -96,14 +97,8 @@ fn crossdem(
     path: &Path,
     spec: &TestSpec,
     relax: RelaxChoice,
-) -> Result<ModuliResult, String> {
-    let s = ModuliSettings {
-        spec: *spec,
-        relax,
-        linearity: false,
-        record: None,
-        progress: false,
-    };
+) -> anyhow::Result<ModuliResult> {
+    let s = ModuliSettings::new(*spec, relax);
     run_moduli(packing, path, &s).map(|r| r.result)
 }
 
@@ -185,10 +180,10 @@ pub fn run_ladder(
     path: &Path,
     s: &SpeedSettings,
     mut progress: impl FnMut(&str),
-) -> Result<SpeedReport, String> {
+) -> anyhow::Result<SpeedReport> {
     let exact = crossdem(packing, path, &s.spec, RelaxChoice::Exact)?;
     let (k_exact, mu_exact) =
-        k_mu(&exact.moduli.relaxed).ok_or("the exact solve gave no K or mu")?;
+        k_mu(&exact.moduli.relaxed).context("the exact solve gave no K or mu")?;
     progress(&format!(
         "crossdem exact: K {k_exact:.6e} Pa, mu {mu_exact:.6e} Pa in {:.3} s",
         exact.wall_s
@@ -254,9 +249,10 @@ pub fn run_ladder(
                             progress(&file(&mut rep, p, &r));
                         }
                     }
-                    Err(e) => rep
-                        .skipped
-                        .push((format!("crossdem {name} dt={f} tol={tol:e}"), e)),
+                    Err(e) => rep.skipped.push((
+                        format!("crossdem {name} dt={f} tol={tol:e}"),
+                        format!("{e:#}"),
+                    )),
                 }
             }
             for code in &s.codes {

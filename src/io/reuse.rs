@@ -4,6 +4,7 @@
 
 use super::{write_atomic, Packing};
 use crate::compare::ModuliResult;
+use anyhow::anyhow;
 use std::collections::hash_map::DefaultHasher;
 use std::hash::{Hash, Hasher};
 use std::path::Path;
@@ -41,8 +42,8 @@ pub fn cached(
     key: &str,
     fingerprint: &str,
     label: &str,
-    compute: impl FnOnce() -> Result<ModuliResult, String>,
-) -> Result<ModuliResult, String> {
+    compute: impl FnOnce() -> anyhow::Result<ModuliResult>,
+) -> anyhow::Result<ModuliResult> {
     if let Some(r) = finished(path, key, fingerprint) {
         eprintln!(
             "{label}: reusing {} (finished earlier with the same inputs)",
@@ -52,12 +53,12 @@ pub fn cached(
     }
     let mut r = compute()?;
     r.extra.insert(key.into(), fingerprint.into());
-    let text = serde_json::to_string_pretty(&r).map_err(|e| e.to_string())?;
+    let text = serde_json::to_string_pretty(&r)?;
     if let Some(d) = path.parent() {
-        std::fs::create_dir_all(d).map_err(|e| format!("cannot create {}: {e}", d.display()))?;
+        std::fs::create_dir_all(d).map_err(|e| anyhow!("cannot create {}: {e}", d.display()))?;
     }
     write_atomic(path, text.as_bytes())
-        .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+        .map_err(|e| anyhow!("cannot write {}: {e}", path.display()))?;
     Ok(r)
 }
 

@@ -11,6 +11,7 @@ use crate::measure::{kinetic_energy, normal_elastic_energy};
 use crate::physics::Hertz;
 use crate::space::Cell;
 use crate::system::{Contacts, System};
+use anyhow::anyhow;
 use nalgebra::Vector3;
 use rand::{Rng, SeedableRng};
 
@@ -56,7 +57,7 @@ pub fn hertz_contact_time(m_star: f64, r_star: f64, e_star: f64, v: f64) -> f64 
 }
 
 /// Random non-overlapping positions (rejection, O(N^2): for small gases).
-fn place(s: &GasSettings, radii: [f64; 2], rng: &mut impl Rng) -> Result<Packing, String> {
+fn place(s: &GasSettings, radii: [f64; 2], rng: &mut impl Rng) -> anyhow::Result<Packing> {
     let radius: Vec<f64> = (0..s.n).map(|i| radii[i % 2]).collect();
     let vs: f64 = radius
         .iter()
@@ -79,7 +80,7 @@ fn place(s: &GasSettings, radii: [f64; 2], rng: &mut impl Rng) -> Result<Packing
             }
             tries += 1;
             if tries > 100_000 {
-                return Err(format!("could not place grain {i} at phi {}", s.phi));
+                return Err(anyhow!("could not place grain {i} at phi {}", s.phi));
             }
         }
     }
@@ -104,15 +105,12 @@ fn touching(sys: &System, c: &Contacts<Hertz>, out: &mut Vec<(u32, u32)>) {
 }
 
 /// Run the gas on one worker thread (a few hundred pairs: threads would only add overhead).
-pub fn run_gas(s: &GasSettings, m: &Material) -> Result<GasRun, String> {
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(1)
-        .build()
-        .map_err(|e| e.to_string())?;
+pub fn run_gas(s: &GasSettings, m: &Material) -> anyhow::Result<GasRun> {
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build()?;
     pool.install(|| run_gas_here(s, m))
 }
 
-fn run_gas_here(s: &GasSettings, m: &Material) -> Result<GasRun, String> {
+fn run_gas_here(s: &GasSettings, m: &Material) -> anyhow::Result<GasRun> {
     let radii = crate::material::PAPER_RADII;
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(s.seed);
     let p = place(s, radii, &mut rng)?;
@@ -158,7 +156,7 @@ fn run_gas_here(s: &GasSettings, m: &Material) -> Result<GasRun, String> {
         std::mem::swap(&mut before, &mut now);
         if step % 100 == 0 || step == s.steps {
             if let Some(b) = find_blowup(&sys, step) {
-                return Err(b.to_string());
+                return Err(b.into());
             }
             max_drift = max_drift.max((energy(&sys, &c) / e0 - 1.0).abs());
         }

@@ -63,7 +63,7 @@ pub fn run_exact<L: ContactLaw>(
     packing: &Packing,
     packing_path: &Path,
     s: &ModuliSettings,
-) -> Result<ModuliRun, String> {
+) -> anyhow::Result<ModuliRun> {
     let start = Instant::now();
     let spec = &s.spec;
     let (base, c0) = reference_state(packing, spec, law);

@@ -2,7 +2,7 @@
 //! cell at a packing fraction above jamming, relaxed frictionless by FIRE at fixed cell. (The
 //! paper's servo protocol is `prepare`; this is the shortcut the engine tests use.)
 
-use crate::dynamics::{relax, RelaxMethod, RelaxOutcome, RelaxSettings};
+use crate::dynamics::{relax, Control, RelaxMethod, RelaxOutcome, RelaxSettings};
 use crate::io::Packing;
 use crate::material::Material;
 use crate::measure::{self, frictionless_dt_crit};
@@ -51,7 +51,7 @@ pub fn relax_frictionless(
     m: &Material,
     tol: f64,
     max_steps: u64,
-) -> Result<(Packing, RelaxOutcome), String> {
+) -> anyhow::Result<(Packing, RelaxOutcome)> {
     crate::parallel::in_pool(|| relax_here(p, m, tol, max_steps))
 }
 
@@ -60,7 +60,7 @@ fn relax_here(
     m: &Material,
     tol: f64,
     max_steps: u64,
-) -> Result<(Packing, RelaxOutcome), String> {
+) -> anyhow::Result<(Packing, RelaxOutcome)> {
     let mut sys = System::from_packing(p, m, 0.1 * p.max_radius());
     let mut c = Contacts::new(Hertz::from_material(m));
     let mut total = RelaxOutcome {
@@ -73,7 +73,9 @@ fn relax_here(
         sys.compute_forces(&mut c, 0.0, false);
         let dt = 0.5 * frictionless_dt_crit(&sys, &c);
         if !dt.is_finite() {
-            return Err("no contacts left: the packing fraction is below jamming".into());
+            return Err(anyhow::anyhow!(
+                "no contacts left: the packing fraction is below jamming"
+            ));
         }
         let s = RelaxSettings {
             method: RelaxMethod::Fire,
@@ -83,7 +85,7 @@ fn relax_here(
             fire_dt_max: crate::dynamics::fire::FIRE_DT_MAX,
             check_every: 10,
         };
-        let out = relax(&mut sys, &mut c, &s, |_, _, _| {}).map_err(|b| b.to_string())?;
+        let out = relax(&mut sys, &mut c, &s, |_| Control::Go)?;
         total = RelaxOutcome {
             steps: total.steps + out.steps,
             residual: out.residual,

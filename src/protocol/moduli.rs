@@ -10,13 +10,13 @@ use crate::compare::verdict::record_verdict;
 use crate::compare::{Moduli, ModuliResult, TestResult, Tests, SCHEMA};
 use crate::dynamics::fire::{FIRE_DT_MAX, FIRE_DT_MAX_FRICTIONAL};
 use crate::dynamics::watch::Watch;
-use crate::dynamics::{relax, Damping, RelaxMethod, RelaxSettings};
+use crate::dynamics::{relax, Control, Damping, RelaxMethod, RelaxSettings};
 use crate::io::Packing;
 use crate::measure::{self, rows, symmetric};
 use crate::physics::{ContactLaw, Hertz, HertzMindlin};
+use crate::progress::Reporter;
 use crate::spec::TestSpec;
 use crate::system::{Contacts, System};
-use indicatif::{ProgressBar, ProgressStyle};
 use nalgebra::Matrix3;
 use rayon::prelude::*;
 use serde_json::{json, Map, Value};
@@ -125,8 +125,22 @@ pub struct ModuliSettings {
     pub linearity: bool,
     /// Record the stress during the relaxation of this test at +e (the paper's Fig. 4b).
     pub record: Option<TestKind>,
-    /// Show progress bars.
-    pub progress: bool,
+    /// Where the probes report how many have finished.
+    pub progress: Reporter,
+}
+
+impl ModuliSettings {
+    /// The tests of `spec` relaxed by `relax`: no linearity runs, no recorded relaxation,
+    /// reporting nothing.
+    pub fn new(spec: TestSpec, relax: RelaxChoice) -> Self {
+        ModuliSettings {
+            spec,
+            relax,
+            linearity: false,
+            record: None,
+            progress: crate::progress::silent(),
+        }
+    }
 }
 
 /// One point of a recorded relaxation: step, time (s) and the symmetric stress (Pa).
@@ -173,7 +187,7 @@ pub fn run_moduli(
     packing: &Packing,
     packing_path: &Path,
     s: &ModuliSettings,
-) -> Result<ModuliRun, String> {
+) -> anyhow::Result<ModuliRun> {
     crate::parallel::in_pool(|| run_moduli_here(packing, packing_path, s))
 }
 
@@ -181,7 +195,7 @@ fn run_moduli_here(
     packing: &Packing,
     packing_path: &Path,
     s: &ModuliSettings,
-) -> Result<ModuliRun, String> {
+) -> anyhow::Result<ModuliRun> {
     if s.spec.alpha == 0.0 {
         // alpha = 0 has no tangential force: the frictionless law, no history, no rotations.
         run_with_law(
@@ -201,7 +215,7 @@ fn run_with_law<L: ContactLaw + Copy>(
     packing: &Packing,
     packing_path: &Path,
     s: &ModuliSettings,
-) -> Result<ModuliRun, String> {
+) -> anyhow::Result<ModuliRun> {
     let Some(method) = s.relax.resolve(L::FRICTIONAL) else {
         let mut run = crate::protocol::exact::run_exact(law, packing, packing_path, s)?;
         record_verdict(&mut run.result, true, Vec::new());
@@ -290,22 +304,14 @@ fn run_probes<L: ContactLaw + Copy>(
     jobs: &[Job],
     s: &ModuliSettings,
     method: RelaxMethod,
-) -> Result<(Matrix3<f64>, Vec<Probe>), String> {
+) -> anyhow::Result<(Matrix3<f64>, Vec<Probe>)> {
     let spec = &s.spec;
     let e = spec.strain;
-    let bar = if s.progress {
-        ProgressBar::new(jobs.len() as u64)
-    } else {
-        ProgressBar::hidden()
-    };
-    bar.set_style(
-        ProgressStyle::with_template("moduli {bar:30} {pos}/{len} runs {elapsed} {msg}")
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
-    );
+    s.progress.start("moduli", Some(jobs.len() as u64), "runs");
     // the reference relaxed at zero strain: a leftover imbalance of the packing relaxes in every
     // run alike, which the central differences cancel but the one-sided ones (the direction
     // measure) do not, unless they start from this state's stress
-    let (reference, probes): (Result<Probe, String>, Vec<Result<Probe, String>>) = rayon::join(
+    let (reference, probes): (anyhow::Result<Probe>, Vec<anyhow::Result<Probe>>) = rayon::join(
         || {
             probe(
                 base,
@@ -330,13 +336,13 @@ fn run_probes<L: ContactLaw + Copy>(
                         method,
                         record,
                     );
-                    bar.inc(1);
+                    s.progress.inc(1);
                     p
                 })
                 .collect()
         },
     );
-    bar.finish_and_clear();
+    s.progress.finish();
     let mut probes_ok = Vec::with_capacity(probes.len());
     for p in probes {
         probes_ok.push(p?);
@@ -539,7 +545,7 @@ fn probe<L: ContactLaw + Copy>(
     spec: &TestSpec,
     method: RelaxMethod,
     record: bool,
-) -> Result<Probe, String> {
+) -> anyhow::Result<Probe> {
     let t0 = Instant::now();
     let mut sys = base.clone();
     let mut c = Contacts::new(law);
@@ -559,17 +565,18 @@ fn probe<L: ContactLaw + Copy>(
     };
     let mut series = Vec::new();
     let mut watch = Watch::new(base_pairs);
-    let out = relax(&mut sys, &mut c, &settings, |step, sys, c| {
-        watch.observe(sys, c);
+    let out = relax(&mut sys, &mut c, &settings, |at| {
+        watch.observe(at.sys, at.contacts);
         if record {
+            let step = at.state.steps;
             series.push(SeriesPoint {
                 step,
                 time: step as f64 * spec.dt,
-                stress: rows(&symmetric(&measure::stress_tensor(sys, c))),
+                stress: rows(&symmetric(&measure::stress_tensor(at.sys, at.contacts))),
             });
         }
-    })
-    .map_err(|b| b.to_string())?;
+        Control::Go
+    })?;
     let relaxed = symmetric(&measure::stress_tensor(&sys, &c));
     // the affine step's second-order work, 1/2 eps : (sigma_affine - sigma_0) V: what the
     // relaxation has at most to release (stress compression positive, F = I - eps)

@@ -50,7 +50,7 @@ pub fn run_moduli_auto_strain(
     packing: &Packing,
     packing_path: &Path,
     s: &ModuliSettings,
-) -> Result<(ModuliRun, StrainSearch), String> {
+) -> anyhow::Result<(ModuliRun, StrainSearch)> {
     let mut s = s.clone();
     let mut tried: Vec<(f64, usize)> = Vec::new();
     let mut best: Option<(ModuliRun, usize, f64)> = None;

@@ -98,17 +98,7 @@ impl ReferenceCode for Lammps {
     }
 
     fn command(&self, _dir: &Path, np: usize) -> Command {
-        if np > 1 {
-            let mut c = Command::new("mpirun");
-            c.args(["--allow-run-as-root", "-np", &np.to_string()])
-                .arg(super::runner::executable(self));
-            c.args(["-in", DRIVER]);
-            c
-        } else {
-            let mut c = Command::new(super::runner::executable(self));
-            c.args(["-in", DRIVER]);
-            c
-        }
+        super::launch(self, np, &["-in", DRIVER])
     }
 
     fn parse(

@@ -101,18 +101,7 @@ impl ReferenceCode for Liggghts {
         emit::write_run_dir(packing, packing_path, spec, dir)
     }
     fn command(&self, _dir: &Path, np: usize) -> Command {
-        let script = ["-in", INPUT, "-log", LOG];
-        if np > 1 {
-            let mut c = Command::new("mpirun");
-            c.args(["--allow-run-as-root", "-np", &np.to_string()])
-                .arg(crate::codes::runner::executable(self))
-                .args(script);
-            c
-        } else {
-            let mut c = Command::new(crate::codes::runner::executable(self));
-            c.args(script);
-            c
-        }
+        super::launch(self, np, &["-in", INPUT, "-log", LOG])
     }
     fn parse(
         &self,

@@ -59,9 +59,7 @@ impl ReferenceCode for Yade {
     }
     /// YADE has no MPI path here (`np` is ignored); one OpenMP thread keeps runs deterministic.
     fn command(&self, _dir: &Path, _np: usize) -> Command {
-        let mut c = Command::new(crate::codes::runner::executable(self));
-        c.args(["-j1", "-n", "-x", INPUT]);
-        c
+        super::launch(self, 1, &["-j1", "-n", "-x", INPUT])
     }
     fn parse(
         &self,

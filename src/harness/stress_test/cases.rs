@@ -10,12 +10,14 @@ use crate::io::Packing;
 use crate::material::Material;
 use crate::measure::survey::survey;
 use crate::physics::timestep::check_step;
+use crate::progress::{silent, Reporter};
 use crate::protocol::elastic_gas::{run_gas, GasSettings};
 use crate::protocol::jam::{random_packing, relax_frictionless};
 use crate::protocol::moduli::{run_moduli, ModuliSettings, RelaxChoice, TestKind};
 use crate::protocol::prepare::{prepare, Method, PrepareJob, PrepareSettings};
 use crate::protocol::strain_search::{contact_events, run_moduli_auto_strain};
 use crate::spec::TestSpec;
+use anyhow::Context;
 use nalgebra::Vector3;
 use rand::{Rng, SeedableRng};
 use serde_json::Map;
@@ -23,7 +25,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 /// A case: its name and what it runs in the work folder.
-pub type Case = Box<dyn FnOnce(&Path) -> Result<Outcome, String>>;
+pub type Case = Box<dyn FnOnce(&Path) -> anyhow::Result<Outcome>>;
 
 /// Grains of the quick cases.
 const N_QUICK: usize = 250;
@@ -63,36 +65,35 @@ pub fn list(o: &StressOptions) -> Vec<(String, Case)> {
         Box::new(|_| elastic_gas(1_000_000)),
     ));
     if o.long {
-        v.push(("n_1e5_prepare_and_moduli".into(), Box::new(large)));
+        let progress = o.progress.clone();
+        v.push((
+            "n_1e5_prepare_and_moduli".into(),
+            Box::new(move |w| large(w, &progress)),
+        ));
     }
     v
 }
 
 /// A static frictionless packing of `n` grains at `pressure`, prepared (or reused) in `work`,
-/// with the wall time its stages took (as recorded when they ran), s. With `progress`, the FIRE
-/// stage prints a line per scaling step.
-pub fn prepared(
-    work: &Path,
-    n: usize,
-    pressure: f64,
-    progress: bool,
-) -> Result<(Packing, PathBuf, f64), String> {
-    prepared_with(work, n, pressure, progress, PrepareSettings::default())
+/// with the wall time its stages took (as recorded when they ran), s.
+pub fn prepared(work: &Path, n: usize, pressure: f64) -> anyhow::Result<(Packing, PathBuf, f64)> {
+    prepared_with(work, n, pressure, &silent(), PrepareSettings::default())
 }
 
-/// `prepared` with other preparation settings.
+/// `prepared` with other preparation settings, reporting to `progress` (the FIRE stage reports
+/// a line per scaling step).
 pub fn prepared_with(
     work: &Path,
     n: usize,
     pressure: f64,
-    progress: bool,
+    progress: &Reporter,
     settings: PrepareSettings,
-) -> Result<(Packing, PathBuf, f64), String> {
+) -> anyhow::Result<(Packing, PathBuf, f64)> {
     let dir = work.join(format!("n{n}_p{}", label(pressure)));
     let mut job = PrepareJob::paper(n, pressure, 1, Method::Fire, dir);
     job.settings = settings;
-    job.progress = progress;
-    let done = prepare(&job)?.ok_or("preparation stopped early")?;
+    job.progress = progress.clone();
+    let done = prepare(&job)?.context("preparation stopped early")?;
     let wall = done.stages.iter().map(|s| s.wall_s).sum();
     Ok((done.packing, done.path, wall))
 }
@@ -106,7 +107,7 @@ pub fn settings(p: &Packing, alpha: f64, tol: f64) -> ModuliSettings {
         relax: RelaxChoice::Auto,
         linearity: true,
         record: None,
-        progress: false,
+        progress: silent(),
     }
 }
 
@@ -177,8 +178,8 @@ fn judge_moduli(s: &Summary, tol: f64) -> Verdict {
 }
 
 /// Prepare at `pressure`, then the moduli with the automatic strain search.
-fn moduli_case(work: &Path, pressure: f64) -> Result<Outcome, String> {
-    let (p, path, prep_s) = prepared(work, N_QUICK, pressure, false)?;
+fn moduli_case(work: &Path, pressure: f64) -> anyhow::Result<Outcome> {
+    let (p, path, prep_s) = prepared(work, N_QUICK, pressure)?;
     let sv = survey(&p, &Material::default(), 1.0);
     let s = settings(&p, 1.0, 1e-8);
     let (run, search) = run_moduli_auto_strain(&p, &path, &s)?;
@@ -202,9 +203,9 @@ fn moduli_case(work: &Path, pressure: f64) -> Result<Outcome, String> {
 }
 
 /// 100 MPa: the moduli, plus the cell list against brute force after a large strain.
-fn high_pressure(work: &Path) -> Result<Outcome, String> {
+fn high_pressure(work: &Path) -> anyhow::Result<Outcome> {
     let (verdict, acc) = moduli_case(work, 1e8)?;
-    let (p, _, _) = prepared(work, N_QUICK, 1e8, false)?;
+    let (p, _, _) = prepared(work, N_QUICK, 1e8)?;
     let eps = TestKind::PureShear.strain(1e-3);
     let lc = list_after_motion(&p, &Material::default(), &eps, 20_000);
     let list_ok = lc.mismatched == 0 && lc.force_error < 1e-9;
@@ -224,8 +225,8 @@ fn high_pressure(work: &Path) -> Result<Outcome, String> {
 
 /// Undamped dynamics at `factor` times the stable limit: refused above 1 (the forced run's
 /// outcome is reported), energy bounded below it.
-fn time_step(work: &Path, factor: f64) -> Result<Outcome, String> {
-    let (p, _, _) = prepared(work, N_QUICK, 1e4, false)?;
+fn time_step(work: &Path, factor: f64) -> anyhow::Result<Outcome> {
+    let (p, _, _) = prepared(work, N_QUICK, 1e4)?;
     let run = undamped_run(&p, &Material::default(), factor, 20_000);
     let refusal = check_step(factor * run.dt_crit, run.dt_crit).err();
     let what = if refusal.is_some() {
@@ -257,8 +258,8 @@ fn time_step(work: &Path, factor: f64) -> Result<Outcome, String> {
 
 /// Far above the limit, forced: the guard must stop the run within the budget, naming the step
 /// and the grain.
-fn blowup_guard(work: &Path) -> Result<Outcome, String> {
-    let (p, _, _) = prepared(work, N_QUICK, 1e4, false)?;
+fn blowup_guard(work: &Path) -> anyhow::Result<Outcome> {
+    let (p, _, _) = prepared(work, N_QUICK, 1e4)?;
     let run = undamped_run(&p, &Material::default(), 20.0, 2_000);
     Ok(match run.blowup {
         Some(b) if b.contains("grain id") && run.steps <= 2_000 => (Verdict::Pass, b),
@@ -298,7 +299,7 @@ impl ShearUncertainty {
 pub fn alpha_zero_moduli(
     p: &Packing,
     path: &Path,
-) -> Result<([ShearUncertainty; 2], ModuliResult), String> {
+) -> anyhow::Result<([ShearUncertainty; 2], ModuliResult)> {
     let s = settings(p, 0.0, 1e-8);
     let (run, search) = run_moduli_auto_strain(p, path, &s)?;
     let mut tight = s.clone();
@@ -333,8 +334,8 @@ pub fn alpha_zero_moduli(
 
 /// alpha = 0 near isostaticity: mu with its uncertainty from the strain size (e against 2e), the
 /// direction (+e against -e) and the residual (tol 1e-8 against 1e-10).
-fn alpha_zero(work: &Path) -> Result<Outcome, String> {
-    let (p, path, _) = prepared(work, N_QUICK, 1e4, false)?;
+fn alpha_zero(work: &Path) -> anyhow::Result<Outcome> {
+    let (p, path, _) = prepared(work, N_QUICK, 1e4)?;
     let ([ps, b], r) = alpha_zero_moduli(&p, &path)?;
     let mu = mu_iso(ps.mu, b.mu);
     let u = mu_iso(ps.total(), b.total());
@@ -413,7 +414,7 @@ pub fn sized_packing(sizes: Sizes, n: usize, phi: f64, seed: u64) -> Packing {
 
 /// A wide size distribution: jam it by FIRE, check the cell list against brute force after a
 /// strain and a relaxation, and run the moduli.
-fn sizes(sizes: Sizes) -> Result<Outcome, String> {
+fn sizes(sizes: Sizes) -> anyhow::Result<Outcome> {
     let m = Material::default();
     let start = sized_packing(sizes, 400, 0.68, 3);
     let (p, out) = relax_frictionless(&start, &m, 1e-8, 400_000)?;
@@ -450,8 +451,8 @@ fn sizes(sizes: Sizes) -> Result<Outcome, String> {
 
 /// Contacts that change: at 1000 times the automatic strain they are counted; the automatic
 /// strain search must end at a strain where none does.
-fn strain_auto(work: &Path) -> Result<Outcome, String> {
-    let (p, path, _) = prepared(work, N_QUICK, 1e4, false)?;
+fn strain_auto(work: &Path) -> anyhow::Result<Outcome> {
+    let (p, path, _) = prepared(work, N_QUICK, 1e4)?;
     let mut big = settings(&p, 1.0, 1e-8);
     big.linearity = false;
     big.spec.strain *= 1000.0;
@@ -479,7 +480,7 @@ fn strain_auto(work: &Path) -> Result<Outcome, String> {
 
 /// The undamped elastic gas: relative energy drift below 1e-6 over `steps`, with enough
 /// collisions for the figure to mean something.
-pub fn elastic_gas(steps: u64) -> Result<Outcome, String> {
+pub fn elastic_gas(steps: u64) -> anyhow::Result<Outcome> {
     let s = GasSettings {
         n: 64,
         phi: 0.2,
@@ -507,14 +508,14 @@ pub fn elastic_gas(steps: u64) -> Result<Outcome, String> {
 }
 
 /// N = 10^5 at 1 MPa: preparation and moduli wall time and peak memory.
-fn large(work: &Path) -> Result<Outcome, String> {
+fn large(work: &Path, progress: &Reporter) -> anyhow::Result<Outcome> {
     // compressions across jamming that grow threefold, not twofold, land deeper past it, where
     // FIRE finds a static state sooner at N = 10^5 (docs/hard_cases.md, "The long case")
     let prep = PrepareSettings {
         unjam_growth: 3.0,
         ..PrepareSettings::default()
     };
-    let (p, path, prep_s) = prepared_with(work, 100_000, 1e6, true, prep)?;
+    let (p, path, prep_s) = prepared_with(work, 100_000, 1e6, progress, prep)?;
     let t0 = Instant::now();
     let mut s = settings(&p, 1.0, 1e-8);
     s.linearity = false;

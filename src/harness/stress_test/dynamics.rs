@@ -2,7 +2,7 @@
 //! list and its skin against a brute-force contact search after grains have moved.
 
 use crate::dynamics::fire::FIRE_DT_MAX;
-use crate::dynamics::{relax, Damping, RelaxMethod, RelaxSettings};
+use crate::dynamics::{relax, Control, Damping, RelaxMethod, RelaxSettings};
 use crate::io::Packing;
 use crate::material::Material;
 use crate::measure::frictionless_dt_crit;
@@ -52,9 +52,10 @@ pub fn undamped_run(p: &Packing, m: &Material, factor: f64, steps: u64) -> StepR
         check_every: 10,
     };
     let mut max_err: f64 = 0.0;
-    let out = relax(&mut sys, &mut c, &settings, |_, s, c| {
-        let e = kinetic_energy(s, false) + normal_elastic_energy(s, c).0;
+    let out = relax(&mut sys, &mut c, &settings, |at| {
+        let e = kinetic_energy(at.sys, false) + normal_elastic_energy(at.sys, at.contacts).0;
         max_err = max_err.max((e / e0 - 1.0).abs());
+        Control::Go
     });
     match out {
         Ok(o) => StepRun {
@@ -105,7 +106,7 @@ pub fn list_after_motion(p: &Packing, m: &Material, eps: &Matrix3<f64>, steps: u
         fire_dt_max: FIRE_DT_MAX,
         check_every: 10,
     };
-    let _ = relax(&mut sys, &mut c, &settings, |_, _, _| {});
+    let _ = relax(&mut sys, &mut c, &settings, |_| Control::Go);
     let listed: BTreeSet<(usize, usize)> = measure::contact_pairs(&sys, &c)
         .into_iter()
         .map(|(i, j)| (i.min(j), i.max(j)))

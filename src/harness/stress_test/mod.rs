@@ -8,6 +8,7 @@ pub mod cases;
 pub mod dynamics;
 pub mod report;
 
+use crate::progress::Reporter;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -67,14 +68,16 @@ pub struct StressOptions {
     pub long: bool,
     /// Folder for the prepared packings (reused by a later run).
     pub work: PathBuf,
+    /// Where the rows and the long preparation report as they end.
+    pub progress: Reporter,
 }
 
 /// Time one case; a panic, an error or a non-finite number in its accuracy becomes a failure.
-pub fn run_case(name: &str, f: impl FnOnce() -> Result<Outcome, String>) -> CaseResult {
+pub fn run_case(name: &str, f: impl FnOnce() -> anyhow::Result<Outcome>) -> CaseResult {
     let t0 = Instant::now();
     let outcome = match std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)) {
         Ok(Ok(o)) => o,
-        Ok(Err(e)) => (Verdict::Fail(e), String::new()),
+        Ok(Err(e)) => (Verdict::Fail(format!("{e:#}")), String::new()),
         Err(p) => {
             let what = p
                 .downcast_ref::<String>()
@@ -107,18 +110,18 @@ pub fn has_non_finite(text: &str) -> bool {
         })
 }
 
-/// Run every case (the long ones too with `long`), printing each row to stderr as it ends.
+/// Run every case (the long ones too with `long`), reporting each row as a line as it ends.
 pub fn run_all(o: &StressOptions) -> Vec<CaseResult> {
     let mut rows = Vec::new();
     for (name, case) in cases::list(o) {
         let row = run_case(&name, || case(&o.work));
-        eprintln!(
+        o.progress.line(&format!(
             "stress-test: {:<28} {:<8} {:>8.1} s  {}",
             row.case,
             row.verdict.label(),
             row.wall_s,
             row.accuracy
-        );
+        ));
         rows.push(row);
     }
     rows

@@ -11,10 +11,11 @@ use super::fire::FireRun;
 use super::settings::fingerprint;
 use super::state::loaded;
 use super::{PrepareJob, Stage};
-use crate::dynamics::Fire;
+use crate::dynamics::RelaxState;
 use crate::io::{packing::sidecar_path, write_atomic, Packing, PackingFile};
 use crate::physics::Hertz;
 use crate::system::{Contacts, System};
+use anyhow::anyhow;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value};
@@ -38,16 +39,7 @@ pub struct FireProgress {
     pub wall_s: f64,
     /// Inside a relaxation: how far it got and FIRE's state (None right after a scaling step).
     #[serde(default)]
-    pub relaxing: Option<Relaxing>,
-}
-
-/// A relaxation caught in the middle.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Relaxing {
-    /// FIRE steps into the relaxation.
-    pub steps: u64,
-    /// FIRE's step, mixing and counters.
-    pub fire: Fire,
+    pub relaxing: Option<RelaxState>,
 }
 
 /// A checkpoint read back: its index, the grains, their velocities (inside a relaxation) and the
@@ -97,25 +89,25 @@ fn indices(dir: &Path, parts: bool) -> Vec<u64> {
 }
 
 /// The latest checkpoint in `dir`, if any; an error if it belongs to another job.
-pub fn latest(dir: &Path, fingerprint: &str) -> Result<Option<Checkpoint>, String> {
+pub fn latest(dir: &Path, fingerprint: &str) -> anyhow::Result<Option<Checkpoint>> {
     match indices(dir, false).into_iter().max() {
         Some(k) => read(dir, k, fingerprint).map(Some),
         None => Ok(None),
     }
 }
 
-fn read(dir: &Path, index: u64, fingerprint: &str) -> Result<Checkpoint, String> {
+fn read(dir: &Path, index: u64, fingerprint: &str) -> anyhow::Result<Checkpoint> {
     let path = csv_path(dir, index);
-    let packing = Packing::read(&path).map_err(|e| e.to_string())?;
+    let packing = Packing::read(&path)?;
     if packing.meta.get("job") != Some(&Value::String(fingerprint.to_string())) {
-        return Err(format!(
+        return Err(anyhow!(
             "{} belongs to another preparation: use another --out or delete it",
             path.display()
         ));
     }
     let progress: FireProgress =
         serde_json::from_value(packing.meta.get("fire").cloned().unwrap_or(Value::Null))
-            .map_err(|e| format!("{}: unreadable FIRE progress: {e}", path.display()))?;
+            .map_err(|e| anyhow!("{}: unreadable FIRE progress: {e}", path.display()))?;
     let vel = match progress.relaxing {
         Some(_) => Some(read_vel(&vel_path(dir, index), packing.len())?),
         None => None,
@@ -137,22 +129,19 @@ pub fn write(
     packing: Packing,
     vel: &[Vector3<f64>],
     progress: &FireProgress,
-) -> Result<Checkpoint, String> {
+) -> anyhow::Result<Checkpoint> {
     let mut meta = Map::new();
     meta.insert("job".into(), fingerprint.into());
-    meta.insert(
-        "fire".into(),
-        serde_json::to_value(progress).map_err(|e| e.to_string())?,
-    );
+    meta.insert("fire".into(), serde_json::to_value(progress)?);
     if progress.relaxing.is_some() {
         let path = vel_path(dir, index);
         write_atomic(&path, vel_csv(vel).as_bytes())
-            .map_err(|e| format!("{}: {e}", path.display()))?;
+            .map_err(|e| anyhow!("{}: {e}", path.display()))?;
     }
     let path = csv_path(dir, index);
     Packing { meta, ..packing }
         .write(&path)
-        .map_err(|e| format!("{}: {e}", path.display()))?;
+        .map_err(|e| anyhow!("{}: {e}", path.display()))?;
     for k in indices(dir, true).into_iter().filter(|&k| k < index) {
         remove(dir, k);
     }
@@ -183,11 +172,11 @@ fn vel_csv(vel: &[Vector3<f64>]) -> String {
     s
 }
 
-fn read_vel(path: &Path, n: usize) -> Result<Vec<Vector3<f64>>, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+fn read_vel(path: &Path, n: usize) -> anyhow::Result<Vec<Vector3<f64>>> {
+    let text = std::fs::read_to_string(path).map_err(|e| anyhow!("{}: {e}", path.display()))?;
     let mut lines = text.lines();
     if lines.next() != Some("vx,vy,vz") {
-        return Err(format!(
+        return Err(anyhow!(
             "{}: line 1: expected header vx,vy,vz",
             path.display()
         ));
@@ -199,10 +188,10 @@ fn read_vel(path: &Path, n: usize) -> Result<Vec<Vector3<f64>>, String> {
                 .split(',')
                 .map(|x| x.parse::<f64>())
                 .collect::<Result<_, _>>()
-                .map_err(|e| format!("{}: line {}: {e}", path.display(), i + 2))?;
+                .map_err(|e| anyhow!("{}: line {}: {e}", path.display(), i + 2))?;
             match v[..] {
                 [x, y, z] if v.iter().all(|c| c.is_finite()) => Ok(Vector3::new(x, y, z)),
-                _ => Err(format!(
+                _ => Err(anyhow!(
                     "{}: line {}: expected three finite velocities",
                     path.display(),
                     i + 2
@@ -211,7 +200,7 @@ fn read_vel(path: &Path, n: usize) -> Result<Vec<Vector3<f64>>, String> {
         })
         .collect::<Result<_, _>>()?;
     if vel.len() != n {
-        return Err(format!(
+        return Err(anyhow!(
             "{}: {} velocities for {n} grains",
             path.display(),
             vel.len()
@@ -226,7 +215,7 @@ pub(super) fn take(
     sys: &mut System,
     c: &mut Contacts<Hertz>,
     run: &mut FireRun,
-) -> Result<(), String> {
+) -> anyhow::Result<()> {
     run.index += 1;
     run.at.wall_s = run.wall_s();
     run.builds_before += sys.nl.builds;
@@ -261,6 +250,7 @@ pub(super) fn restore(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::dynamics::Fire;
     use crate::space::Cell;
 
     #[test]
@@ -288,7 +278,7 @@ mod tests {
             steps: 12_340,
             unjam_strain: 1.0 / 3.0 * 1e-3,
             wall_s: 12.5,
-            relaxing: Some(Relaxing { steps: 500, fire }),
+            relaxing: Some(RelaxState { steps: 500, fire }),
         };
         let rest = FireProgress {
             relaxing: None,
@@ -312,6 +302,7 @@ mod tests {
         assert_eq!(indices(dir.path(), true), [1, 2]);
         assert!(latest(dir.path(), "job B")
             .unwrap_err()
+            .to_string()
             .contains("another preparation"));
         remove_all(dir.path());
         assert!(std::fs::read_dir(dir.path().join("stages"))

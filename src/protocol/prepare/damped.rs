@@ -11,7 +11,7 @@ use crate::dynamics::verlet::{half_kick, kick_drift};
 use crate::dynamics::Damping;
 use crate::physics::Hertz;
 use crate::system::{Contacts, System};
-use indicatif::ProgressBar;
+use anyhow::anyhow;
 
 /// One damped velocity-Verlet step during which the cell (and the grains with it) is scaled by
 /// linear strain `s`; forces are current on entry and on exit.
@@ -21,7 +21,7 @@ fn strained_step(
     dt: f64,
     damping: Damping,
     s: f64,
-) -> Result<(), String> {
+) -> anyhow::Result<()> {
     kick_drift::<Hertz>(sys, dt, damping);
     if s != 0.0 {
         scale(sys, s)?;
@@ -49,15 +49,14 @@ fn damped_stage(
     job: &PrepareJob,
     sys: &mut System,
     c: &mut Contacts<Hertz>,
-    bar: &ProgressBar,
     p_step: f64,
-    mut next: impl FnMut(&Watch, u64, f64) -> Result<Option<f64>, String>,
-) -> Result<u64, String> {
+    mut next: impl FnMut(&Watch, u64, f64) -> anyhow::Result<Option<f64>>,
+) -> anyhow::Result<u64> {
     let mut steps = 0;
     let mut dt = time_step(job, sys, c, p_step);
     loop {
         let w = watch(sys, c);
-        show(bar, steps, &w);
+        show(job, steps, &w);
         let Some(strain) = next(&w, steps, dt)? else {
             return Ok(steps);
         };
@@ -77,16 +76,15 @@ pub(super) fn compress(
     job: &PrepareJob,
     sys: &mut System,
     c: &mut Contacts<Hertz>,
-    bar: &ProgressBar,
     (rate, p_step): (f64, f64),
     done: impl Fn(&Watch) -> bool,
-) -> Result<u64, String> {
-    damped_stage(job, sys, c, bar, p_step, |w, steps, dt| {
+) -> anyhow::Result<u64> {
+    damped_stage(job, sys, c, p_step, |w, steps, dt| {
         if done(w) {
             return Ok(None);
         }
         if w.phi > job.settings.phi_max {
-            return Err(format!(
+            return Err(anyhow!(
                 "compression passed phi_max = {} without reaching {:.3e} Pa (raise [prepare] \
                  phi_max or lower handoff)",
                 job.settings.phi_max,
@@ -105,10 +103,9 @@ pub(super) fn relax_below_rcp(
     job: &PrepareJob,
     sys: &mut System,
     c: &mut Contacts<Hertz>,
-    bar: &ProgressBar,
-) -> Result<u64, String> {
+) -> anyhow::Result<u64> {
     let s = &job.settings;
-    damped_stage(job, sys, c, bar, SHARED_STEP_PRESSURE, |w, steps, _| {
+    damped_stage(job, sys, c, SHARED_STEP_PRESSURE, |w, steps, _| {
         let zero = w.pressure < s.zero_pressure * job.pressure;
         let done = zero || w.imbalance < s.tol_imbalance || steps >= s.max_steps;
         Ok((!done).then_some(0.0))
@@ -129,10 +126,9 @@ pub(super) fn servo(
     job: &PrepareJob,
     sys: &mut System,
     c: &mut Contacts<Hertz>,
-    bar: &ProgressBar,
-) -> Result<u64, String> {
+) -> anyhow::Result<u64> {
     let s = &job.settings;
-    damped_stage(job, sys, c, bar, job.pressure, |w, steps, dt| {
+    damped_stage(job, sys, c, job.pressure, |w, steps, dt| {
         if at_target(job, w) {
             return Ok(None);
         }

@@ -2,18 +2,20 @@
 //! FIRE relaxation at fixed cell, with checkpoints after each scaling step and inside long
 //! relaxations.
 
-use super::checkpoint::{self, FireProgress, Relaxing};
+use super::checkpoint::{self, FireProgress};
 use super::progress::{say, show};
 use super::settings::fingerprint;
-use super::state::{guard, over_budget, scale, step_for, time_step, watch, CHECK_EVERY};
+use super::state::{over_budget, scale, step_for, time_step, watch, CHECK_EVERY};
 use super::{PrepareJob, Stage};
 use crate::dynamics::fire::FIRE_DT_MAX;
-use crate::dynamics::Fire;
+use crate::dynamics::relax::Blowup;
+use crate::dynamics::{
+    relax_from, Check, Control, End, Fire, RelaxMethod, RelaxSettings, RelaxState,
+};
 use crate::measure;
 use crate::measure::frictionless_dt_crit;
 use crate::physics::Hertz;
 use crate::system::{Contacts, System};
-use indicatif::ProgressBar;
 use std::time::Instant;
 
 /// How a FIRE relaxation at fixed cell ended.
@@ -77,81 +79,127 @@ impl FireRun {
 }
 
 /// FIRE at fixed cell until static or unjammed, from rest or from where a checkpoint caught the
-/// relaxation; returns the end and the steps of the relaxation.
+/// relaxation; returns the end and the steps of the relaxation. The engine's `relax_from` runs
+/// the loop; `steer` steers it and asks for the checkpoints, which this writes and goes on from
+/// as read back.
 fn fire_relax(
     job: &PrepareJob,
     sys: &mut System,
     c: &mut Contacts<Hertz>,
-    bar: &ProgressBar,
     run: &mut FireRun,
-) -> Result<(FireEnd, u64), String> {
+) -> anyhow::Result<(FireEnd, u64)> {
     let s = &job.settings;
-    let (mut fire, mut steps) = match run.at.relaxing.take() {
-        Some(r) => (r.fire, r.steps),
+    let mut state = match run.at.relaxing.take() {
+        Some(r) => r,
         None => {
             sys.vel.iter_mut().for_each(|v| v.fill(0.0));
             sys.compute_forces(c, 0.0, false);
             let dt = time_step(job, sys, c, job.pressure);
-            (Fire::new(dt, dt * FIRE_DT_MAX), 0)
+            RelaxState::new(Fire::new(dt, dt * FIRE_DT_MAX))
         }
     };
+    let settings = RelaxSettings {
+        method: RelaxMethod::Fire,
+        tol: s.tol_imbalance,
+        max_steps: s.max_steps.saturating_sub(run.at.steps),
+        dt: state.fire.dt,
+        fire_dt_max: FIRE_DT_MAX,
+        check_every: CHECK_EVERY,
+    };
+    // the imbalance at the check before the current one, which the heartbeat lines show
+    let mut last = f64::NAN;
     loop {
-        let imbalance = measure::imbalance(sys, c);
-        if imbalance < s.tol_imbalance {
-            return Ok((FireEnd::Static, steps));
-        }
-        // contacts stiffen as the relaxation goes: FIRE's largest step follows the stable limit
-        // (at N = 1e5 a step fixed at the start reached 3.4x the limit of the stiffest contact,
-        // and single grains oscillated at 10 m/s, rebuilding the neighbour list every step)
-        let dt_crit = frictionless_dt_crit(sys, c);
-        run.step_over_limit = run.step_over_limit.max(fire.dt / dt_crit);
-        fire.dt_max = FIRE_DT_MAX * step_for(job, dt_crit, job.pressure);
-        fire.dt = fire.dt.min(fire.dt_max);
-        if steps % (PRESSURE_EVERY * CHECK_EVERY) == 0 {
-            let p = measure::stress_tensor(sys, c).trace() / 3.0;
-            if p < s.zero_pressure * job.pressure {
-                return Ok((FireEnd::Unjammed, steps));
+        let from = state.steps;
+        let done = relax_from(sys, c, &settings, state, |at| {
+            steer(job, run, at, from, &mut last)
+        })
+        .map_err(|b| Blowup {
+            step: run.at.steps + b.step,
+            ..b
+        })?;
+        let steps = done.state.steps;
+        match done.end {
+            End::Converged => return Ok((FireEnd::Static, steps)),
+            End::Stopped => return Ok((FireEnd::Unjammed, steps)),
+            End::Budget => {
+                return Err(over_budget(
+                    job,
+                    "FIRE relaxation",
+                    run.at.steps + steps,
+                    &watch(sys, c),
+                ))
+            }
+            End::Checkpoint => {
+                run.at.relaxing = Some(done.state);
+                checkpoint::take(job, sys, c, run)?;
+                state = run.at.relaxing.take().expect("a relaxation's checkpoint");
+                let which = format!(" (checkpoint {})", run.index);
+                heartbeat(job, run, sys, steps, last, &which);
             }
         }
-        if run.at.steps + steps >= s.max_steps {
-            return Err(over_budget(
-                job,
-                "FIRE relaxation",
-                run.at.steps + steps,
-                &watch(sys, c),
-            ));
+    }
+}
+
+/// The control of a FIRE relaxation at a check: a checkpoint every `checkpoint_every` steps
+/// (not at `from`, where this leg began), a heartbeat line every `BEAT_S`; then, unless static,
+/// FIRE's largest step set from the current stable limit and, every `PRESSURE_EVERY` checks, a
+/// stop when the pressure says the state has unjammed. `last` keeps the previous imbalance.
+fn steer(
+    job: &PrepareJob,
+    run: &mut FireRun,
+    at: &mut Check<'_, Hertz>,
+    from: u64,
+    last: &mut f64,
+) -> Control {
+    let steps = at.state.steps;
+    if steps > from {
+        if steps % job.checkpoint_every == 0 {
+            return Control::Checkpoint;
         }
-        for _ in 0..CHECK_EVERY {
-            fire.step(sys, c);
-        }
-        steps += CHECK_EVERY;
-        guard(sys, run.at.steps + steps)?;
-        let at_checkpoint = steps % job.checkpoint_every == 0;
-        if at_checkpoint {
-            run.at.relaxing = Some(Relaxing { steps, fire });
-            checkpoint::take(job, sys, c, run)?;
-            let r = run.at.relaxing.take().expect("a relaxation's checkpoint");
-            (fire, steps) = (r.fire, r.steps);
-        }
-        if job.progress && (at_checkpoint || run.beat.at.elapsed().as_secs_f64() >= BEAT_S) {
-            let beat = run.beat(sys, run.at.steps + steps);
-            let which = if at_checkpoint {
-                format!(" (checkpoint {})", run.index)
-            } else {
-                String::new()
-            };
-            say(
-                job,
-                bar,
-                format!(
-                    "relaxing after scaling step {}: {steps} FIRE steps, imbalance \
-                     {imbalance:.1e}, {beat}, {:.0} s{which}",
-                    run.at.scalings,
-                    run.wall_s()
-                ),
-            );
+        if run.beat.at.elapsed().as_secs_f64() >= BEAT_S {
+            heartbeat(job, run, at.sys, steps, *last, "");
         }
     }
+    *last = at.residual;
+    if at.converged {
+        return Control::Go;
+    }
+    // contacts stiffen as the relaxation goes: FIRE's largest step follows the stable limit
+    // (at N = 1e5 a step fixed at the start reached 3.4x the limit of the stiffest contact,
+    // and single grains oscillated at 10 m/s, rebuilding the neighbour list every step)
+    let fire = &mut at.state.fire;
+    let dt_crit = frictionless_dt_crit(at.sys, at.contacts);
+    run.step_over_limit = run.step_over_limit.max(fire.dt / dt_crit);
+    fire.dt_max = FIRE_DT_MAX * step_for(job, dt_crit, job.pressure);
+    fire.dt = fire.dt.min(fire.dt_max);
+    if steps % (PRESSURE_EVERY * CHECK_EVERY) == 0 {
+        let p = measure::stress_tensor(at.sys, at.contacts).trace() / 3.0;
+        if p < job.settings.zero_pressure * job.pressure {
+            return Control::Stop;
+        }
+    }
+    Control::Go
+}
+
+/// A heartbeat line inside a relaxation, `steps` into it, `imbalance` at the check before.
+fn heartbeat(
+    job: &PrepareJob,
+    run: &mut FireRun,
+    sys: &System,
+    steps: u64,
+    imbalance: f64,
+    which: &str,
+) {
+    let beat = run.beat(sys, run.at.steps + steps);
+    say(
+        job,
+        format!(
+            "relaxing after scaling step {}: {steps} FIRE steps, imbalance {imbalance:.1e}, \
+             {beat}, {:.0} s{which}",
+            run.at.scalings,
+            run.wall_s()
+        ),
+    );
 }
 
 /// Quasi-static scaling steps: relax by FIRE, then scale the cell by the strain that would bring
@@ -164,8 +212,7 @@ pub(super) fn fire_steps(
     job: &PrepareJob,
     sys: &mut System,
     c: &mut Contacts<Hertz>,
-    bar: &ProgressBar,
-) -> Result<(u64, f64), String> {
+) -> anyhow::Result<(u64, f64)> {
     let s = &job.settings;
     let mut run = FireRun {
         at: FireProgress {
@@ -194,17 +241,16 @@ pub(super) fn fire_steps(
         run.beat.steps = run.at.steps + run.at.relaxing.as_ref().map_or(0, |r| r.steps);
     }
     loop {
-        let (end, n) = fire_relax(job, sys, c, bar, &mut run)?;
+        let (end, n) = fire_relax(job, sys, c, &mut run)?;
         run.at.steps += n;
         run.at.wall_s = run.wall_s();
         sys.vel.iter_mut().for_each(|v| v.fill(0.0));
         let w = watch(sys, c);
-        show(bar, run.at.steps, &w);
+        show(job, run.at.steps, &w);
         let beat = run.beat(sys, run.at.steps);
         let at = &run.at;
         say(
             job,
-            bar,
             format!(
                 "scaling step {}, {} FIRE steps (+{n}), {beat}, FIRE step up to {:.3} x the \
                  stable limit, {:.0} s: phi {:.5} p {:.4e} Pa Z {:.3} imbalance {:.1e}",

@@ -5,12 +5,13 @@ use super::PrepareJob;
 use crate::io::Packing;
 use crate::space::Cell;
 use crate::system::System;
+use anyhow::anyhow;
 use nalgebra::Vector3;
 use rand::{Rng, SeedableRng};
 use serde_json::Map;
 
 /// Stage 0: random non-overlapping positions (random sequential addition on a bin grid).
-pub(super) fn gas(job: &PrepareJob) -> Result<System, String> {
+pub(super) fn gas(job: &PrepareJob) -> anyhow::Result<System> {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(job.seed);
     let radius: Vec<f64> = (0..job.n).map(|i| job.radii[i % 2]).collect();
     let vs: f64 = radius
@@ -53,7 +54,7 @@ pub(super) fn gas(job: &PrepareJob) -> Result<System, String> {
             }
         }
         if !placed {
-            return Err(format!(
+            return Err(anyhow!(
                 "could not place grain {} of {} without overlap at phi_gas = {} (lower \
                  [prepare] phi_gas)",
                 i + 1,

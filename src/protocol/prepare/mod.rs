@@ -23,7 +23,7 @@
 //! `gas` the first stage, `damped` the damped stages (compressions, relaxation, servo), `fire`
 //! the FIRE stage, `checkpoint` its checkpoints, `record` the stage records and the final
 //! packing's metadata, `state` what every stage shares (loading, watching, time step, guards),
-//! `progress` the bars and lines shown.
+//! `progress` what it reports as it runs.
 
 pub mod checkpoint;
 mod damped;
@@ -40,6 +40,7 @@ pub use state::estimated_dt_crit_for;
 
 use crate::io::{Packing, PackingFile};
 use crate::system::System;
+use anyhow::anyhow;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -119,14 +120,14 @@ pub const SHARED_STAGES: usize = Stage::RelaxBelowRcp.index();
 /// Run (or resume) a preparation; `Ok(None)` when stopped early by `stop_after`. It runs inside
 /// a rayon pool of the current thread count, so the many small parallel loops of a step run on the
 /// pool's threads instead of waking them from outside at every loop.
-pub fn prepare(job: &PrepareJob) -> Result<Option<Prepared>, String> {
+pub fn prepare(job: &PrepareJob) -> anyhow::Result<Option<Prepared>> {
     crate::parallel::in_pool(|| prepare_here(job))
 }
 
-fn prepare_here(job: &PrepareJob) -> Result<Option<Prepared>, String> {
+fn prepare_here(job: &PrepareJob) -> anyhow::Result<Option<Prepared>> {
     job.settings
         .validate()
-        .map_err(|(k, m)| format!("{k}: {m}"))?;
+        .map_err(|(k, m)| anyhow!("{k}: {m}"))?;
     let mut stages: Vec<StageRecord> = Vec::new();
     let mut current: Option<Packing> = None;
     for stage in Stage::ALL {
@@ -161,7 +162,7 @@ fn prepare_here(job: &PrepareJob) -> Result<Option<Prepared>, String> {
     let packing = record::final_packing(job, &last, &stages)?;
     packing
         .write(&path)
-        .map_err(|e| format!("{}: {e}", path.display()))?;
+        .map_err(|e| anyhow!("{}: {e}", path.display()))?;
     Ok(Some(Prepared {
         packing,
         path,
@@ -175,13 +176,13 @@ fn finished(
     job: &PrepareJob,
     path: &Path,
     fingerprint: &str,
-) -> Result<Option<(Packing, StageRecord)>, String> {
+) -> anyhow::Result<Option<(Packing, StageRecord)>> {
     if !path.exists() {
         return Ok(None);
     }
-    let p = Packing::read(path).map_err(|e| e.to_string())?;
+    let p = Packing::read(path)?;
     if p.meta.get("job") != Some(&Value::String(fingerprint.to_string())) {
-        return Err(format!(
+        return Err(anyhow!(
             "{} belongs to another preparation (different N, pressure, seed, method or \
              settings): use another --out or delete {}",
             path.display(),
@@ -190,16 +191,16 @@ fn finished(
     }
     let mut rec: StageRecord =
         serde_json::from_value(p.meta.get("stage").cloned().unwrap_or(Value::Null))
-            .map_err(|e| format!("{}: unreadable stage record: {e}", path.display()))?;
+            .map_err(|e| anyhow!("{}: unreadable stage record: {e}", path.display()))?;
     rec.resumed = true;
     Ok(Some((p, rec)))
 }
 
 /// Run a stage after the gas from the previous stage's packing; returns the state, the steps and
 /// the wall time of earlier, interrupted runs of the stage (resumed from a checkpoint), s.
-fn run_stage(job: &PrepareJob, stage: Stage, prev: &Packing) -> Result<(System, u64, f64), String> {
+fn run_stage(job: &PrepareJob, stage: Stage, prev: &Packing) -> anyhow::Result<(System, u64, f64)> {
     let (mut sys, mut c, _) = state::loaded(job, prev);
-    let bar = progress::stage_bar(job, stage.index(), stage.name(job.method));
+    progress::start_stage(job, stage.index(), stage.name(job.method));
     let s = &job.settings;
     let (steps, earlier_s) = match (stage, job.method) {
         (Stage::Gas, _) => unreachable!("the gas is made, not run from a packing"),
@@ -207,24 +208,20 @@ fn run_stage(job: &PrepareJob, stage: Stage, prev: &Packing) -> Result<(System, 
             job,
             &mut sys,
             &mut c,
-            &bar,
             (s.gas_rate, state::SHARED_STEP_PRESSURE),
             |st| st.phi >= s.phi_stop,
         )
         .map(|n| (n, 0.0))?,
-        (Stage::RelaxBelowRcp, _) => (damped::relax_below_rcp(job, &mut sys, &mut c, &bar)?, 0.0),
-        (Stage::CompressPastRcp, _) => damped::compress(
-            job,
-            &mut sys,
-            &mut c,
-            &bar,
-            (s.jam_rate, job.pressure),
-            |st| st.pressure >= s.handoff * job.pressure,
-        )
-        .map(|n| (n, 0.0))?,
-        (Stage::Target, Method::Servo) => (damped::servo(job, &mut sys, &mut c, &bar)?, 0.0),
-        (Stage::Target, Method::Fire) => fire::fire_steps(job, &mut sys, &mut c, &bar)?,
+        (Stage::RelaxBelowRcp, _) => (damped::relax_below_rcp(job, &mut sys, &mut c)?, 0.0),
+        (Stage::CompressPastRcp, _) => {
+            damped::compress(job, &mut sys, &mut c, (s.jam_rate, job.pressure), |st| {
+                st.pressure >= s.handoff * job.pressure
+            })
+            .map(|n| (n, 0.0))?
+        }
+        (Stage::Target, Method::Servo) => (damped::servo(job, &mut sys, &mut c)?, 0.0),
+        (Stage::Target, Method::Fire) => fire::fire_steps(job, &mut sys, &mut c)?,
     };
-    bar.finish_and_clear();
+    job.progress.finish();
     Ok((sys, steps, earlier_s))
 }

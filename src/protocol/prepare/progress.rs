@@ -1,49 +1,29 @@
-//! What a preparation shows as it runs: a spinner per stage and, in the FIRE stage, lines on
-//! stderr.
+//! What a preparation reports as it runs, through the job's reporter: a task per stage (its steps
+//! and watched state) and, in the FIRE stage, lines.
 
 use super::state::Watch;
 use super::PrepareJob;
-use indicatif::{ProgressBar, ProgressStyle};
 
-/// The spinner of a stage (hidden without `progress`).
-pub(super) fn stage_bar(job: &PrepareJob, k: usize, name: &str) -> ProgressBar {
-    let bar = if job.progress {
-        ProgressBar::new_spinner()
-    } else {
-        ProgressBar::hidden()
-    };
-    bar.set_style(
-        ProgressStyle::with_template(
-            "{prefix} {spinner} {elapsed_precise} {pos} steps ({per_sec}) {msg}",
-        )
-        .unwrap_or_else(|_| ProgressStyle::default_spinner()),
+/// Begin the report of stage `k`.
+pub(super) fn start_stage(job: &PrepareJob, k: usize, name: &str) {
+    let head = format!("prepare p={:.3e} Pa stage {k}/4 {name}", job.pressure);
+    job.progress.start(&head, None, "steps");
+}
+
+/// Report the steps and the watched state of a stage.
+pub(super) fn show(job: &PrepareJob, steps: u64, w: &Watch) {
+    job.progress.set(
+        steps,
+        &format!(
+            "phi {:.4} p {:.3e} Pa Z {:.2} imbalance {:.1e}",
+            w.phi, w.pressure, w.z, w.imbalance
+        ),
     );
-    bar.set_prefix(format!(
-        "prepare p={:.3e} Pa stage {k}/4 {name}",
-        job.pressure
-    ));
-    bar
 }
 
-/// Show the steps and the watched state on a stage's bar.
-pub(super) fn show(bar: &ProgressBar, steps: u64, w: &Watch) {
-    bar.set_position(steps);
-    bar.set_message(format!(
-        "phi {:.4} p {:.3e} Pa Z {:.2} imbalance {:.1e}",
-        w.phi, w.pressure, w.z, w.imbalance
-    ));
-}
-
-/// A line on stderr about the FIRE stage (with `progress`), so a long stage shows where it stands
-/// even where no progress bar is drawn.
-pub(super) fn say(job: &PrepareJob, bar: &ProgressBar, what: String) {
-    if !job.progress {
-        return;
-    }
+/// A line about the FIRE stage, so a long stage shows where it stands even where no progress
+/// bar is drawn.
+pub(super) fn say(job: &PrepareJob, what: String) {
     let line = format!("prepare p={:.3e} Pa stage 4/4 fire: {what}", job.pressure);
-    if bar.is_hidden() {
-        eprintln!("{line}");
-    } else {
-        bar.println(line);
-    }
+    job.progress.line(&line);
 }

@@ -6,6 +6,7 @@ use super::PrepareJob;
 use crate::io::{Packing, PackingFile};
 use crate::measure;
 use crate::system::System;
+use anyhow::anyhow;
 use serde::{Deserialize, Serialize};
 use serde_json::{json, Map};
 use std::path::Path;
@@ -40,7 +41,7 @@ pub(super) fn finish_stage(
     wall_s: f64,
     fingerprint: &str,
     path: &Path,
-) -> Result<(Packing, StageRecord), String> {
+) -> anyhow::Result<(Packing, StageRecord)> {
     let mut sys = sys.clone();
     let mut c = law(job);
     sys.vel.iter_mut().for_each(|v| v.fill(0.0));
@@ -58,14 +59,11 @@ pub(super) fn finish_stage(
     };
     let mut meta = Map::new();
     meta.insert("job".into(), fingerprint.into());
-    meta.insert(
-        "stage".into(),
-        serde_json::to_value(&rec).map_err(|e| e.to_string())?,
-    );
+    meta.insert("stage".into(), serde_json::to_value(&rec)?);
     sys.to_packing(meta)
         .write(path)
-        .map_err(|e| format!("{}: {e}", path.display()))?;
-    let back = Packing::read(path).map_err(|e| e.to_string())?;
+        .map_err(|e| anyhow!("{}: {e}", path.display()))?;
+    let back = Packing::read(path)?;
     Ok((back, rec))
 }
 
@@ -74,7 +72,7 @@ pub(super) fn final_packing(
     job: &PrepareJob,
     last: &Packing,
     stages: &[StageRecord],
-) -> Result<Packing, String> {
+) -> anyhow::Result<Packing> {
     let (sys, c, _) = loaded(job, last);
     let snap = measure::snapshot(&sys, &c);
     let s = &job.settings;

@@ -4,6 +4,7 @@
 use super::{checkpoint, Stage};
 use crate::material::Material;
 use crate::material::PAPER_RADII;
+use crate::progress::{silent, Reporter};
 use serde::{Deserialize, Serialize};
 use serde_json::json;
 use std::path::PathBuf;
@@ -145,8 +146,8 @@ pub struct PrepareJob {
     pub settings: PrepareSettings,
     /// Output folder: `packing.csv/.json` and `stages/`.
     pub dir: PathBuf,
-    /// Show progress bars.
-    pub progress: bool,
+    /// Where the stages report how far they got.
+    pub progress: Reporter,
     /// Stop after this stage (tests of resumption).
     pub stop_after: Option<Stage>,
     /// FIRE steps between checkpoints inside a relaxation (`checkpoint::EVERY`; smaller in
@@ -155,8 +156,8 @@ pub struct PrepareJob {
 }
 
 impl PrepareJob {
-    /// The paper's grains (glass, radii 0.105/0.095 mm) with the default settings, no progress
-    /// bars, run to the end.
+    /// The paper's grains (glass, radii 0.105/0.095 mm) with the default settings, reporting
+    /// nothing, run to the end.
     pub fn paper(n: usize, pressure: f64, seed: u64, method: Method, dir: PathBuf) -> PrepareJob {
         PrepareJob {
             n,
@@ -167,7 +168,7 @@ impl PrepareJob {
             radii: PAPER_RADII,
             settings: PrepareSettings::default(),
             dir,
-            progress: false,
+            progress: silent(),
             stop_after: None,
             checkpoint_every: checkpoint::EVERY,
         }

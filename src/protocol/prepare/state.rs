@@ -92,7 +92,7 @@ pub fn estimated_dt_crit_for(p: f64, m: &Material, radii: [f64; 2]) -> f64 {
 }
 
 /// Isotropic affine scaling by linear strain `s` (compression positive): x -> (1 - s) x, cell too.
-pub(super) fn scale(sys: &mut System, s: f64) -> Result<(), String> {
+pub(super) fn scale(sys: &mut System, s: f64) -> anyhow::Result<()> {
     let f = Matrix3::identity() * (1.0 - s);
     sys.pos.par_iter_mut().for_each(|x| *x = f * *x);
     Ok(sys.cell.deform(&f)?)
@@ -102,18 +102,21 @@ pub(super) fn scale(sys: &mut System, s: f64) -> Result<(), String> {
 pub(super) const CHECK_EVERY: u64 = 10;
 
 /// The error of a stage that ran out of steps.
-pub(super) fn over_budget(job: &PrepareJob, what: &str, steps: u64, w: &Watch) -> String {
-    format!(
+pub(super) fn over_budget(job: &PrepareJob, what: &str, steps: u64, w: &Watch) -> anyhow::Error {
+    anyhow::anyhow!(
         "{what}: no end after {steps} steps (phi {:.4}, p {:.3e} Pa, imbalance {:.2e}); raise \
-         prepare.max_steps or change the rates",
-        w.phi, w.pressure, w.imbalance
-    ) + &format!(" [target {:.3e} Pa]", job.pressure)
+         prepare.max_steps or change the rates [target {:.3e} Pa]",
+        w.phi,
+        w.pressure,
+        w.imbalance,
+        job.pressure
+    )
 }
 
 /// The blow-up guard: an error naming the step and grain of a blow-up.
-pub(super) fn guard(sys: &System, steps: u64) -> Result<(), String> {
+pub(super) fn guard(sys: &System, steps: u64) -> anyhow::Result<()> {
     match find_blowup(sys, steps) {
-        Some(b) => Err(b.to_string()),
+        Some(b) => Err(b.into()),
         None => Ok(()),
     }
 }

@@ -22,7 +22,7 @@ pub const FIRE_DT_MAX: f64 = 4.0;
 pub const FIRE_DT_MAX_FRICTIONAL: f64 = 1.0;
 
 /// FIRE state and parameters (the paper's defaults); serialisable so a checkpoint can hold it.
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Fire {
     /// Current step, s.
     pub dt: f64,

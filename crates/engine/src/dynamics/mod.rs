@@ -1,4 +1,4 @@
-//! Dynamics: velocity Verlet with damping, and FIRE relaxation, over translations and (for
+//! Dynamics: velocity Verlet with damping, and FIRE relaxation steered by its caller, over translations and (for
 //! frictional laws only) rotations.
 
 pub mod fire;
@@ -7,5 +7,8 @@ pub mod verlet;
 pub mod watch;
 
 pub use fire::Fire;
-pub use relax::{relax, RelaxMethod, RelaxOutcome, RelaxSettings};
+pub use relax::{
+    relax, relax_from, Check, Control, End, RelaxMethod, RelaxOutcome, RelaxSettings, RelaxState,
+    Relaxed,
+};
 pub use verlet::{verlet_step, Damping};

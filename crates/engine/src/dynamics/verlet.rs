@@ -165,11 +165,13 @@ mod tests {
     fn an_undamped_hertz_collision_keeps_its_energy_to_second_order_in_the_step() {
         let (fine, rebound) = collision(1e-3);
         let (coarse, _) = collision(2e-3);
-        eprintln!("energy error {fine:e} at t_c/1000, {coarse:e} at t_c/500");
-        assert!(fine < 1e-5, "{fine:e}");
+        assert!(fine < 1e-5, "energy error {fine:e} at t_c/1000");
         assert!((rebound - 1.0).abs() < 1e-5, "rebound {rebound}");
         // velocity Verlet: twice the step, four times the error
         let order = (coarse / fine).log2();
-        assert!((order - 2.0).abs() < 0.3, "order {order}");
+        assert!(
+            (order - 2.0).abs() < 0.3,
+            "order {order}: energy error {fine:e} at t_c/1000, {coarse:e} at t_c/500"
+        );
     }
 }
