@@ -22,12 +22,8 @@ fn run() {
     let p = Packing::read(std::path::Path::new(path)).expect("reads the packing");
     let m = Material::default();
     let dt = 0.5 * survey(&p, &m, 1.0).dt_crit;
-    split(
-        "frictional",
-        &p,
-        HertzMindlin::from_material(&m, 1.0, 0.3),
-        dt,
-        steps,
-    );
-    split("frictionless", &p, Hertz::from_material(&m), dt, steps);
+    let frictional = HertzMindlin::from_material(&m, 1.0, 0.3);
+    print!("{}", split("frictional", &p, frictional, dt, steps));
+    let frictionless = Hertz::from_material(&m);
+    print!("{}", split("frictionless", &p, frictionless, dt, steps));
 }

@@ -10,7 +10,7 @@ use common::fcc::LatticeSum;
 use common::packing_path;
 use crossdem::codes::lammps::output::read_contacts;
 use crossdem::codes::lammps::Lammps;
-use crossdem::codes::{is_installed, run_code, ReferenceCode, TestSpec};
+use crossdem::codes::{run_code, ReferenceCode, TestSpec};
 use crossdem::compare::{ModuliResult, ModuliSet};
 use crossdem::dynamics::Damping;
 use crossdem::io::{Packing, PackingFile};
@@ -30,10 +30,7 @@ fn fcc_path() -> PathBuf {
 }
 
 fn require_lammps() {
-    assert!(
-        is_installed(&Lammps),
-        "LAMMPS is not installed: `lmp` is not on PATH (apt-get install -y lammps)"
-    );
+    common::require(&Lammps);
 }
 
 /// `x <= limit`, false when either is NaN (so a missing number fails a check).

@@ -12,7 +12,7 @@ mod common;
 
 use common::fcc::LatticeSum;
 use common::packing_path;
-use crossdem::codes::{is_installed, run_code, yade::Yade, ReferenceCode, TestSpec};
+use crossdem::codes::{run_code, yade::Yade, ReferenceCode, TestSpec};
 use crossdem::compare::{ModuliResult, ModuliSet};
 use crossdem::dynamics::Damping;
 use crossdem::io::{Packing, PackingFile};
@@ -33,10 +33,7 @@ fn fcc_path() -> PathBuf {
 }
 
 fn require_yade() {
-    assert!(
-        is_installed(&Yade),
-        "yade is not on PATH: install it with `apt-get install -y yade` (these tests need it)"
-    );
+    common::require(&Yade);
 }
 
 fn spec(p: &Packing) -> TestSpec {

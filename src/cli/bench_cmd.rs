@@ -175,6 +175,7 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
         codes,
         work_dir: a.out.join("runs"),
         timeout: Duration::from_secs_f64(a.timeout),
+        progress: super::progress::Bars::reporter(),
     };
     let report = bench_side_by_side(&settings)?;
     print_report(&report, a.threads);

@@ -14,7 +14,9 @@ pub use runner::{assemble_result, executable, is_installed, not_installed, run_c
 use crate::compare::ModuliResult;
 use crate::io::{InputError, Packing};
 use crate::measure::symmetric;
-use nalgebra::Matrix3;
+use nalgebra::{Matrix3, Vector3};
+use std::collections::HashMap;
+use std::fmt::Write as _;
 use std::path::Path;
 use std::process::Command;
 
@@ -35,6 +37,35 @@ pub fn even_part_linearity(
         (p + m - r * 2.0).norm() / den
     } else {
         0.0
+    }
+}
+
+/// Each grain's row in `p` by its id (a code's output names grains by id).
+pub fn id_index(p: &Packing) -> HashMap<u64, usize> {
+    p.ids.iter().enumerate().map(|(k, id)| (*id, k)).collect()
+}
+
+/// The atom lines of a LAMMPS-style data file, `id type diameter density x y z` with one atom
+/// type, each number written by `num`, the positions as `place` puts them.
+pub fn atom_lines(
+    s: &mut String,
+    p: &Packing,
+    density: f64,
+    num: fn(f64) -> String,
+    place: impl Fn(&Vector3<f64>) -> [f64; 3],
+) {
+    for i in 0..p.len() {
+        let [x, y, z] = place(&p.pos[i]);
+        let d = num(2.0 * p.radius[i]);
+        let _ = writeln!(
+            s,
+            "{} 1 {d} {} {} {} {}",
+            p.ids[i],
+            num(density),
+            num(x),
+            num(y),
+            num(z)
+        );
     }
 }
 

@@ -11,6 +11,7 @@ use crate::io::Packing;
 use crate::material::Material;
 use crate::measure::{kinetic_energy, stress_tensor};
 use crate::physics::{ContactLaw, Hertz, HertzMindlin};
+use crate::progress::Reporter;
 use crate::protocol::moduli::{RelaxChoice, TestKind};
 use crate::system::{Contacts, System};
 use anyhow::Context;
@@ -253,6 +254,8 @@ pub struct BenchSettings {
     pub work_dir: PathBuf,
     /// Time limit of one code run.
     pub timeout: Duration,
+    /// Where each code run is announced as it starts.
+    pub progress: Reporter,
 }
 
 /// Everything measured.
@@ -291,13 +294,13 @@ pub fn bench_side_by_side(s: &BenchSettings) -> anyhow::Result<BenchReport> {
                     cfg.0,
                     cfg.1
                 ));
-                eprintln!(
+                s.progress.line(&format!(
                     "bench: {} {} with {} process(es), {} thread(s)...",
                     code.name(),
                     stage.name(),
                     cfg.0,
                     cfg.1
-                );
+                ));
                 let run = run_bench(code, scene, stage, cfg, &dir, s.timeout)?;
                 all.push(measured(code.name(), stage, n, cfg, run));
             }

@@ -13,6 +13,7 @@ use crate::io::Packing;
 use crate::material::Material;
 use crate::physics::ContactLaw;
 use crate::system::{Contacts, System};
+use std::fmt::Write as _;
 use std::time::Instant;
 
 fn per_call(reps: u64, mut f: impl FnMut()) -> f64 {
@@ -24,8 +25,8 @@ fn per_call(reps: u64, mut f: impl FnMut()) -> f64 {
     t.elapsed().as_secs_f64() / reps as f64
 }
 
-/// Time the parts of a step of `law` on `p` and print them (see the module docs).
-pub fn split<L: ContactLaw>(name: &str, p: &Packing, law: L, dt: f64, steps: u64) {
+/// Time the parts of a step of `law` on `p`, as lines of text (see the module docs).
+pub fn split<L: ContactLaw>(name: &str, p: &Packing, law: L, dt: f64, steps: u64) -> String {
     let m = Material::default();
     let mut sys = System::from_packing(p, &m, 0.1 * p.max_radius());
     sys.vel = initial_velocities(p, dt);
@@ -57,16 +58,21 @@ pub fn split<L: ContactLaw>(name: &str, p: &Packing, law: L, dt: f64, steps: u64
         sys.refresh_neighbors(&mut c);
     });
     let us = |t: f64| format!("{:8.1} us {:6.1} ns/grain", t * 1e6, t * 1e9 / n);
-    println!(
-        "{name:<12} threads {} pairs {} ({:.2}/grain), {builds} rebuilds in {steps} steps",
+    let mut out = format!(
+        "{name:<12} threads {} pairs {} ({:.2}/grain), {builds} rebuilds in {steps} steps\n",
         rayon::current_num_threads(),
         sys.nl.pairs.len(),
         sys.nl.pairs.len() as f64 / n
     );
-    println!("  whole step              {}", us(step));
-    println!("  integration (2 passes)  {}", us(integrate));
-    println!("  rebuild check           {}", us(check));
-    println!("  pair loop + gather      {}", us(forces - check));
-    println!("  list rebuild            {}", us(rebuild));
-    println!("  rebuild + history carry {}", us(carried));
+    for (part, t) in [
+        ("whole step", step),
+        ("integration (2 passes)", integrate),
+        ("rebuild check", check),
+        ("pair loop + gather", forces - check),
+        ("list rebuild", rebuild),
+        ("rebuild + history carry", carried),
+    ] {
+        let _ = writeln!(out, "  {part:<23} {}", us(t));
+    }
+    out
 }

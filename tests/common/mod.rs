@@ -5,7 +5,18 @@
 pub mod fcc;
 pub mod golden;
 
+use crossdem::codes::{is_installed, ReferenceCode};
 use std::path::{Path, PathBuf};
+
+/// Fail (these tests need the program) unless `code` is installed.
+pub fn require(code: &dyn ReferenceCode) {
+    assert!(
+        is_installed(code),
+        "{} is not on PATH: install it with `apt-get install -y {}` (these tests need it)",
+        code.program(),
+        code.apt_package()
+    );
+}
 
 /// A packing of `reference_inputs/packings/`: `fcc`, `random500`.
 pub fn packing_path(name: &str) -> PathBuf {

@@ -65,19 +65,7 @@ pub fn data_file(p: &Packing, source: &str, density: f64) -> String {
         num(h[(1, 2)])
     );
     let _ = writeln!(s, "Atoms # sphere\n");
-    for i in 0..p.len() {
-        let x = &p.pos[i];
-        let _ = writeln!(
-            s,
-            "{} 1 {} {} {} {} {}",
-            p.ids[i],
-            num(2.0 * p.radius[i]),
-            num(density),
-            num(x.x),
-            num(x.y),
-            num(x.z)
-        );
-    }
+    crate::codes::atom_lines(&mut s, p, density, num, |x| [x.x, x.y, x.z]);
     s
 }
 

@@ -168,12 +168,7 @@ pub(super) fn parse(
     spec: &TestSpec,
 ) -> anyhow::Result<ModuliResult> {
     let log = read_log(&dir.join("log.lammps"))?;
-    let index: HashMap<u64, usize> = packing
-        .ids
-        .iter()
-        .enumerate()
-        .map(|(k, id)| (*id, k))
-        .collect();
+    let index = crate::codes::id_index(packing);
     let mut files = RunFiles {
         dir,
         results: read_results(&dir.join("results.txt"))?,

@@ -164,19 +164,9 @@ pub(crate) fn data_file(p: &Packing, name: &str, density: f64) -> String {
         let _ = writeln!(s, "0 {} {ax}lo {ax}hi", num(l[k]));
     }
     let _ = writeln!(s, "\nAtoms\n");
-    for i in 0..p.len() {
-        let x = &p.pos[i];
-        let _ = writeln!(
-            s,
-            "{} 1 {} {} {} {} {}",
-            p.ids[i],
-            num(2.0 * p.radius[i]),
-            num(density),
-            num(wrap(x.x, l[0])),
-            num(wrap(x.y, l[1])),
-            num(wrap(x.z, l[2]))
-        );
-    }
+    crate::codes::atom_lines(&mut s, p, density, num, |x| {
+        [wrap(x.x, l[0]), wrap(x.y, l[1]), wrap(x.z, l[2])]
+    });
     s
 }
 

@@ -327,12 +327,7 @@ pub(crate) fn read_run(
     let code_version = version(&log)
         .with_context(|| format!("{}: no LIGGGHTS version line", log_path.display()))?;
     let times = loop_times(&log);
-    let index: HashMap<u64, usize> = packing
-        .ids
-        .iter()
-        .enumerate()
-        .map(|(k, id)| (*id, k))
-        .collect();
+    let index = crate::codes::id_index(packing);
 
     let reference = read_contacts(&dir.join("reference.contacts"))?;
     let ref_status = read_status(&dir.join("reference.status"))?;

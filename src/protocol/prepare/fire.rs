@@ -153,7 +153,7 @@ fn steer(
 ) -> Control {
     let steps = at.state.steps;
     if steps > from {
-        if steps % job.checkpoint_every == 0 {
+        if steps.is_multiple_of(job.checkpoint_every) {
             return Control::Checkpoint;
         }
         if run.beat.at.elapsed().as_secs_f64() >= BEAT_S {
@@ -172,7 +172,7 @@ fn steer(
     run.step_over_limit = run.step_over_limit.max(fire.dt / dt_crit);
     fire.dt_max = FIRE_DT_MAX * step_for(job, dt_crit, job.pressure);
     fire.dt = fire.dt.min(fire.dt_max);
-    if steps % (PRESSURE_EVERY * CHECK_EVERY) == 0 {
+    if steps.is_multiple_of(PRESSURE_EVERY * CHECK_EVERY) {
         let p = measure::stress_tensor(at.sys, at.contacts).trace() / 3.0;
         if p < job.settings.zero_pressure * job.pressure {
             return Control::Stop;

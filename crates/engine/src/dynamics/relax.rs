@@ -316,7 +316,7 @@ mod tests {
         let last = loop {
             let from = state.steps;
             let r = relax_from(&mut b, &mut cb, &s, state, |at| {
-                if at.state.steps > from && at.state.steps % 50 == 0 {
+                if at.state.steps > from && at.state.steps.is_multiple_of(50) {
                     Control::Checkpoint
                 } else {
                     Control::Go
