@@ -55,9 +55,17 @@ fn imports_of(dir: &str, forbidden: &[&str]) -> Vec<String> {
 const PRINTING: [&str; 5] = ["eprintln!", "println!", "eprint!", "print!", "indicatif"];
 
 #[test]
-fn the_engine_and_the_protocols_do_not_print() {
-    let mut hits = imports_of("crates/engine/src", &PRINTING);
-    hits.extend(imports_of("src/protocol", &PRINTING));
+fn nothing_below_the_command_line_prints() {
+    let mut hits = Vec::new();
+    for dir in [
+        "crates/engine/src",
+        "src/protocol",
+        "src/harness",
+        "src/codes",
+        "src/io",
+    ] {
+        hits.extend(imports_of(dir, &PRINTING));
+    }
     assert!(
         hits.is_empty(),
         "printing below the command line (report through crossdem_engine::progress::Progress):\n{}",

@@ -94,7 +94,8 @@ fn cached(
     label: &str,
     compute: impl FnOnce() -> anyhow::Result<ModuliResult>,
 ) -> anyhow::Result<ModuliResult> {
-    reuse::cached(path, FINGERPRINT, fingerprint, label, compute)
+    let bars = super::progress::Bars::default();
+    reuse::cached(path, FINGERPRINT, fingerprint, (label, &bars), compute)
 }
 
 /// What a validation runs on, read and checked before anything is written.

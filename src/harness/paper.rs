@@ -198,7 +198,8 @@ fn moduli_cached(
         let _ = std::fs::remove_file(json);
     }
     let label = format!("moduli at alpha {alpha}");
-    reuse::cached(json, FINGERPRINT, &fingerprint, &label, || {
+    let report = (label.as_str(), &**progress);
+    reuse::cached(json, FINGERPRINT, &fingerprint, report, || {
         let run = run_moduli(&packing, packing_path, &settings)?;
         if let Some(path) = series {
             write_series(path, &run.series)?;

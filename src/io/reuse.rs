@@ -4,6 +4,7 @@
 
 use super::{write_atomic, Packing};
 use crate::compare::ModuliResult;
+use crate::progress::Progress;
 use anyhow::anyhow;
 use std::collections::hash_map::DefaultHasher;
 use std::hash::{Hash, Hasher};
@@ -36,19 +37,20 @@ pub fn finished(path: &Path, key: &str, fingerprint: &str) -> Option<ModuliResul
 }
 
 /// Reuse the result at `path` if an earlier run finished it with the same `fingerprint` (under
-/// the extension `key`), else compute it and write it atomically with the fingerprint added.
+/// the extension `key`), else compute it and write it atomically with the fingerprint added. A
+/// reused result is reported to `progress` as a line starting with `label`.
 pub fn cached(
     path: &Path,
     key: &str,
     fingerprint: &str,
-    label: &str,
+    (label, progress): (&str, &dyn Progress),
     compute: impl FnOnce() -> anyhow::Result<ModuliResult>,
 ) -> anyhow::Result<ModuliResult> {
     if let Some(r) = finished(path, key, fingerprint) {
-        eprintln!(
+        progress.line(&format!(
             "{label}: reusing {} (finished earlier with the same inputs)",
             path.display()
-        );
+        ));
         return Ok(r);
     }
     let mut r = compute()?;
@@ -91,7 +93,7 @@ mod tests {
         assert_eq!(a, fingerprint(&packing, "tol 1e-8"), "the record does not");
         let mut runs = 0;
         for _ in 0..2 {
-            cached(&out, "k", &a, "t", || {
+            cached(&out, "k", &a, ("t", &crate::progress::Silent), || {
                 runs += 1;
                 Ok(result())
             })
