@@ -11,7 +11,8 @@
 mod common;
 
 use common::fcc::LatticeSum;
-use crossdem::codes::{is_installed, run_code, yade::Yade, Launcher, ReferenceCode, TestSpec};
+use common::packing_path;
+use crossdem::codes::{run_code, yade::Yade, Launcher, ReferenceCode, TestSpec};
 use crossdem::compare::{ModuliResult, ModuliSet};
 use crossdem::dynamics::Damping;
 use crossdem::io::{Packing, PackingFile};
@@ -27,19 +28,12 @@ use std::time::Duration;
 
 static ONE_YADE_AT_A_TIME: Mutex<()> = Mutex::new(());
 
-fn packing_path(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("reference_inputs/packings/{name}.csv"))
-}
-
 fn fcc_path() -> PathBuf {
     packing_path("fcc")
 }
 
 fn require_yade() {
-    assert!(
-        is_installed(&Yade),
-        "yade is not on PATH: install it with `apt-get install -y yade` (these tests need it)"
-    );
+    common::require(&Yade);
 }
 
 fn spec(p: &Packing) -> TestSpec {
@@ -94,13 +88,10 @@ fn run_planted(p: &Packing, path: &Path, spec: &TestSpec, max_steps: u64) -> Mod
 /// FIRE can end elsewhere (on one jammed packing it opened 5 contacts in pure shear and gave a
 /// relaxed mu 10 % above both damped runs, which agree to 1e-6).
 fn crossdem(p: &Packing, path: &Path, spec: &TestSpec) -> ModuliResult {
-    let settings = ModuliSettings {
-        spec: *spec,
-        relax: RelaxChoice::Damped(Damping::Local { coefficient: 0.7 }),
-        linearity: false,
-        record: None,
-        progress: false,
-    };
+    let settings = ModuliSettings::new(
+        *spec,
+        RelaxChoice::Damped(Damping::Local { coefficient: 0.7 }),
+    );
     run_moduli(p, path, &settings)
         .expect("crossdem moduli")
         .result

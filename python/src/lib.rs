@@ -178,7 +178,7 @@ fn moduli(
 ) -> PyResult<(String, Vec<String>)> {
     let a: moduli_cmd::ModuliArgs = parse("moduli", flags)?;
     interruptible(py, "moduli", progress, move || {
-        moduli_cmd::compute(&a, false)
+        moduli_cmd::compute(&a, crossdem::progress::silent())
     })
 }
 
@@ -186,7 +186,7 @@ fn moduli(
 fn prepare(py: Python<'_>, flags: Vec<String>, progress: Option<PyObject>) -> PyResult<PathBuf> {
     let a: prepare_cmd::PrepareArgs = parse("prepare", flags)?;
     interruptible(py, "prepare", progress, move || {
-        Ok(prepare_cmd::prepared(&a, false)?.path)
+        Ok(prepare_cmd::prepared(&a, crossdem::progress::silent())?.path)
     })
 }
 

@@ -63,9 +63,7 @@ fn default_packing(n: usize, out: &Path) -> anyhow::Result<Packing> {
         dir.display()
     );
     let job = PrepareJob::paper(n, DEFAULT_PRESSURE, 1, Method::Servo, dir);
-    let done = prepare(&job)
-        .map_err(anyhow::Error::msg)?
-        .ok_or_else(|| anyhow::anyhow!("the preparation stopped early"))?;
+    let done = prepare(&job)?.ok_or_else(|| anyhow::anyhow!("the preparation stopped early"))?;
     Ok(done.packing)
 }
 
@@ -180,6 +178,7 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
         codes,
         work_dir: a.out.join("runs"),
         timeout: Duration::from_secs_f64(a.timeout),
+        progress: super::progress::Bars::reporter(),
     };
     let report = bench_side_by_side(&settings)?;
     print_report(&report, a.threads);

@@ -102,7 +102,7 @@ pub fn set_threads(threads: Option<usize>) -> Result<(), InputError> {
 
 /// Run the tests and print the result.
 pub fn moduli(a: ModuliArgs) -> anyhow::Result<()> {
-    let (json, why) = compute(&a, true)?;
+    let (json, why) = compute(&a, super::progress::Bars::reporter())?;
     println!("{json}");
     if !why.is_empty() {
         return Err(Failed {
@@ -117,7 +117,10 @@ pub fn moduli(a: ModuliArgs) -> anyhow::Result<()> {
 /// Run the tests: the result as the pretty JSON `moduli` prints (also written to `--out`) and the
 /// reasons it is a failure (empty when it converged). `progress`: show progress bars. The Python
 /// module calls this, so that its numbers are the command's.
-pub fn compute(a: &ModuliArgs, progress: bool) -> anyhow::Result<(String, Vec<String>)> {
+pub fn compute(
+    a: &ModuliArgs,
+    progress: crate::progress::Reporter,
+) -> anyhow::Result<(String, Vec<String>)> {
     check_law(a.alpha, a.friction)?;
     let strain = parse_strain(&a.strain)?;
     check_range("--tol", a.tol, 1e-16, 1.0, "tol must be in [1e-16, 1]")?;
@@ -159,8 +162,7 @@ pub fn compute(a: &ModuliArgs, progress: bool) -> anyhow::Result<(String, Vec<St
         progress,
     };
     let run = if strain.is_none() {
-        let (run, search) =
-            run_moduli_auto_strain(&packing, &a.packing, &settings).map_err(anyhow::Error::msg)?;
+        let (run, search) = run_moduli_auto_strain(&packing, &a.packing, &settings)?;
         if !search.clean {
             let events = search.tried.iter().map(|t| t.1).min().unwrap_or(0);
             let why = if search.stopped == "plateau" {
@@ -177,7 +179,7 @@ pub fn compute(a: &ModuliArgs, progress: bool) -> anyhow::Result<(String, Vec<St
         }
         run
     } else {
-        run_moduli(&packing, &a.packing, &settings).map_err(anyhow::Error::msg)?
+        run_moduli(&packing, &a.packing, &settings)?
     };
     let json = serde_json::to_string_pretty(&run.result)?;
     if let Some(out) = &a.out {

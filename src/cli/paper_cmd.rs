@@ -65,7 +65,7 @@ pub fn run(a: PaperArgs) -> anyhow::Result<()> {
         Some(f) => Some(read_experiment(f)?),
         None => None,
     };
-    let e = run_ensemble(&scene, &a.out, true).map_err(anyhow::Error::msg)?;
+    let e = run_ensemble(&scene, &a.out, &super::progress::Bars::reporter())?;
     let figures = write_study_figures(&scene, &e, exp.as_ref(), &a.out)?;
     write_study_report(&scene, &e, exp.as_ref(), &figures, &a.out.join("report.md"))?;
     crate::compare::html::write_markdown(

@@ -45,7 +45,7 @@ pub fn run(a: PrepareArgs) -> anyhow::Result<()> {
         print!("{}", scene(&a)?.to_toml());
         return Ok(());
     }
-    let done = prepared(&a, true)?;
+    let done = prepared(&a, super::progress::Bars::reporter())?;
     for s in &done.stages {
         println!(
             "{:<18} {:>9} steps {:>8.1} s  phi {:.4}  p {:.4e} Pa  Z {:.3}{}",
@@ -81,7 +81,7 @@ fn scene(a: &PrepareArgs) -> anyhow::Result<Scene> {
 
 /// Check the flags and prepare the packing (`--print-config` is not looked at); `progress`: show
 /// progress bars. The Python module calls this, so that its packings are the command's.
-pub fn prepared(a: &PrepareArgs, progress: bool) -> anyhow::Result<Prepared> {
+pub fn prepared(a: &PrepareArgs, progress: crate::progress::Reporter) -> anyhow::Result<Prepared> {
     let scene = scene(a)?;
     let (n, pressure) = (a.n.unwrap_or(0), a.pressure.unwrap_or(f64::NAN));
     check_range("--n", n as f64, 20.0, 1e8, "need at least 20 grains")?;
@@ -123,7 +123,5 @@ pub fn prepared(a: &PrepareArgs, progress: bool) -> anyhow::Result<Prepared> {
         checkpoint_every: a.checkpoint_every,
     };
     let _lock = crate::io::lock::lock_folder(&a.out)?;
-    Ok(prepare(&job)
-        .map_err(anyhow::Error::msg)?
-        .expect("no stop_after"))
+    Ok(prepare(&job)?.expect("no stop_after"))
 }

@@ -10,6 +10,7 @@ use crate::harness::paper::{
 };
 use crate::harness::scene::Scene;
 use crate::io::write_atomic;
+use crate::progress::Reporter;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -123,7 +124,7 @@ impl Ensemble {
 
 /// Run the study for each seed of the scene (and the finite-size scan) into `out`, and write
 /// `results_ensemble.csv` (and `finite_size.csv`).
-pub fn run_ensemble(scene: &Scene, out: &Path, progress: bool) -> Result<Ensemble, String> {
+pub fn run_ensemble(scene: &Scene, out: &Path, progress: &Reporter) -> anyhow::Result<Ensemble> {
     let t0 = Instant::now();
     let seeds = scene.seeds();
     let (runs, dirs) = run_seeds(scene, &seeds, out, progress)?;
@@ -160,8 +161,8 @@ fn run_seeds(
     scene: &Scene,
     seeds: &[u64],
     out: &Path,
-    progress: bool,
-) -> Result<(Vec<PaperResult>, Vec<PathBuf>), String> {
+    progress: &Reporter,
+) -> anyhow::Result<(Vec<PaperResult>, Vec<PathBuf>)> {
     let (mut runs, mut dirs) = (Vec::new(), Vec::new());
     for &seed in seeds {
         let mut s = scene.clone();
@@ -200,7 +201,7 @@ fn size_row(n: usize, runs: &[PaperResult]) -> SizeRow {
 
 /// `results_ensemble.csv`: per pressure its target, the number of seeds, and for each column
 /// of `results.csv` but `wall_s` its mean and standard error (`<column>_mean, <column>_sem`).
-fn write_ensemble_csv(scene: &Scene, e: &Ensemble, path: &Path) -> Result<(), String> {
+fn write_ensemble_csv(scene: &Scene, e: &Ensemble, path: &Path) -> anyhow::Result<()> {
     let cols: Vec<(usize, &str)> = RESULTS_COLUMNS
         .iter()
         .enumerate()
@@ -220,10 +221,10 @@ fn write_ensemble_csv(scene: &Scene, e: &Ensemble, path: &Path) -> Result<(), St
         }
         s.push('\n');
     }
-    write_atomic(path, s.as_bytes()).map_err(|e| format!("{}: {e}", path.display()))
+    write_atomic(path, s.as_bytes()).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))
 }
 
-fn write_sizes_csv(sizes: &[SizeRow], path: &Path) -> Result<(), String> {
+fn write_sizes_csv(sizes: &[SizeRow], path: &Path) -> anyhow::Result<()> {
     let mut s = String::from(
         "n,p_target,n_seeds,k_over_mu_rel_mean,k_over_mu_rel_sem,z_mean,z_sem,z_nr_mean,z_nr_sem\n",
     );
@@ -237,7 +238,7 @@ fn write_sizes_csv(sizes: &[SizeRow], path: &Path) -> Result<(), String> {
             );
         }
     }
-    write_atomic(path, s.as_bytes()).map_err(|e| format!("{}: {e}", path.display()))
+    write_atomic(path, s.as_bytes()).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))
 }
 
 #[cfg(test)]

@@ -4,6 +4,8 @@
 
 use super::{write_atomic, Packing};
 use crate::compare::ModuliResult;
+use crate::progress::Progress;
+use anyhow::anyhow;
 use std::collections::hash_map::DefaultHasher;
 use std::hash::{Hash, Hasher};
 use std::path::Path;
@@ -35,29 +37,30 @@ pub fn finished(path: &Path, key: &str, fingerprint: &str) -> Option<ModuliResul
 }
 
 /// Reuse the result at `path` if an earlier run finished it with the same `fingerprint` (under
-/// the extension `key`), else compute it and write it atomically with the fingerprint added.
+/// the extension `key`), else compute it and write it atomically with the fingerprint added. A
+/// reused result is reported to `progress` as a line starting with `label`.
 pub fn cached(
     path: &Path,
     key: &str,
     fingerprint: &str,
-    label: &str,
-    compute: impl FnOnce() -> Result<ModuliResult, String>,
-) -> Result<ModuliResult, String> {
+    (label, progress): (&str, &dyn Progress),
+    compute: impl FnOnce() -> anyhow::Result<ModuliResult>,
+) -> anyhow::Result<ModuliResult> {
     if let Some(r) = finished(path, key, fingerprint) {
-        eprintln!(
+        progress.line(&format!(
             "{label}: reusing {} (finished earlier with the same inputs)",
             path.display()
-        );
+        ));
         return Ok(r);
     }
     let mut r = compute()?;
     r.extra.insert(key.into(), fingerprint.into());
-    let text = serde_json::to_string_pretty(&r).map_err(|e| e.to_string())?;
+    let text = serde_json::to_string_pretty(&r)?;
     if let Some(d) = path.parent() {
-        std::fs::create_dir_all(d).map_err(|e| format!("cannot create {}: {e}", d.display()))?;
+        std::fs::create_dir_all(d).map_err(|e| anyhow!("cannot create {}: {e}", d.display()))?;
     }
     write_atomic(path, text.as_bytes())
-        .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+        .map_err(|e| anyhow!("cannot write {}: {e}", path.display()))?;
     Ok(r)
 }
 
@@ -90,7 +93,7 @@ mod tests {
         assert_eq!(a, fingerprint(&packing, "tol 1e-8"), "the record does not");
         let mut runs = 0;
         for _ in 0..2 {
-            cached(&out, "k", &a, "t", || {
+            cached(&out, "k", &a, ("t", &crate::progress::Silent), || {
                 runs += 1;
                 Ok(result())
             })

@@ -1,6 +1,24 @@
-//! What several test files share: the FCC lattice-sum oracle and the golden check of emitted run
-//! directories. (Each test file compiles its own copy and uses part of it.)
+//! What several test files share: the FCC lattice-sum oracle, the golden check of emitted run
+//! directories and the reference packings. (Each test file compiles its own copy and uses part of it.)
 #![allow(dead_code)]
 
 pub mod fcc;
 pub mod golden;
+
+use crossdem::codes::{is_installed, ReferenceCode};
+use std::path::{Path, PathBuf};
+
+/// Fail (these tests need the program) unless `code` is installed.
+pub fn require(code: &dyn ReferenceCode) {
+    assert!(
+        is_installed(code),
+        "{} is not on PATH: install it with `apt-get install -y {}` (these tests need it)",
+        code.program(),
+        code.apt_package()
+    );
+}
+
+/// A packing of `reference_inputs/packings/`: `fcc`, `random500`.
+pub fn packing_path(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("reference_inputs/packings/{name}.csv"))
+}

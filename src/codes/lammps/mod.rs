@@ -98,9 +98,7 @@ impl ReferenceCode for Lammps {
     }
 
     fn command(&self, _dir: &Path, launcher: &super::Launcher) -> Command {
-        let mut c = launcher.command(&super::runner::executable(self));
-        c.args(["-in", DRIVER]);
-        c
+        super::launch(self, Some(launcher), &["-in", DRIVER])
     }
 
     fn parse(

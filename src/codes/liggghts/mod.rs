@@ -101,9 +101,7 @@ impl ReferenceCode for Liggghts {
         emit::write_run_dir(packing, packing_path, spec, dir)
     }
     fn command(&self, _dir: &Path, launcher: &crate::codes::Launcher) -> Command {
-        let mut c = launcher.command(&crate::codes::runner::executable(self));
-        c.args(["-in", INPUT, "-log", LOG]);
-        c
+        super::launch(self, Some(launcher), &["-in", INPUT, "-log", LOG])
     }
     fn parse(
         &self,

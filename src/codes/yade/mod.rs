@@ -60,9 +60,7 @@ impl ReferenceCode for Yade {
     /// YADE has no MPI path here (the launcher is not used); one OpenMP thread keeps runs
     /// deterministic.
     fn command(&self, _dir: &Path, _launcher: &crate::codes::Launcher) -> Command {
-        let mut c = Command::new(crate::codes::runner::executable(self));
-        c.args(["-j1", "-n", "-x", INPUT]);
-        c
+        super::launch(self, None, &["-j1", "-n", "-x", INPUT])
     }
     fn parse(
         &self,
