@@ -60,11 +60,11 @@ pub fn run(a: PaperArgs) -> anyhow::Result<()> {
     scene
         .validate()
         .map_err(|(k, m)| InputError::field(std::path::Path::new("<scene>"), &k, m))?;
-    let _lock = crate::io::lock::lock_folder(&a.out)?;
     let exp = match &scene.study.experiment {
         Some(f) => Some(read_experiment(f)?),
         None => None,
     };
+    let _lock = crate::io::lock::lock_folder(&a.out)?;
     let e = run_ensemble(&scene, &a.out, &super::progress::Bars::reporter())?;
     let figures = write_study_figures(&scene, &e, exp.as_ref(), &a.out)?;
     write_study_report(&scene, &e, exp.as_ref(), &figures, &a.out.join("report.md"))?;
