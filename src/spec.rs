@@ -3,14 +3,18 @@
 
 use crate::io::Packing;
 use crate::material::Material;
-use crate::measure::survey::{auto_strain, survey};
+use crate::measure::survey::{auto_strain, survey_law};
+use crate::physics::Law;
 
 /// The tests to run on one packing, shared by crossdem and the reference codes.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TestSpec {
     /// Grain material.
     pub material: Material,
-    /// Tangential stiffness multiplier alpha: k_t = alpha 8 G* sqrt(R* delta).
+    /// Contact law.
+    pub law: Law,
+    /// Tangential stiffness multiplier alpha: k_t = alpha 8 G* sqrt(R* delta) (Hertz-Mindlin) or
+    /// alpha kt (hooke).
     pub alpha: f64,
     /// Coulomb friction coefficient.
     pub friction: f64,
@@ -33,7 +37,8 @@ pub struct TestSpec {
 }
 
 impl TestSpec {
-    /// The spec for a packing, with `strain = None` for the automatic amplitude.
+    /// The spec for a packing under the paper's law, with `strain = None` for the automatic
+    /// amplitude.
     pub fn for_packing(
         p: &Packing,
         material: Material,
@@ -41,9 +46,22 @@ impl TestSpec {
         friction: f64,
         strain: Option<f64>,
     ) -> TestSpec {
-        let s = survey(p, &material, alpha.max(1.0));
+        TestSpec::with_law(p, material, Law::HertzMindlin, (alpha, friction), strain)
+    }
+
+    /// The spec for a packing under `law` with (alpha, friction): the time step from the law's
+    /// stiffest contact (at alpha >= 1), the automatic strain a fraction of the mean overlap.
+    pub fn with_law(
+        p: &Packing,
+        material: Material,
+        law: Law,
+        (alpha, friction): (f64, f64),
+        strain: Option<f64>,
+    ) -> TestSpec {
+        let s = survey_law(p, &material, &law, alpha.max(1.0));
         TestSpec {
             material,
+            law,
             alpha,
             friction,
             strain: strain.unwrap_or_else(|| auto_strain(&s)),
@@ -55,5 +73,12 @@ impl TestSpec {
             affine_steps: 10,
             yade_ratcheting: false,
         }
+    }
+
+    /// Record the material and the law's constants in a result's extensions (`"material"`:
+    /// shear_modulus, poisson, density; `"contact_law"`: name and, for hooke, kn and kt in N/m).
+    pub fn record(&self, extra: &mut serde_json::Map<String, serde_json::Value>) {
+        extra.insert("material".into(), serde_json::json!(self.material));
+        extra.insert("contact_law".into(), serde_json::json!(self.law));
     }
 }

@@ -2,7 +2,9 @@
 //! reference code (LAMMPS and LIGGGHTS serial and under `mpirun -np T`, YADE with 1..T threads):
 //! particle-steps per second, crossdem's speed-up and peak memory, as a table and `bench.csv`.
 
-use super::common::{check_range, codes_to_run, named, Executables};
+use super::common::{check_range, codes_to_run, named, Executables, PhysicsArgs};
+use crate::io::InputError;
+use crate::physics::Law;
 use crate::codes::bench::all;
 use crate::harness::bench::{bench_side_by_side, scene_for, BenchReport, BenchSettings, Measured};
 use crate::io::{write_atomic, Packing, PackingFile};
@@ -46,6 +48,9 @@ pub struct BenchArgs {
     /// Executables of self-built codes.
     #[command(flatten)]
     pub executables: Executables,
+    /// Material and contact law (the benchmark scene is Hertz-Mindlin in every code).
+    #[command(flatten)]
+    pub physics: PhysicsArgs,
 }
 
 /// The default packing: `DIR/prepared_nN_p1e6/packing.csv`, prepared (or resumed) when missing.
@@ -157,22 +162,39 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
     if a.packing.is_none() {
         check_range("--n", a.n as f64, 20.0, 1e8, "need at least 20 grains")?;
     }
+    a.physics.check()?;
     let (names, missing) = codes_to_run(&a.codes, &a.executables)?;
     let codes = named(all(), &names);
     let given = match &a.packing {
-        Some(p) => Some(Packing::read(p)?),
+        Some(p) => Some((Packing::read(p)?, p.clone())),
         None => None,
     };
+    let physics = a
+        .physics
+        .resolve(given.as_ref().map(|(p, path)| (p, path.as_path())))?;
+    if physics.law != Law::HertzMindlin {
+        return Err(InputError::flag(
+            "--law",
+            "bench times the Hertz-Mindlin scene in every code; give --law hertz-mindlin (or leave \
+             it out)",
+        )
+        .into());
+    }
     super::common::create_out(&a.out)?;
     for line in &missing {
         eprintln!("not run: {line}");
     }
     let packing = match given {
-        Some(p) => p,
+        Some((p, _)) => p,
         None => default_packing(a.n, &a.out)?,
     };
     let settings = BenchSettings {
-        scene: scene_for(packing, a.warmup, a.steps),
+        scene: scene_for(
+            packing,
+            physics.material,
+            (a.physics.alpha, a.physics.friction),
+            (a.warmup, a.steps),
+        ),
         threads: a.threads,
         codes,
         work_dir: a.out.join("runs"),

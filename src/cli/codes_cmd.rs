@@ -1,10 +1,9 @@
 //! `crossdem emit` and `crossdem run`: the reference codes from the command line.
 
-use super::common::{check_law, check_runs, parse_strain, Executables, Failed};
+use super::common::{check_runs, parse_strain, Executables, Failed, PhysicsArgs};
 use crate::codes::{by_name, is_installed, not_installed, run_code, TestSpec};
 use crate::compare::ModuliResult;
 use crate::io::{InputError, Packing, PackingFile};
-use crate::material::Material;
 use clap::Args;
 use std::path::PathBuf;
 use std::time::Duration;
@@ -18,12 +17,9 @@ pub struct CodeArgs {
     /// Packing CSV (with its JSON sidecar beside it).
     #[arg(long)]
     pub packing: PathBuf,
-    /// Tangential stiffness multiplier alpha.
-    #[arg(long, default_value_t = 1.0)]
-    pub alpha: f64,
-    /// Coulomb friction coefficient.
-    #[arg(long, default_value_t = 0.3)]
-    pub friction: f64,
+    /// Material and contact law.
+    #[command(flatten)]
+    pub physics: PhysicsArgs,
     /// Strain amplitude (tensor strain, compression positive), or `auto`.
     #[arg(long, default_value = "auto")]
     pub strain: String,
@@ -67,15 +63,14 @@ pub struct RunArgs {
 }
 
 fn prepare(a: &CodeArgs) -> anyhow::Result<(Packing, TestSpec)> {
-    check_law(a.alpha, a.friction)?;
+    a.physics.check()?;
     let strain = parse_strain(&a.strain)?;
     super::common::check_range("--tol", a.tol, 1e-16, 1.0, "tol must be in [1e-16, 1]")?;
     if a.max_steps == 0 {
         return Err(InputError::flag("--max-steps", "must be >= 1").into());
     }
     let packing = Packing::read(&a.packing)?;
-    let mut spec =
-        TestSpec::for_packing(&packing, Material::default(), a.alpha, a.friction, strain);
+    let mut spec = a.physics.spec(&packing, &a.packing, strain)?;
     spec.tol = a.tol;
     spec.max_steps = a.max_steps;
     spec.yade_ratcheting = a.yade_ratcheting;

@@ -1,7 +1,10 @@
 //! Shared pieces of the command line: flag checks and exit codes.
 
-use crate::codes::{self, ReferenceCode};
-use crate::io::InputError;
+use crate::codes::{self, ReferenceCode, TestSpec};
+use crate::harness::scene::Scene;
+use crate::io::physics::{from_sidecar, resolve, LawName, Origin, Physics, PhysicsPatch};
+use crate::io::{InputError, Packing};
+use std::path::{Path, PathBuf};
 
 /// Exit code for an error: 2 for a user's mistake (input, flags, run set-up), 1 otherwise.
 pub fn exit_code(e: &anyhow::Error) -> i32 {
@@ -81,6 +84,98 @@ pub fn check_law(alpha: f64, friction: f64) -> Result<(), InputError> {
     check_range("--alpha", alpha, 0.0, 1e6, "alpha must be >= 0")?;
     check_range("--friction", friction, 0.0, 1e6, "friction must be >= 0")?;
     Ok(())
+}
+
+/// The material and contact law of a run, shared by every command that runs the tests. Each of
+/// `--law`, `--kn`, `--kt` and the material flags left out comes from `--scene`'s `[material]`
+/// and `[law]` tables, else from the packing's sidecar JSON, else the paper's glass and
+/// Hertz-Mindlin ([`crate::io::physics::resolve`]).
+#[derive(clap::Args, Debug, Clone)]
+pub struct PhysicsArgs {
+    /// Tangential stiffness multiplier alpha (0: the law's frictionless form, no history, no
+    /// rotations): k_t = alpha 8 G* sqrt(R* delta) for hertz-mindlin, alpha kt for hooke.
+    #[arg(long, default_value_t = 1.0)]
+    pub alpha: f64,
+    /// Coulomb friction coefficient.
+    #[arg(long, default_value_t = 0.3)]
+    pub friction: f64,
+    /// Contact law (default: the scene's, else the sidecar's, else hertz-mindlin).
+    #[arg(long, value_enum)]
+    pub law: Option<LawName>,
+    /// Normal stiffness of hooke, N/m: F_n = kn delta.
+    #[arg(long, value_name = "N_PER_M")]
+    pub kn: Option<f64>,
+    /// Tangential stiffness of hooke at alpha = 1, N/m (default 2/7 kn, as LAMMPS
+    /// gran/hooke/history).
+    #[arg(long, value_name = "N_PER_M")]
+    pub kt: Option<f64>,
+    /// Grain shear modulus G, Pa (default: scene, sidecar, else 29e9, the paper's glass).
+    #[arg(long, value_name = "PA")]
+    pub shear_modulus: Option<f64>,
+    /// Grain Poisson ratio nu (default: scene, sidecar, else 0.2).
+    #[arg(long, value_name = "NU")]
+    pub poisson: Option<f64>,
+    /// Grain density, kg/m^3 (default: scene, sidecar, else 2500).
+    #[arg(long, value_name = "KG_M3")]
+    pub density: Option<f64>,
+    /// Scene file whose [material] and [law] tables give the same as these flags (flags win).
+    #[arg(long, value_name = "FILE.toml")]
+    pub scene: Option<PathBuf>,
+}
+
+impl PhysicsArgs {
+    /// What the flags give.
+    fn patch(&self) -> PhysicsPatch {
+        let mut p = PhysicsPatch::default();
+        p.material.shear_modulus = self.shear_modulus;
+        p.material.poisson = self.poisson;
+        p.material.density = self.density;
+        p.law.name = self.law;
+        p.law.kn = self.kn;
+        p.law.kt = self.kt;
+        p
+    }
+
+    /// Check alpha, friction and the scene file (before a packing is read).
+    pub fn check(&self) -> Result<(), InputError> {
+        check_law(self.alpha, self.friction)?;
+        if let Some(s) = &self.scene {
+            Scene::read_physics(s)?;
+        }
+        Ok(())
+    }
+
+    /// The material and law for a packing read from `path` (None: no packing yet, no sidecar):
+    /// flags, then the scene, then the packing's sidecar, then the paper's glass and
+    /// Hertz-Mindlin.
+    pub fn resolve(&self, packing: Option<(&Packing, &Path)>) -> Result<Physics, InputError> {
+        let mut layers = vec![(self.patch(), Origin::Flags)];
+        if let Some(s) = &self.scene {
+            layers.push((Scene::read_physics(s)?, Origin::File(s.clone())));
+        }
+        if let Some((p, path)) = packing {
+            let sidecar = path.with_extension("json");
+            layers.push((from_sidecar(&p.meta, &sidecar)?, Origin::File(sidecar)));
+        }
+        resolve(&layers)
+    }
+
+    /// The tests' spec for a packing under the resolved material and law.
+    pub fn spec(
+        &self,
+        packing: &Packing,
+        path: &Path,
+        strain: Option<f64>,
+    ) -> Result<TestSpec, InputError> {
+        let ph = self.resolve(Some((packing, path)))?;
+        Ok(TestSpec::with_law(
+            packing,
+            ph.material,
+            ph.law,
+            (self.alpha, self.friction),
+            strain,
+        ))
+    }
 }
 
 /// A command-line usage error as one line naming the flag: `<command line>: field `--x`: ...`.

@@ -1,13 +1,11 @@
 //! `crossdem moduli`: the paper's three small-strain tests on a static packing, as JSON on stdout.
 
-use super::common::{check_law, check_range, parse_strain, Failed};
+use super::common::{check_range, parse_strain, Failed, PhysicsArgs};
 use crate::dynamics::Damping;
 use crate::io::{InputError, Packing, PackingFile};
-use crate::material::Material;
 use crate::physics::timestep::check_step;
 use crate::protocol::moduli::{run_moduli, ModuliSettings, RelaxChoice};
 use crate::protocol::strain_search::run_moduli_auto_strain;
-use crate::spec::TestSpec;
 use clap::Args;
 use std::path::{Path, PathBuf};
 
@@ -17,12 +15,9 @@ pub struct ModuliArgs {
     /// Packing CSV (with its JSON sidecar beside it), static and frictionless-prepared.
     #[arg(long)]
     pub packing: PathBuf,
-    /// Tangential stiffness multiplier alpha (0: frictionless law, no history, no rotations).
-    #[arg(long, default_value_t = 1.0)]
-    pub alpha: f64,
-    /// Coulomb friction coefficient.
-    #[arg(long, default_value_t = 0.3)]
-    pub friction: f64,
+    /// Material and contact law.
+    #[command(flatten)]
+    pub physics: PhysicsArgs,
     /// Strain amplitude (tensor strain, compression positive) or `auto` (1e-3 x mean overlap ratio,
     /// halved while any contact opens, closes or slides, at most six times).
     #[arg(long, default_value = "auto")]
@@ -99,7 +94,7 @@ pub fn set_threads(threads: Option<usize>) -> Result<(), InputError> {
 
 /// Run the tests and print the result.
 pub fn moduli(a: ModuliArgs) -> anyhow::Result<()> {
-    check_law(a.alpha, a.friction)?;
+    a.physics.check()?;
     let strain = parse_strain(&a.strain)?;
     check_range("--tol", a.tol, 1e-16, 1.0, "tol must be in [1e-16, 1]")?;
     check_range(
@@ -112,8 +107,7 @@ pub fn moduli(a: ModuliArgs) -> anyhow::Result<()> {
     let relax = parse_relax(&a.relax, parse_damping(&a.damping)?)?;
     set_threads(a.threads)?;
     let packing = Packing::read(&a.packing)?;
-    let mut spec =
-        TestSpec::for_packing(&packing, Material::default(), a.alpha, a.friction, strain);
+    let mut spec = a.physics.spec(&packing, &a.packing, strain)?;
     spec.tol = a.tol;
     spec.max_steps = a.max_steps;
     spec.dt = a.dt_factor * spec.dt_crit;

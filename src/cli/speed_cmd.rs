@@ -1,14 +1,13 @@
 //! `crossdem speed-vs-error`: wall time against the error of K and mu for every route to the
 //! relaxed moduli, with the exact linear response as the reference.
 
-use super::common::{check_law, check_runs, codes_to_run, named, parse_strain, Executables};
+use super::common::{check_runs, codes_to_run, named, parse_strain, Executables, PhysicsArgs};
 use crate::codes::{all, TestSpec};
 use crate::harness::speed::{run_ladder, to_csv, to_markdown, SpeedSettings};
 use crate::harness::speed_plot::write_plot;
 use crate::io::{write_atomic, InputError, Packing, PackingFile};
-use crate::material::Material;
 use crate::material::PAPER_RADII;
-use crate::protocol::jam::{random_packing, relax_frictionless};
+use crate::protocol::jam::{random_packing, relax_frictionless_law};
 use clap::Args;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
@@ -24,12 +23,9 @@ pub struct SpeedArgs {
     /// list of lammps, liggghts, yade (each must be installed).
     #[arg(long, default_value = "all")]
     pub codes: String,
-    /// Tangential stiffness multiplier alpha (0: frictionless).
-    #[arg(long, default_value_t = 1.0)]
-    pub alpha: f64,
-    /// Coulomb friction coefficient.
-    #[arg(long, default_value_t = 0.3)]
-    pub friction: f64,
+    /// Material and contact law.
+    #[command(flatten)]
+    pub physics: PhysicsArgs,
     /// Strain amplitude or `auto`.
     #[arg(long, default_value = "auto")]
     pub strain: String,
@@ -67,7 +63,7 @@ fn static_spec(
     a: &SpeedArgs,
     strain: Option<f64>,
 ) -> Result<TestSpec, InputError> {
-    let mut spec = TestSpec::for_packing(packing, Material::default(), a.alpha, a.friction, strain);
+    let mut spec = a.physics.spec(packing, path, strain)?;
     spec.max_steps = a.max_steps;
     if !spec.dt_crit.is_finite() {
         return Err(InputError::file(
@@ -81,7 +77,7 @@ fn static_spec(
 
 /// Run the ladders and write `speed_vs_error.{png,svg,csv,md}`.
 pub fn speed_vs_error(a: SpeedArgs) -> anyhow::Result<()> {
-    check_law(a.alpha, a.friction)?;
+    a.physics.check()?;
     let strain = parse_strain(&a.strain)?;
     if a.tols.iter().any(|t| !(*t > 0.0 && *t < 1.0)) {
         return Err(InputError::flag("--tols", "every tolerance must be in (0, 1)").into());
@@ -112,7 +108,8 @@ pub fn speed_vs_error(a: SpeedArgs) -> anyhow::Result<()> {
             let path = a.out.join("packing.csv");
             eprintln!("making a jammed packing of 500 grains ({})", path.display());
             let p = random_packing(500, 0.634, 1, PAPER_RADII);
-            let (q, _) = relax_frictionless(&p, &Material::default(), 1e-12, 2_000_000)
+            let ph = a.physics.resolve(None)?;
+            let (q, _) = relax_frictionless_law(&p, &ph.material, &ph.law, 1e-12, 2_000_000)
                 .map_err(anyhow::Error::msg)?;
             q.write(&path)?;
             (q, path)
@@ -137,7 +134,7 @@ pub fn speed_vs_error(a: SpeedArgs) -> anyhow::Result<()> {
         "{} ({} grains, alpha {}, strain {:e})",
         path.display(),
         packing.len(),
-        a.alpha,
+        a.physics.alpha,
         spec.strain
     );
     let md = to_markdown(&rep, &title, note);

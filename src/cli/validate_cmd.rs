@@ -5,12 +5,11 @@
 //! killed validation resumes: a finished result is reused, never recomputed.
 
 use super::common::{
-    check_law, check_range, check_runs, named, parse_codes, parse_strain, Executables, Failed,
+    check_range, check_runs, named, parse_codes, parse_strain, Executables, Failed, PhysicsArgs,
 };
 use crate::codes::{self, run_code, ReferenceCode, TestSpec};
 use crate::compare::{self, ModuliResult, Run};
 use crate::io::{reuse, write_atomic, InputError, Packing, PackingFile};
-use crate::material::Material;
 use crate::protocol::moduli::{run_moduli, ModuliSettings, RelaxChoice};
 use crate::protocol::prepare::{prepare, Method, PrepareJob};
 use anyhow::Context;
@@ -29,12 +28,9 @@ pub struct ValidateArgs {
     /// installed).
     #[arg(long, default_value = "all")]
     pub codes: String,
-    /// Tangential stiffness multiplier alpha.
-    #[arg(long, default_value_t = 1.0)]
-    pub alpha: f64,
-    /// Coulomb friction coefficient.
-    #[arg(long, default_value_t = 0.3)]
-    pub friction: f64,
+    /// Material and contact law.
+    #[command(flatten)]
+    pub physics: PhysicsArgs,
     /// Strain amplitude or `auto`.
     #[arg(long, default_value = "auto")]
     pub strain: String,
@@ -116,7 +112,7 @@ struct Inputs {
 
 /// Read and check every input: flags, codes, the golden result and the packing.
 fn inputs(a: &ValidateArgs) -> anyhow::Result<Inputs> {
-    check_law(a.alpha, a.friction)?;
+    a.physics.check()?;
     parse_strain(&a.strain)?;
     check_range("--tol", a.tol, 1e-16, 1.0, "tol must be in [1e-16, 1]")?;
     check_runs(a.timeout, a.np)?;
@@ -231,11 +227,15 @@ pub fn validate(a: ValidateArgs) -> anyhow::Result<()> {
             (Packing::read(&p)?, p)
         }
     };
-    let (alpha, friction, strain) = match &inputs.golden {
-        Some(g) => (g.alpha, g.friction, Some(g.strain)),
-        None => (a.alpha, a.friction, parse_strain(&a.strain)?),
+    let mut physics = a.physics.clone();
+    let strain = match &inputs.golden {
+        Some(g) => {
+            (physics.alpha, physics.friction) = (g.alpha, g.friction);
+            Some(g.strain)
+        }
+        None => parse_strain(&a.strain)?,
     };
-    let mut spec = TestSpec::for_packing(&packing, Material::default(), alpha, friction, strain);
+    let mut spec = physics.spec(&packing, &packing_path, strain)?;
     spec.tol = a.tol;
     let ours = cached(
         &a.out.join("crossdem.json"),

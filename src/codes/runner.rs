@@ -203,6 +203,7 @@ pub fn assemble_result(
         unavailable,
         extra,
     };
+    spec.record(&mut r.extra);
     record_verdict(&mut r, reached, Vec::new());
     r
 }

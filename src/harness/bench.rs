@@ -109,10 +109,16 @@ pub fn initial_velocities(p: &Packing, dt: f64) -> Vec<Vector3<f64>> {
         .collect()
 }
 
-/// The benchmark scene of a packing: the paper's glass, alpha = 1, friction 0.3, the moduli
-/// runs' time step (half the stable limit), skin (0.1 r_max), strain and tolerance.
-pub fn scene_for(packing: Packing, warmup: u64, steps: u64) -> BenchScene {
-    let spec = TestSpec::for_packing(&packing, Material::default(), 1.0, 0.3, None);
+/// The benchmark scene of a packing under Hertz-Mindlin with a material, alpha and friction
+/// (the command's defaults: the paper's glass, alpha = 1, friction 0.3), the moduli runs' time
+/// step (half the stable limit), skin (0.1 r_max), strain and tolerance.
+pub fn scene_for(
+    packing: Packing,
+    material: Material,
+    (alpha, friction): (f64, f64),
+    (warmup, steps): (u64, u64),
+) -> BenchScene {
+    let spec = TestSpec::for_packing(&packing, material, alpha, friction, None);
     let velocities = initial_velocities(&packing, spec.dt);
     BenchScene {
         packing,

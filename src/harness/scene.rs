@@ -3,6 +3,7 @@
 //! A file may give any subset of the tables and keys: the rest take their `paper --quick` values.
 //! Unknown keys are refused by serde; out-of-range values by [`Scene::validate`], naming the key.
 
+use crate::io::physics::{self, LawPatch, Origin, PhysicsPatch};
 use crate::io::InputError;
 use crate::material::Material;
 use crate::material::PAPER_RADII;
@@ -68,6 +69,9 @@ pub struct Scene {
     pub prepare: PrepareSettings,
     /// The moduli tests.
     pub moduli: ModuliScene,
+    /// The contact law of `moduli`, `validate`, `run`, `emit` and `speed-vs-error` (`name`,
+    /// `kn`, `kt`); `prepare` and `paper` run the paper's law and refuse another.
+    pub law: LawPatch,
 }
 
 impl Default for Grains {
@@ -112,6 +116,7 @@ impl Default for Scene {
             study: Study::default(),
             prepare: PrepareSettings::default(),
             moduli: ModuliScene::default(),
+            law: LawPatch::default(),
         }
     }
 }
@@ -131,9 +136,38 @@ impl Scene {
         s
     }
 
-    /// Read a scene from TOML (keys not given take their defaults); unknown keys and bad values
-    /// are errors naming the key.
+    /// Read a scene from TOML (keys not given take their defaults) for `prepare` and `paper`;
+    /// unknown keys and bad values are errors naming the key, and so is a `[law]` other than the
+    /// paper's.
     pub fn read(path: &Path) -> Result<Scene, InputError> {
+        let (s, _) = Scene::parse(path)?;
+        if s.law.name == Some(physics::LawName::Hooke) || s.law.kn.is_some() || s.law.kt.is_some()
+        {
+            return Err(InputError::field(
+                path,
+                "law",
+                "prepare and paper run the paper's law (hertz-mindlin) only; give this [law] to \
+                 moduli, validate, run, emit or speed-vs-error",
+            ));
+        }
+        Ok(s)
+    }
+
+    /// The `[material]` and `[law]` tables of a scene file as given (keys left out stay unset,
+    /// for the precedence of `crate::io::physics::resolve`), after the whole file was checked:
+    /// unknown keys and bad values are errors naming the file, line and key.
+    pub fn read_physics(path: &Path) -> Result<PhysicsPatch, InputError> {
+        let (_, text) = Scene::parse(path)?;
+        let patch: PhysicsPatch =
+            toml::from_str(&text).map_err(|e| InputError::file(path, e.message().trim()))?;
+        physics::check(&patch, &Origin::File(path.to_path_buf())).map_err(|mut e| {
+            e.line = e.field.as_deref().and_then(|f| line_of(&text, f));
+            e
+        })?;
+        Ok(patch)
+    }
+
+    fn parse(path: &Path) -> Result<(Scene, String), InputError> {
         let text = std::fs::read_to_string(path)
             .map_err(|e| InputError::file(path, format!("cannot read: {e}")))?;
         let s: Scene = toml::from_str(&text).map_err(|e| {
@@ -150,7 +184,7 @@ impl Scene {
         })?;
         s.validate()
             .map_err(|(key, msg)| InputError::field(path, &key, msg))?;
-        Ok(s)
+        Ok((s, text))
     }
 
     /// The scene as TOML (what `--print-config` prints).
@@ -223,6 +257,22 @@ impl Scene {
     }
 }
 
+/// The 1-based line of the dotted key `table.key` in a TOML text (the line where `key =` stands
+/// under `[table]`).
+fn line_of(text: &str, dotted: &str) -> Option<usize> {
+    let (table, key) = dotted.split_once('.')?;
+    let mut inside = false;
+    for (k, line) in text.lines().enumerate() {
+        let l = line.trim();
+        if l.starts_with('[') {
+            inside = l.trim_matches(|c| c == '[' || c == ']').trim() == table;
+        } else if inside && l.split('=').next().map(str::trim) == Some(key) {
+            return Some(k + 1);
+        }
+    }
+    None
+}
+
 /// The dotted key an error at byte `at` of a TOML text is about: the `[table]` above that line
 /// and the key on it (`grains.colour`), or the table itself when the line is its header.
 fn key_at(text: &str, at: usize) -> Option<String> {
@@ -284,5 +334,26 @@ mod tests {
         let mut s = Scene::quick();
         s.study.alpha_pressure = 5.0;
         assert_eq!(s.validate().unwrap_err().0, "study.alpha_pressure");
+    }
+
+    #[test]
+    fn the_material_and_law_tables_are_read_as_given_and_bad_values_named() {
+        let dir = std::env::temp_dir().join(format!("crossdem-scene-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("s.toml");
+        std::fs::write(&path, "[material]\npoisson = 0.3\n[law]\nname = \"hooke\"\nkn = 1e6\n")
+            .unwrap();
+        let p = Scene::read_physics(&path).unwrap();
+        assert_eq!(p.material.poisson, Some(0.3));
+        assert_eq!(p.material.shear_modulus, None);
+        assert_eq!(p.law.kn, Some(1e6));
+        assert_eq!(Scene::read(&path).unwrap_err().field.as_deref(), Some("law"));
+        std::fs::write(&path, "[law]\nname = \"hooke\"\n\nkn = -2.0\n").unwrap();
+        let e = Scene::read_physics(&path).unwrap_err();
+        assert_eq!((e.field.as_deref(), e.line), (Some("law.kn"), Some(4)));
+        std::fs::write(&path, "[law]\nk_n = 2.0\n").unwrap();
+        let e = Scene::read_physics(&path).unwrap_err();
+        assert_eq!((e.field.as_deref(), e.line), (Some("law.k_n"), Some(2)));
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

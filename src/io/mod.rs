@@ -5,6 +5,7 @@ pub mod atomic;
 pub mod dump;
 pub mod error;
 pub mod packing;
+pub mod physics;
 pub mod reuse;
 
 pub use atomic::write_atomic;

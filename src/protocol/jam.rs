@@ -6,7 +6,7 @@ use crate::dynamics::{relax, RelaxMethod, RelaxOutcome, RelaxSettings};
 use crate::io::Packing;
 use crate::material::Material;
 use crate::measure::{self, frictionless_dt_crit};
-use crate::physics::Hertz;
+use crate::physics::{ContactLaw, Law, WithLaw};
 use crate::space::Cell;
 use crate::system::{Contacts, System};
 use nalgebra::Vector3;
@@ -52,17 +52,54 @@ pub fn relax_frictionless(
     tol: f64,
     max_steps: u64,
 ) -> Result<(Packing, RelaxOutcome), String> {
-    crate::parallel::in_pool(|| relax_here(p, m, tol, max_steps))
+    relax_frictionless_law(p, m, &Law::HertzMindlin, tol, max_steps)
 }
 
-fn relax_here(
+/// [`relax_frictionless`] under the normal part of `law` (Hertz or Hooke): a packing at rest
+/// under that law.
+pub fn relax_frictionless_law(
     p: &Packing,
     m: &Material,
+    law: &Law,
+    tol: f64,
+    max_steps: u64,
+) -> Result<(Packing, RelaxOutcome), String> {
+    crate::parallel::in_pool(|| {
+        law.with_normal(
+            m,
+            Relaxed {
+                p,
+                m,
+                tol,
+                max_steps,
+            },
+        )
+    })
+}
+
+struct Relaxed<'a> {
+    p: &'a Packing,
+    m: &'a Material,
+    tol: f64,
+    max_steps: u64,
+}
+
+impl WithLaw for Relaxed<'_> {
+    type Out = Result<(Packing, RelaxOutcome), String>;
+    fn run<L: ContactLaw + Copy + 'static>(self, law: L) -> Self::Out {
+        relax_here(self.p, self.m, law, self.tol, self.max_steps)
+    }
+}
+
+fn relax_here<L: ContactLaw + Copy>(
+    p: &Packing,
+    m: &Material,
+    law: L,
     tol: f64,
     max_steps: u64,
 ) -> Result<(Packing, RelaxOutcome), String> {
     let mut sys = System::from_packing(p, m, 0.1 * p.max_radius());
-    let mut c = Contacts::new(Hertz::from_material(m));
+    let mut c = Contacts::new(law);
     let mut total = RelaxOutcome {
         steps: 0,
         residual: f64::INFINITY,

@@ -13,7 +13,7 @@ use crate::dynamics::watch::Watch;
 use crate::dynamics::{relax, Damping, RelaxMethod, RelaxSettings};
 use crate::io::Packing;
 use crate::measure::{self, rows, symmetric};
-use crate::physics::{ContactLaw, Hertz, HertzMindlin};
+use crate::physics::{ContactLaw, Law, WithLaw};
 use crate::spec::TestSpec;
 use crate::system::{Contacts, System};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -182,17 +182,31 @@ fn run_moduli_here(
     packing_path: &Path,
     s: &ModuliSettings,
 ) -> Result<ModuliRun, String> {
-    if s.spec.alpha == 0.0 {
-        // alpha = 0 has no tangential force: the frictionless law, no history, no rotations.
-        run_with_law(
-            Hertz::from_material(&s.spec.material),
+    // alpha = 0 has no tangential force: the law's frictionless form, no history, no rotations.
+    let spec = &s.spec;
+    spec.law.with(
+        &spec.material,
+        spec.alpha,
+        spec.friction,
+        Moduli3 {
             packing,
             packing_path,
             s,
-        )
-    } else {
-        let law = HertzMindlin::from_material(&s.spec.material, s.spec.alpha, s.spec.friction);
-        run_with_law(law, packing, packing_path, s)
+        },
+    )
+}
+
+/// [`run_with_law`] with the concrete law of the spec.
+struct Moduli3<'a> {
+    packing: &'a Packing,
+    packing_path: &'a Path,
+    s: &'a ModuliSettings,
+}
+
+impl WithLaw for Moduli3<'_> {
+    type Out = Result<ModuliRun, String>;
+    fn run<L: ContactLaw + Copy + 'static>(self, law: L) -> Self::Out {
+        run_with_law(law, self.packing, self.packing_path, self.s)
     }
 }
 
@@ -483,12 +497,14 @@ pub fn crossdem_result<L: ContactLaw>(
     extra.insert("relax_method".into(), json!(method));
     extra.insert(
         "law".into(),
-        json!(if L::FRICTIONAL {
-            "hertz-mindlin"
-        } else {
-            "hertz (alpha = 0: frictionless)"
+        json!(match (spec.law, L::FRICTIONAL) {
+            (Law::HertzMindlin, true) => "hertz-mindlin",
+            (Law::HertzMindlin, false) => "hertz (alpha = 0: frictionless)",
+            (Law::Hooke { .. }, true) => "hooke",
+            (Law::Hooke { .. }, false) => "hooke (alpha = 0: frictionless)",
         }),
     );
+    spec.record(&mut extra);
     extra.insert(
         "stress_antisymmetric".into(),
         json!(measure::antisymmetric_max(&snap.stress)),

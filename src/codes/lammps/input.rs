@@ -2,6 +2,8 @@
 //! run with its deformation, the measurement block and the driver `in.moduli` that loops over them.
 
 use super::deform::{Case, LammpsDeformation};
+pub use super::law::pair_lines;
+use super::law::{normal_doc, setup_doc, stiffest_doc, tangential_doc};
 use crate::io::Packing;
 use crate::spec::TestSpec;
 use std::fmt::Write as _;
@@ -81,31 +83,6 @@ pub fn data_file(p: &Packing, source: &str, density: f64) -> String {
     s
 }
 
-/// The `pair_style` and `pair_coeff` lines of the law: `hertz/material E 0 nu` with `tangential
-/// mindlin/force alpha 8 G* 0 mu`, or `linear_nohistory 0 0` without tangential force; no damping.
-pub fn pair_lines(spec: &TestSpec) -> String {
-    let m = &spec.material;
-    let tangential = if frictionless(spec) {
-        "tangential linear_nohistory 0 0".to_string()
-    } else {
-        format!(
-            "tangential mindlin/force {} 0 {}",
-            num(spec.alpha * 8.0 * m.g_star()),
-            num(spec.friction)
-        )
-    };
-    format!(
-        "\
-pair_style      granular
-pair_coeff      * * hertz/material {e} 0 {nu} &
-                {tangential} &
-                damping viscoelastic
-",
-        e = num(m.youngs()),
-        nu = num(m.poisson),
-    )
-}
-
 /// `setup.lmp`: read again after every `clear`.
 pub fn setup_file(p: &Packing, spec: &TestSpec) -> String {
     let rmean = p.radius.iter().sum::<f64>() / p.len() as f64;
@@ -122,9 +99,7 @@ comm_modify     vel yes
 timer           loop
 read_data       packing.data
 
-# hertz/material E eta_n0 nu: F_n = (4/3) E_eff sqrt(R* delta) delta with
-# E_eff = E / (2 (1 - nu^2)) = E*. Tangential law: see the header of in.moduli.
-# No contact damping: eta_n0 = 0 and x_gamma,t = 0.
+{law}
 {pair}
 neighbor        {skin} bin
 neigh_modify    delay 0 every 1 check yes
@@ -155,6 +130,7 @@ thermo_style    custom step v_imbalance &
 thermo_modify   format float %.17g
 thermo          {check}
 ",
+        law = setup_doc(spec),
         pair = pair_lines(spec),
         skin = num(spec.skin),
         dt = num(spec.dt),
@@ -363,30 +339,6 @@ fn relax_doc(p: &Packing, spec: &TestSpec) -> String {
     }
 }
 
-/// The driver's comment on the tangential law.
-fn tangential_doc(spec: &TestSpec) -> String {
-    let m = &spec.material;
-    if frictionless(spec) {
-        format!(
-            "# Tangential: none (alpha = {}, friction = {}): tangential linear_nohistory 0 0.",
-            num(spec.alpha),
-            num(spec.friction)
-        )
-    } else {
-        format!(
-            "\
-# Tangential: k_t = alpha 8 G* sqrt(R* delta), G* = G / (2 (2 - nu)), alpha = {}:
-#   tangential mindlin/force k_t x_gamma,t mu with numeric k_t = alpha 8 G*
-#   = {} Pa (LAMMPS multiplies it by a = sqrt(R* delta)). mindlin/force stores
-#   the elastic tangential force and adds -k_t a v_t dt each step: incremental, as the paper.
-#   Coulomb: mu = {}.",
-            num(spec.alpha),
-            num(spec.alpha * 8.0 * m.g_star()),
-            num(spec.friction)
-        )
-    }
-}
-
 /// `in.moduli`: the driver.
 pub fn driver_file(p: &Packing, source: &str, spec: &TestSpec) -> String {
     let m = &spec.material;
@@ -401,11 +353,10 @@ pub fn driver_file(p: &Packing, source: &str, spec: &TestSpec) -> String {
 # (`-in` is needed: the loops below use jump SELF). SI units, compression positive.
 #
 # Grains: G = {g} Pa, nu = {nu}, density {rho} kg/m^3.
-# Normal: F_n = (4/3) E* sqrt(R*) delta^(3/2), E* = G / (1 - nu) = {estar} Pa: hertz/material
-#   with E = 2 G (1 + nu) = {e} Pa and nu (LAMMPS forms E / (2 (1 - nu^2)) = E*).
+{normal_doc}
 {tangential_doc}
 # Time step {dt} s: half the stable limit dt_crit = {dtc} s of the
-#   stiffest contact (translational and rolling modes, alpha 8 G* a). Neighbour skin {skin} m.
+#   stiffest contact (translational and rolling modes, {stiffest}). Neighbour skin {skin} m.
 #
 # Protocol. The reference state is the packing as given, at rest, tangential springs at zero
 # force. For each test and sign: restart from the data file; move every grain with the affine
@@ -458,8 +409,8 @@ jump            SELF next_case
         g = num(m.shear_modulus),
         nu = num(m.poisson),
         rho = num(m.density),
-        estar = num(m.e_star()),
-        e = num(m.youngs()),
+        normal_doc = normal_doc(spec),
+        stiffest = stiffest_doc(spec),
         dt = num(spec.dt),
         dtc = num(spec.dt_crit),
         skin = num(spec.skin),

@@ -11,6 +11,7 @@
 pub mod bench;
 pub mod deform;
 pub mod input;
+pub mod law;
 pub mod output;
 mod parse;
 

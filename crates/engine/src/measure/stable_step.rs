@@ -1,12 +1,13 @@
 //! The stable time step of a state from its stiffest current contact.
 
-use crate::physics::{timestep, ContactLaw, Hertz};
+use crate::physics::{timestep, ContactLaw};
 use crate::system::{Contacts, System};
 use rayon::prelude::*;
 
-/// The stable step of the frictionless law for the current contacts of `sys` (forces current).
+/// The stable step of a frictionless law (Hertz or Hooke) for the current contacts of `sys`
+/// (forces current).
 /// A parallel maximum: the same bits on any number of threads.
-pub fn frictionless_dt_crit(sys: &System, c: &Contacts<Hertz>) -> f64 {
+pub fn frictionless_dt_crit<L: ContactLaw>(sys: &System, c: &Contacts<L>) -> f64 {
     let w = c
         .pair_force
         .par_iter()

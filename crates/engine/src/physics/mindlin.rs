@@ -55,31 +55,8 @@ impl ContactLaw for HertzMindlin {
         twist: f64,
         f_n: f64,
     ) -> (Vector3<f64>, bool) {
-        let n = &geo.n;
-        let mag2 = ft.norm_squared();
-        if mag2 > 0.0 {
-            let mut t = *ft - n * n.dot(ft);
-            let t2 = t.norm_squared();
-            if t2 > 0.0 {
-                t *= (mag2 / t2).sqrt();
-            }
-            if twist != 0.0 {
-                // Cayley rotation about n: keeps |t| exactly, turns by 2 atan(twist/2) (the twist
-                // per step is tiny, so this is the rotation to third order) without sin/cos.
-                let q = 0.25 * twist * twist;
-                t = (t * (1.0 - q) + n.cross(&t) * twist) / (1.0 + q);
-            }
-            *ft = t;
-        }
-        let du_t = du - n * n.dot(du);
-        *ft += du_t * self.tangential_stiffness(geo.delta, geo.r_star);
-        let cap = self.friction_cap(f_n);
-        let m2 = ft.norm_squared();
-        if m2 > cap * cap {
-            *ft *= cap / m2.sqrt();
-            return (*ft, true);
-        }
-        (*ft, false)
+        let k_t = self.tangential_stiffness(geo.delta, geo.r_star);
+        spring_step(ft, geo, du, twist, k_t, self.friction_cap(f_n))
     }
     fn friction_cap(&self, f_n: f64) -> f64 {
         self.friction * f_n
@@ -87,6 +64,46 @@ impl ContactLaw for HertzMindlin {
     fn stored_tangential(&self, ft: &Vector3<f64>) -> Vector3<f64> {
         *ft
     }
+}
+
+/// One increment of an incremental tangential spring of stiffness `k_t` with Coulomb cap `cap`
+/// (shared by [`HertzMindlin`] and [`super::HookeHistory`]): the stored force `ft` is carried
+/// into the current tangent plane (projected, magnitude kept), turned by the pair's mean spin
+/// `twist` about the normal, loaded by `k_t` times the tangential part of `du` and capped.
+/// Returns the new force on grain i and whether the contact slid.
+#[inline(always)]
+pub(crate) fn spring_step(
+    ft: &mut Vector3<f64>,
+    geo: &Geometry,
+    du: &Vector3<f64>,
+    twist: f64,
+    k_t: f64,
+    cap: f64,
+) -> (Vector3<f64>, bool) {
+    let n = &geo.n;
+    let mag2 = ft.norm_squared();
+    if mag2 > 0.0 {
+        let mut t = *ft - n * n.dot(ft);
+        let t2 = t.norm_squared();
+        if t2 > 0.0 {
+            t *= (mag2 / t2).sqrt();
+        }
+        if twist != 0.0 {
+            // Cayley rotation about n: keeps |t| exactly, turns by 2 atan(twist/2) (the twist
+            // per step is tiny, so this is the rotation to third order) without sin/cos.
+            let q = 0.25 * twist * twist;
+            t = (t * (1.0 - q) + n.cross(&t) * twist) / (1.0 + q);
+        }
+        *ft = t;
+    }
+    let du_t = du - n * n.dot(du);
+    *ft += du_t * k_t;
+    let m2 = ft.norm_squared();
+    if m2 > cap * cap {
+        *ft *= cap / m2.sqrt();
+        return (*ft, true);
+    }
+    (*ft, false)
 }
 
 #[cfg(test)]

@@ -1,11 +1,16 @@
 //! Physics: contact laws between two spheres, each a small unit with its parameters and its
-//! per-contact history, plugged into the generic pair loop of [`crate::system`].
+//! per-contact history, plugged into the generic pair loop of [`crate::system`]; [`Law`] chooses
+//! one for a run.
 
 pub mod contact;
 pub mod hertz;
+pub mod hooke;
+pub mod law;
 pub mod mindlin;
 pub mod timestep;
 
 pub use contact::{ContactLaw, Geometry};
 pub use hertz::Hertz;
+pub use hooke::{Hooke, HookeHistory};
+pub use law::{Law, WithLaw};
 pub use mindlin::HertzMindlin;

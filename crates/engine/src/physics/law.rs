@@ -1,0 +1,112 @@
+//! The choice of a run's contact law, and the one place a law is built from it: code generic
+//! over [`ContactLaw`] implements [`WithLaw`] and is called with the concrete law (static
+//! dispatch: each law compiles its own copy, so no law pays for another).
+
+use super::{ContactLaw, Hertz, HertzMindlin, Hooke, HookeHistory};
+use crate::material::Material;
+use crate::EngineError;
+use serde::{Deserialize, Serialize};
+
+/// Which contact law a run uses, with the law's own constants (the material gives the rest).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(tag = "name", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum Law {
+    /// The paper's law: Hertz normal force, incremental Mindlin tangential spring.
+    #[default]
+    HertzMindlin,
+    /// Linear springs: F_n = kn delta, dF_t = alpha kt d(xi) (N/m).
+    Hooke {
+        /// Normal stiffness, N/m.
+        kn: f64,
+        /// Tangential stiffness at alpha = 1, N/m.
+        kt: f64,
+    },
+}
+
+/// Code generic over the contact law (see [`Law::with`]).
+pub trait WithLaw {
+    /// What the code returns.
+    type Out;
+    /// Run with the concrete law.
+    fn run<L: ContactLaw + Copy + 'static>(self, law: L) -> Self::Out;
+}
+
+impl Law {
+    /// The law's name on the command line and in results: `hertz-mindlin` or `hooke`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Law::HertzMindlin => "hertz-mindlin",
+            Law::Hooke { .. } => "hooke",
+        }
+    }
+
+    /// Whether the normal force is linear in the overlap.
+    pub fn is_linear(&self) -> bool {
+        matches!(self, Law::Hooke { .. })
+    }
+
+    /// Call `f` with this law for a material, tangential multiplier `alpha` and Coulomb
+    /// coefficient `friction`; alpha = 0 gives the law's frictionless form (Hertz or Hooke: no
+    /// history, no rotations).
+    pub fn with<F: WithLaw>(&self, m: &Material, alpha: f64, friction: f64, f: F) -> F::Out {
+        match (*self, alpha == 0.0) {
+            (Law::HertzMindlin, true) => f.run(Hertz::from_material(m)),
+            (Law::HertzMindlin, false) => f.run(HertzMindlin::from_material(m, alpha, friction)),
+            (Law::Hooke { kn, .. }, true) => f.run(Hooke { kn }),
+            (Law::Hooke { kn, kt }, false) => f.run(HookeHistory::new(kn, kt, alpha, friction)),
+        }
+    }
+
+    /// Call `f` with this law's frictionless normal part alone (Hertz or Hooke).
+    pub fn with_normal<F: WithLaw>(&self, m: &Material, f: F) -> F::Out {
+        self.with(m, 0.0, 0.0, f)
+    }
+
+    /// Check the constants: kn > 0 and kt >= 0, finite; the error names the field.
+    pub fn validate(&self) -> Result<(), EngineError> {
+        if let Law::Hooke { kn, kt } = *self {
+            if !(kn.is_finite() && kn > 0.0) {
+                return Err(EngineError::Material(format!(
+                    "law.kn must be a positive stiffness in N/m, got {kn}"
+                )));
+            }
+            if !(kt.is_finite() && kt >= 0.0) {
+                return Err(EngineError::Material(format!(
+                    "law.kt must be a stiffness >= 0 in N/m, got {kt}"
+                )));
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    struct Stiffness(f64, f64);
+    impl WithLaw for Stiffness {
+        type Out = (bool, f64, f64);
+        fn run<L: ContactLaw + Copy + 'static>(self, law: L) -> Self::Out {
+            (
+                L::FRICTIONAL,
+                law.normal_stiffness(self.0, self.1),
+                law.tangential_stiffness(self.0, self.1),
+            )
+        }
+    }
+
+    #[test]
+    fn each_choice_builds_its_law_and_alpha_zero_is_frictionless() {
+        let m = Material::default();
+        let hooke = Law::Hooke { kn: 3e5, kt: 1e5 };
+        assert_eq!(hooke.with(&m, 0.5, 0.3, Stiffness(1e-7, 5e-5)), (true, 3e5, 5e4));
+        assert_eq!(hooke.with(&m, 0.0, 0.3, Stiffness(1e-7, 5e-5)), (false, 3e5, 0.0));
+        let (fr, kn, kt) = Law::HertzMindlin.with(&m, 1.0, 0.3, Stiffness(1e-7, 5e-5));
+        let a = (5e-5f64 * 1e-7).sqrt();
+        assert!(fr && kn == 2.0 * m.e_star() * a && kt == 8.0 * m.g_star() * a);
+        assert!(Law::Hooke { kn: 0.0, kt: 1.0 }.validate().is_err());
+        assert!(Law::Hooke { kn: 1.0, kt: -1.0 }.validate().is_err());
+        assert!(hooke.validate().is_ok());
+    }
+}
