@@ -7,7 +7,8 @@
 use super::{Case, CASES, DATA, INPUT, LOG};
 use crate::io::Packing;
 use crate::material::Material;
-use crate::physics::Hertz;
+use super::law::{dampers, law_doc, model, stiffness};
+use crate::physics::{ContactLaw, WithLaw};
 use crate::spec::TestSpec;
 use crate::system::{Contacts, System};
 use anyhow::{bail, Context};
@@ -56,26 +57,49 @@ pub(crate) struct ReferenceStats {
     pub mean_radius: f64,
 }
 
-/// The reference contacts of a packing, from the crossdem engine's own pair loop.
-pub(crate) fn reference_stats(p: &Packing, m: &Material, skin: f64) -> ReferenceStats {
-    let mut sys = System::from_packing(p, m, skin);
-    let mut c = Contacts::new(Hertz::from_material(m));
-    sys.compute_forces(&mut c, 0.0, false);
-    let (mut n, mut f, mut rd, mut me) = (0usize, 0.0, 0.0, 0.0);
-    for t in sys.touching(&c) {
-        let (i, j) = (t.i, t.j);
-        n += 1;
-        f += c.pair_force[t.k].norm();
-        rd += t.r_star * t.delta;
-        me += sys.mass[i] * sys.mass[j] / (sys.mass[i] + sys.mass[j]);
-    }
-    let nf = n.max(1) as f64;
-    ReferenceStats {
-        contacts: n,
-        mean_force: f / nf,
-        mean_rdelta: rd / nf,
-        mean_meff: me / nf,
-        mean_radius: p.radius.iter().sum::<f64>() / p.len() as f64,
+/// The reference contacts of a packing under the spec's normal law, from the crossdem engine's
+/// own pair loop.
+pub(crate) fn reference_stats(p: &Packing, spec: &TestSpec) -> ReferenceStats {
+    let m = &spec.material;
+    spec.law.with_normal(
+        m,
+        Stats {
+            p,
+            m,
+            skin: spec.skin,
+        },
+    )
+}
+
+struct Stats<'a> {
+    p: &'a Packing,
+    m: &'a Material,
+    skin: f64,
+}
+
+impl WithLaw for Stats<'_> {
+    type Out = ReferenceStats;
+    fn run<L: ContactLaw + Copy + 'static>(self, law: L) -> ReferenceStats {
+        let p = self.p;
+        let mut sys = System::from_packing(p, self.m, self.skin);
+        let mut c = Contacts::new(law);
+        sys.compute_forces(&mut c, 0.0, false);
+        let (mut n, mut f, mut rd, mut me) = (0usize, 0.0, 0.0, 0.0);
+        for t in sys.touching(&c) {
+            let (i, j) = (t.i, t.j);
+            n += 1;
+            f += c.pair_force[t.k].norm();
+            rd += t.r_star * t.delta;
+            me += sys.mass[i] * sys.mass[j] / (sys.mass[i] + sys.mass[j]);
+        }
+        let nf = n.max(1) as f64;
+        ReferenceStats {
+            contacts: n,
+            mean_force: f / nf,
+            mean_rdelta: rd / nf,
+            mean_meff: me / nf,
+            mean_radius: p.radius.iter().sum::<f64>() / p.len() as f64,
+        }
     }
 }
 
@@ -109,7 +133,7 @@ pub(crate) fn write_cases(
         );
     }
     spec.material.validate().map_err(anyhow::Error::msg)?;
-    let stats = reference_stats(p, &spec.material, spec.skin);
+    let stats = reference_stats(p, spec);
     if stats.contacts == 0 {
         bail!("the packing has no contacts: there is nothing to test");
     }
@@ -198,39 +222,12 @@ fn contact_dump(id: &str, file: &str) -> String {
 
 /// The input's header comment: the law, the protocol and the output, with this packing's numbers.
 fn script_header(p: &Packing, name: &str, spec: &TestSpec, st: &ReferenceStats) -> String {
-    let m = &spec.material;
-    let e_young = m.youngs();
-    let y_star = e_young / (2.0 * (1.0 - m.poisson * m.poisson));
-    let g_star = e_young / (4.0 * (2.0 - m.poisson) * (1.0 + m.poisson));
     format!(
         r#"# crossdem moduli tests of {name} ({n} grains, orthorhombic periodic cell) for
 # LIGGGHTS-PUBLIC 3.8 (pair_style gran). Run: liggghts -in {INPUT} -log {LOG}
 # (or mpirun --allow-run-as-root -np N liggghts -in {INPUT} -log {LOG}); see README.md.
 #
-# The law of Makse, Gland, Johnson & Schwartz, PRL 83, 5070 (1999), in SI units:
-#   grains of shear modulus G and Poisson ratio nu (the paper's glass: G = 29 GPa, nu = 0.2);
-#   E = 2 G (1 + nu) = {e_young:.6e} Pa.
-#   normal: F_n = (4/3) Y* sqrt(R* delta) delta, Y* = E / (2 (1 - nu^2)) = G / (1 - nu)
-#     = {y_star:.6e} Pa (the paper's C_n = 4 G / (1 - nu) = 4 Y*), R* = R_i R_j / (R_i + R_j).
-#     model hertz/stiffness computes kn sqrt(R* delta) delta from the per-type-pair kn,
-#     so kn = (4/3) Y*.
-#   tangential: stiffness k_t = alpha 8 G* sqrt(R* delta), G* = G / (2 (2 - nu)) =
-#     E / (4 (2 - nu) (1 + nu)) = {g_star:.6e} Pa (the paper's C_t = 8 G / (2 - nu) = 16 G*).
-#     hertz/stiffness computes kt sqrt(R* delta) from the per-type-pair kt, so kt = alpha 8 G*
-#     realises any alpha (model hertz would fix alpha = 1; the Poisson ratio cannot move it
-#     beyond [0.75, 1.125] because 3.8 keeps nu in [0, 0.5]). alpha = 0: kt = 0, friction 0.
-#     tangential history keeps the TOTAL tangential displacement (shear += v_t dt, projected on
-#     the tangent plane) and F_t = -k_t(delta now) shear; the paper's spring is incremental
-#     (dF_t = -k_t dxi). From zero tangential force the two differ only at second order in the
-#     strain.
-#   Coulomb: |F_t| <= mu F_n, coefficientFriction mu (the cap uses F_n with its damping part).
-#   damping: viscous contact dampers gamman, gammat at zeta_n = {zn}, zeta_t = {zt} of critical
-#     for the mean reference contact (mean R* delta = {rd:.6e} m^2, mean m* = {me:.6e} kg).
-#     LIGGGHTS applies gamman m* sqrt(R* delta) v_n; critical for the tangent normal stiffness
-#     2 Y* sqrt(R* delta) is 2 sqrt(2 Y* sqrt(R* delta) m*) (tangential: kt sqrt(R* delta)).
-#     Viscous forces vanish at rest: static states unchanged. The dampers are explicit and a
-#     grain's spin feels the tangential dampers of all its contacts: zeta_t = 0.4 of critical
-#     hardly settles at this time step, 0.5 not at all (normal: 2.0 blows up).
+{law}
 #   time step dt = {dt:.6e} s = half the stable limit dt_crit = {dtc:.6e} s of the stiffest
 #     reference contact (normal, tangential and rolling modes); neighbour skin {skin:.6e} m.
 #
@@ -259,15 +256,12 @@ fn script_header(p: &Packing, name: &str, spec: &TestSpec, st: &ReferenceStats) 
         dt = spec.dt,
         dtc = spec.dt_crit,
         e = spec.strain,
+        law = law_doc(spec, st),
         maxs = spec.max_steps,
-        me = st.mean_meff,
         n = p.len(),
         na = spec.affine_steps,
-        rd = st.mean_rdelta,
         skin = spec.skin,
         tol = spec.tol,
-        zn = num(DAMPING_RATIOS[0]),
-        zt = num(DAMPING_RATIOS[1]),
     )
 }
 
@@ -294,20 +288,13 @@ variable        G equal {g}
 variable        nu equal {nu}
 variable        alpha equal {alpha}
 variable        mu equal {mu}
-variable        E equal 2.0*${{G}}*(1.0+${{nu}})
-variable        Ystar equal ${{E}}/(2.0*(1.0-${{nu}}*${{nu}}))
-variable        Gstar equal ${{E}}/(4.0*(2.0-${{nu}})*(1.0+${{nu}}))
-variable        kn equal 4.0/3.0*${{Ystar}}
-variable        kt equal ${{alpha}}*8.0*${{Gstar}}
-
+{stiffness}
 # ---- contact damping (viscous: zero at rest)
 variable        zeta_n equal {zn}
 variable        zeta_t equal {zt}
 variable        meff_ref equal {me_s}
 variable        rdelta_ref equal {rd_s}
-variable        gamman equal 2.0*${{zeta_n}}*sqrt(2.0*${{Ystar}}/${{meff_ref}})/${{rdelta_ref}}^0.25
-variable        gammat equal 2.0*${{zeta_t}}*sqrt(${{kt}}/${{meff_ref}})/${{rdelta_ref}}^0.25
-
+{dampers}
 # ---- protocol
 variable        e equal {e_s}
 variable        n_affine equal {na}
@@ -338,7 +325,7 @@ fix             kt all property/global kt peratomtypepair 1 ${{kt}}
 fix             gamman all property/global gamman peratomtypepair 1 ${{gamman}}
 fix             gammat all property/global gammat peratomtypepair 1 ${{gammat}}
 fix             cof all property/global coefficientFriction peratomtypepair 1 ${{mu}}
-pair_style      gran model hertz/stiffness tangential history
+pair_style      gran model {model} tangential history
 pair_coeff      * *
 timestep        ${{dt}}
 
@@ -353,6 +340,9 @@ variable        timb equal c_tnet/(atoms*${{fc_ref}}*${{r_mean}})
 "#,
         aff = affine.join(" "),
         alpha = num(spec.alpha),
+        dampers = dampers(spec),
+        model = model(spec),
+        stiffness = stiffness(spec),
         chk = CHECK_EVERY,
         dt_s = num(spec.dt),
         e_s = num(spec.strain),

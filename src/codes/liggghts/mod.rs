@@ -9,6 +9,7 @@
 
 mod bench;
 mod emit;
+mod law;
 mod parse;
 
 use super::{ReferenceCode, TestSpec};

@@ -3,6 +3,7 @@
 
 use super::INPUT;
 use crate::io::Packing;
+use crate::physics::Law;
 use crate::spec::TestSpec;
 use anyhow::bail;
 use std::fmt::Write as _;
@@ -100,6 +101,9 @@ DAMPING = 0.7  # NewtonIntegrator.damping (local damping: no bias of the static 
         ratchet = py_bool(spec.yade_ratcheting),
     );
     s.push_str(BODY);
+    if let Law::Hooke { kn, kt } = spec.law {
+        super::law::hooke_script(&mut s, kn, kt)?;
+    }
     Ok(s)
 }
 

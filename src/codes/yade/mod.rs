@@ -9,6 +9,7 @@
 
 mod bench;
 mod input;
+mod law;
 mod output;
 
 use super::{ReferenceCode, TestSpec};
