@@ -3,11 +3,11 @@
 //! particle-steps per second, crossdem's speed-up and peak memory, as a table and `bench.csv`.
 
 use super::common::{check_range, codes_to_run, named, Executables, PhysicsArgs};
-use crate::io::InputError;
-use crate::physics::Law;
 use crate::codes::bench::all;
 use crate::harness::bench::{bench_side_by_side, scene_for, BenchReport, BenchSettings, Measured};
+use crate::io::InputError;
 use crate::io::{write_atomic, Packing, PackingFile};
+use crate::physics::Law;
 use crate::protocol::prepare::{prepare, Method, PrepareJob};
 use clap::Args;
 use std::path::{Path, PathBuf};

@@ -141,8 +141,7 @@ impl Scene {
     /// paper's.
     pub fn read(path: &Path) -> Result<Scene, InputError> {
         let (s, _) = Scene::parse(path)?;
-        if s.law.name == Some(physics::LawName::Hooke) || s.law.kn.is_some() || s.law.kt.is_some()
-        {
+        if s.law.name == Some(physics::LawName::Hooke) || s.law.kn.is_some() || s.law.kt.is_some() {
             return Err(InputError::field(
                 path,
                 "law",
@@ -341,13 +340,19 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("crossdem-scene-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let path = dir.join("s.toml");
-        std::fs::write(&path, "[material]\npoisson = 0.3\n[law]\nname = \"hooke\"\nkn = 1e6\n")
-            .unwrap();
+        std::fs::write(
+            &path,
+            "[material]\npoisson = 0.3\n[law]\nname = \"hooke\"\nkn = 1e6\n",
+        )
+        .unwrap();
         let p = Scene::read_physics(&path).unwrap();
         assert_eq!(p.material.poisson, Some(0.3));
         assert_eq!(p.material.shear_modulus, None);
         assert_eq!(p.law.kn, Some(1e6));
-        assert_eq!(Scene::read(&path).unwrap_err().field.as_deref(), Some("law"));
+        assert_eq!(
+            Scene::read(&path).unwrap_err().field.as_deref(),
+            Some("law")
+        );
         std::fs::write(&path, "[law]\nname = \"hooke\"\n\nkn = -2.0\n").unwrap();
         let e = Scene::read_physics(&path).unwrap_err();
         assert_eq!((e.field.as_deref(), e.line), (Some("law.kn"), Some(4)));

@@ -202,11 +202,7 @@ mod tests {
                 shear_modulus: g,
                 ..Default::default()
             },
-            law: LawPatch {
-                name,
-                kn,
-                kt: None,
-            },
+            law: LawPatch { name, kn, kt: None },
         }
     }
 
@@ -237,10 +233,16 @@ mod tests {
         // the sidecar alone
         let r = resolve(&[(sidecar, file("p.json"))]);
         assert!(r.is_err(), "kn with hertz-mindlin in one place is refused");
-        let r = resolve(&[(patch(None, None, None), Origin::Flags), (sidecar, file("p.json"))]);
+        let r = resolve(&[
+            (patch(None, None, None), Origin::Flags),
+            (sidecar, file("p.json")),
+        ]);
         assert!(r.is_err());
         let sidecar = patch(Some(3e9), None, None);
-        let r = resolve(&[(patch(None, None, None), Origin::Flags), (sidecar, file("p.json"))]);
+        let r = resolve(&[
+            (patch(None, None, None), Origin::Flags),
+            (sidecar, file("p.json")),
+        ]);
         assert_eq!(r.unwrap().material.shear_modulus, 3e9);
     }
 
@@ -249,8 +251,8 @@ mod tests {
         let e = resolve(&[(patch(Some(-1.0), None, None), file("s.toml"))]).unwrap_err();
         assert_eq!(e.field.as_deref(), Some("material.shear_modulus"));
         assert_eq!(e.file, PathBuf::from("s.toml"));
-        let e = resolve(&[(patch(None, Some(LawName::Hooke), Some(0.0)), Origin::Flags)])
-            .unwrap_err();
+        let e =
+            resolve(&[(patch(None, Some(LawName::Hooke), Some(0.0)), Origin::Flags)]).unwrap_err();
         assert_eq!(e.field.as_deref(), Some("--kn"));
         let e = resolve(&[(patch(None, Some(LawName::Hooke), None), Origin::Flags)]).unwrap_err();
         assert_eq!(e.field.as_deref(), Some("--kn"));

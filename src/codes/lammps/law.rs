@@ -29,11 +29,7 @@ pub fn pair_lines(spec: &TestSpec) -> String {
         }
     };
     let normal = match spec.law {
-        Law::HertzMindlin => format!(
-            "hertz/material {} 0 {}",
-            num(m.youngs()),
-            num(m.poisson)
-        ),
+        Law::HertzMindlin => format!("hertz/material {} 0 {}", num(m.youngs()), num(m.poisson)),
         Law::Hooke { kn, .. } => format!("hooke {} 0", num(kn)),
     };
     format!(

@@ -4,10 +4,10 @@
 //! Everything written is a function of the packing and the spec only (no paths, no clock), so
 //! the same inputs give the same bytes.
 
+use super::law::{dampers, law_doc, model, stiffness};
 use super::{Case, CASES, DATA, INPUT, LOG};
 use crate::io::Packing;
 use crate::material::Material;
-use super::law::{dampers, law_doc, model, stiffness};
 use crate::physics::{ContactLaw, WithLaw};
 use crate::spec::TestSpec;
 use crate::system::{Contacts, System};

@@ -84,14 +84,18 @@ variable        kt equal ${{alpha}}*{}
 /// The input's damper variables `gamman`, `gammat` (critical fractions of the mean contact).
 pub(crate) fn dampers(spec: &TestSpec) -> &'static str {
     match spec.law {
-        Law::HertzMindlin => "\
+        Law::HertzMindlin => {
+            "\
 variable        gamman equal 2.0*${zeta_n}*sqrt(2.0*${Ystar}/${meff_ref})/${rdelta_ref}^0.25
 variable        gammat equal 2.0*${zeta_t}*sqrt(${kt}/${meff_ref})/${rdelta_ref}^0.25
-",
-        Law::Hooke { .. } => "\
+"
+        }
+        Law::Hooke { .. } => {
+            "\
 variable        gamman equal 2.0*${zeta_n}*sqrt(${kn}/${meff_ref})
 variable        gammat equal 2.0*${zeta_t}*sqrt(${kt}/${meff_ref})
-",
+"
+        }
     }
 }
 

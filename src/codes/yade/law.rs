@@ -36,7 +36,8 @@ fn swap(s: &mut String, pairs: &[(&str, String)]) -> anyhow::Result<()> {
 
 /// Turn the Hertz-Mindlin script `s` into the hooke one with stiffnesses `kn`, `kt` (N/m).
 pub(crate) fn hooke_script(s: &mut String, kn: f64, kt: f64) -> anyhow::Result<()> {
-    let law_start = "# The law (standard notation, equal materials: E* = G/(1-nu), G* = G/(2(2-nu)),";
+    let law_start =
+        "# The law (standard notation, equal materials: E* = G/(1-nu), G* = G/(2(2-nu)),";
     let law_end = "# Ig2_Sphere_Sphere_ScGeom(avoidGranularRatcheting=False)";
     let (Some(a), Some(b)) = (s.find(law_start), s.find(law_end)) else {
         bail!("yade input: the header has no law section to adapt to the law hooke");

@@ -100,8 +100,14 @@ mod tests {
     fn each_choice_builds_its_law_and_alpha_zero_is_frictionless() {
         let m = Material::default();
         let hooke = Law::Hooke { kn: 3e5, kt: 1e5 };
-        assert_eq!(hooke.with(&m, 0.5, 0.3, Stiffness(1e-7, 5e-5)), (true, 3e5, 5e4));
-        assert_eq!(hooke.with(&m, 0.0, 0.3, Stiffness(1e-7, 5e-5)), (false, 3e5, 0.0));
+        assert_eq!(
+            hooke.with(&m, 0.5, 0.3, Stiffness(1e-7, 5e-5)),
+            (true, 3e5, 5e4)
+        );
+        assert_eq!(
+            hooke.with(&m, 0.0, 0.3, Stiffness(1e-7, 5e-5)),
+            (false, 3e5, 0.0)
+        );
         let (fr, kn, kt) = Law::HertzMindlin.with(&m, 1.0, 0.3, Stiffness(1e-7, 5e-5));
         let a = (5e-5f64 * 1e-7).sqrt();
         assert!(fr && kn == 2.0 * m.e_star() * a && kt == 8.0 * m.g_star() * a);
