@@ -12,6 +12,7 @@ use crossdem::measure::survey::{auto_strain, survey};
 use crossdem::physics::Law;
 use crossdem::protocol::jam::{random_packing, relax_frictionless, relax_frictionless_law};
 use crossdem::protocol::moduli::{run_moduli, ModuliSettings, RelaxChoice};
+use crossdem::space::Cell;
 use crossdem::spec::TestSpec;
 use serde_json::Value;
 use std::path::Path;
@@ -30,20 +31,49 @@ fn hooke() -> Law {
 }
 
 /// A jammed packing of `n` grains relaxed frictionless to imbalance 1e-12 under hooke (or, with
-/// `law = None`, under Hertz with glass), made once per test binary.
-fn jammed(n: usize, law: Option<Law>) -> Packing {
-    let p = random_packing(n, 0.64, 3, PAPER_RADII);
+/// `law = None`, under Hertz with glass), then decompressed (cell and positions scaled up by 0.9
+/// of the mean overlap ratio) and relaxed again: overlaps of about 1e-4 of the diameters, as in
+/// the paper's packings at 0.1 MPa (LAMMPS's contact-point velocity with the full radii leaves an
+/// error of the order of the overlap ratio, see docs/codes/lammps.md).
+fn jammed(n: usize, law: Option<Law>, seed: u64) -> Packing {
     let m = Material::default();
-    let out = match law {
-        Some(l) => relax_frictionless_law(&p, &m, &l, 1e-12, 2_000_000),
-        None => relax_frictionless(&p, &m, 1e-12, 2_000_000),
+    let relax = |p: &Packing| {
+        let out = match law {
+            Some(l) => relax_frictionless_law(p, &m, &l, 1e-12, 2_000_000),
+            None => relax_frictionless(p, &m, 1e-12, 2_000_000),
+        };
+        out.expect("relaxes").0
     };
-    out.expect("relaxes").0
+    let high = relax(&random_packing(n, 0.64, seed, PAPER_RADII));
+    let s = 1.0 + 0.9 * survey(&high, &m, 1.0).mean_overlap_ratio;
+    let mut p = high.clone();
+    p.pos.iter_mut().for_each(|x| *x *= s);
+    p.cell = Cell::from_matrix(p.cell.matrix() * s).expect("scaled cell");
+    relax(&p)
+}
+
+/// The first of [`jammed`]'s packings (seeds 1, 2, ...) with no pair at the edge of touching:
+/// FIRE leaves some marginal pairs at |gap| ~ 1e-16 of the diameters, which the codes' rounding
+/// counts as touching or not (a contact-count failure of the packing, not of the law).
+fn clean(n: usize, law: Option<Law>) -> Packing {
+    (1..=20)
+        .map(|seed| jammed(n, law, seed))
+        .find(|p| {
+            let l = p.cell.matrix()[(0, 0)];
+            (0..p.len()).all(|i| {
+                (i + 1..p.len()).all(|j| {
+                    let d = (p.pos[j] - p.pos[i]).map(|x| x - l * (x / l).round());
+                    let sum = p.radius[i] + p.radius[j];
+                    (d.norm() - sum).abs() > 1e-9 * sum
+                })
+            })
+        })
+        .expect("a packing without marginal pairs")
 }
 
 fn hooke_256() -> &'static Packing {
     static P: OnceLock<Packing> = OnceLock::new();
-    P.get_or_init(|| jammed(256, Some(hooke())))
+    P.get_or_init(|| jammed(256, Some(hooke()), 3))
 }
 
 fn pooled<T: Send>(f: impl FnOnce() -> T + Send) -> T {
@@ -226,7 +256,7 @@ fn validate_all(packing: &Path, out: &Path, extra: &[&str]) -> Value {
 fn validate_with_the_law_hooke_passes_with_all_three_codes() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("hooke.csv");
-    jammed(250, Some(hooke())).write(&path).unwrap();
+    clean(250, Some(hooke())).write(&path).unwrap();
     let kn = format!("{KN}");
     let r = validate_all(
         &path,
@@ -243,7 +273,7 @@ fn validate_with_steel_passes_with_all_three_codes() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("glass.csv");
     // a packing at rest under Hertz stays at rest with any E*: every force scales alike
-    jammed(250, None).write(&path).unwrap();
+    clean(250, None).write(&path).unwrap();
     let r = validate_all(
         &path,
         &dir.path().join("out"),
