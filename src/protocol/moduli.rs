@@ -13,7 +13,7 @@ use crate::dynamics::watch::Watch;
 use crate::dynamics::{relax, Damping, RelaxMethod, RelaxSettings};
 use crate::io::Packing;
 use crate::measure::{self, rows, symmetric};
-use crate::physics::{ContactLaw, Law, WithLaw};
+use crate::physics::{ContactLaw, WithLaw};
 use crate::spec::TestSpec;
 use crate::system::{Contacts, System};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -183,17 +183,16 @@ fn run_moduli_here(
     s: &ModuliSettings,
 ) -> Result<ModuliRun, String> {
     // alpha = 0 has no tangential force: the law's frictionless form, no history, no rotations.
-    let spec = &s.spec;
-    spec.law.with(
-        &spec.material,
-        spec.alpha,
-        spec.friction,
+    let (spec, run) = (
+        &s.spec,
         Moduli3 {
             packing,
             packing_path,
             s,
         },
-    )
+    );
+    spec.law
+        .with(&spec.material, spec.alpha, spec.friction, run)
 }
 
 /// [`run_with_law`] with the concrete law of the spec.
@@ -495,15 +494,7 @@ pub fn crossdem_result<L: ContactLaw>(
 ) -> ModuliResult {
     let mut extra = Map::new();
     extra.insert("relax_method".into(), json!(method));
-    extra.insert(
-        "law".into(),
-        json!(match (spec.law, L::FRICTIONAL) {
-            (Law::HertzMindlin, true) => "hertz-mindlin",
-            (Law::HertzMindlin, false) => "hertz (alpha = 0: frictionless)",
-            (Law::Hooke { .. }, true) => "hooke",
-            (Law::Hooke { .. }, false) => "hooke (alpha = 0: frictionless)",
-        }),
-    );
+    extra.insert("law".into(), json!(spec.law.label(L::FRICTIONAL)));
     spec.record(&mut extra);
     extra.insert(
         "stress_antisymmetric".into(),

@@ -4,7 +4,6 @@
 
 use super::{ContactLaw, Hertz, HertzMindlin, Hooke, HookeHistory};
 use crate::material::Material;
-use crate::EngineError;
 use serde::{Deserialize, Serialize};
 
 /// Which contact law a run uses, with the law's own constants (the material gives the rest).
@@ -32,17 +31,14 @@ pub trait WithLaw {
 }
 
 impl Law {
-    /// The law's name on the command line and in results: `hertz-mindlin` or `hooke`.
-    pub fn name(&self) -> &'static str {
-        match self {
-            Law::HertzMindlin => "hertz-mindlin",
-            Law::Hooke { .. } => "hooke",
+    /// The law as results name it, in its frictional form or not (`"law"` of a result).
+    pub fn label(&self, frictional: bool) -> &'static str {
+        match (self, frictional) {
+            (Law::HertzMindlin, true) => "hertz-mindlin",
+            (Law::HertzMindlin, false) => "hertz (alpha = 0: frictionless)",
+            (Law::Hooke { .. }, true) => "hooke",
+            (Law::Hooke { .. }, false) => "hooke (alpha = 0: frictionless)",
         }
-    }
-
-    /// Whether the normal force is linear in the overlap.
-    pub fn is_linear(&self) -> bool {
-        matches!(self, Law::Hooke { .. })
     }
 
     /// Call `f` with this law for a material, tangential multiplier `alpha` and Coulomb
@@ -60,23 +56,6 @@ impl Law {
     /// Call `f` with this law's frictionless normal part alone (Hertz or Hooke).
     pub fn with_normal<F: WithLaw>(&self, m: &Material, f: F) -> F::Out {
         self.with(m, 0.0, 0.0, f)
-    }
-
-    /// Check the constants: kn > 0 and kt >= 0, finite; the error names the field.
-    pub fn validate(&self) -> Result<(), EngineError> {
-        if let Law::Hooke { kn, kt } = *self {
-            if !(kn.is_finite() && kn > 0.0) {
-                return Err(EngineError::Material(format!(
-                    "law.kn must be a positive stiffness in N/m, got {kn}"
-                )));
-            }
-            if !(kt.is_finite() && kt >= 0.0) {
-                return Err(EngineError::Material(format!(
-                    "law.kt must be a stiffness >= 0 in N/m, got {kt}"
-                )));
-            }
-        }
-        Ok(())
     }
 }
 
@@ -111,8 +90,6 @@ mod tests {
         let (fr, kn, kt) = Law::HertzMindlin.with(&m, 1.0, 0.3, Stiffness(1e-7, 5e-5));
         let a = (5e-5f64 * 1e-7).sqrt();
         assert!(fr && kn == 2.0 * m.e_star() * a && kt == 8.0 * m.g_star() * a);
-        assert!(Law::Hooke { kn: 0.0, kt: 1.0 }.validate().is_err());
-        assert!(Law::Hooke { kn: 1.0, kt: -1.0 }.validate().is_err());
-        assert!(hooke.validate().is_ok());
+        assert_eq!(hooke.label(false), "hooke (alpha = 0: frictionless)");
     }
 }
