@@ -109,7 +109,8 @@ fn interruptible<T: Send + 'static>(
 
 /// Read a packing file (every format the command line reads) as plain columns.
 fn read_packing(path: PathBuf) -> PyResult<Columns> {
-    let p = Packing::read(&path).map_err(|e| py_error(e.into()))?;
+    let p = crossdem::io::read_any(&path, &crossdem::io::ReadOptions::default())
+        .map_err(|e| py_error(e.into()))?;
     let pos = p.pos.iter().map(|v| [v.x, v.y, v.z]).collect();
     let meta = serde_json::Value::Object(p.meta.clone()).to_string();
     Ok((p.ids, pos, p.radius, p.cell.vectors(), meta))

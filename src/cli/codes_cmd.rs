@@ -1,12 +1,11 @@
 //! `crossdem emit` and `crossdem run`: the reference codes from the command line.
 
-use super::common::{check_law, check_runs, parse_strain, Executables, Failed};
+use super::common::{check_runs, parse_strain, Executables, Failed, PhysicsArgs};
 use super::convert_cmd::PackingFormat;
 use crate::codes::runner::write_run_script;
 use crate::codes::{by_name, is_installed, not_installed, run_code, Launcher, TestSpec};
 use crate::compare::ModuliResult;
 use crate::io::{InputError, Packing};
-use crate::material::Material;
 use clap::Args;
 use std::path::PathBuf;
 use std::time::Duration;
@@ -27,12 +26,9 @@ pub struct CodeArgs {
     /// --allow-run-as-root -np N` when --np N > 1, else none. Written into DIR/run.sh.
     #[arg(long, value_name = "CMD")]
     pub launcher: Option<String>,
-    /// Tangential stiffness multiplier alpha.
-    #[arg(long, default_value_t = 1.0)]
-    pub alpha: f64,
-    /// Coulomb friction coefficient.
-    #[arg(long, default_value_t = 0.3)]
-    pub friction: f64,
+    /// Material and contact law.
+    #[command(flatten)]
+    pub physics: PhysicsArgs,
     /// Strain amplitude (tensor strain, compression positive), or `auto`.
     #[arg(long, default_value = "auto")]
     pub strain: String,
@@ -76,15 +72,14 @@ pub struct RunArgs {
 }
 
 fn prepare(a: &CodeArgs) -> anyhow::Result<(Packing, TestSpec)> {
-    check_law(a.alpha, a.friction)?;
+    a.physics.check()?;
     let strain = parse_strain(&a.strain)?;
     super::common::check_range("--tol", a.tol, 1e-16, 1.0, "tol must be in [1e-16, 1]")?;
     if a.max_steps == 0 {
         return Err(InputError::flag("--max-steps", "must be >= 1").into());
     }
     let packing = a.format.read(&a.packing)?;
-    let mut spec =
-        TestSpec::for_packing(&packing, Material::default(), a.alpha, a.friction, strain);
+    let mut spec = a.physics.spec(&packing, &a.packing, strain)?;
     spec.tol = a.tol;
     spec.max_steps = a.max_steps;
     spec.yade_ratcheting = a.yade_ratcheting;

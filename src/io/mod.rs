@@ -8,6 +8,7 @@ pub mod error;
 pub mod formats;
 pub mod lock;
 pub mod packing;
+pub mod physics;
 pub mod reuse;
 
 pub use atomic::write_atomic;

@@ -13,7 +13,7 @@ use crate::dynamics::watch::Watch;
 use crate::dynamics::{relax, Control, Damping, RelaxMethod, RelaxSettings};
 use crate::io::Packing;
 use crate::measure::{self, rows, symmetric};
-use crate::physics::{ContactLaw, Hertz, HertzMindlin};
+use crate::physics::{ContactLaw, WithLaw};
 use crate::progress::Reporter;
 use crate::spec::TestSpec;
 use crate::system::{Contacts, System};
@@ -33,56 +33,7 @@ pub fn fire_dt_max(frictional: bool, spec: &TestSpec) -> f64 {
     }
 }
 
-/// The three tests.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum TestKind {
-    /// eps = diag(e, 0, 0).
-    Uniaxial,
-    /// eps_xy = eps_yx = e.
-    PureShear,
-    /// eps = diag(-e, e, 0).
-    Biaxial,
-}
-
-impl TestKind {
-    /// All three, in the schema's order.
-    pub const ALL: [TestKind; 3] = [TestKind::Uniaxial, TestKind::PureShear, TestKind::Biaxial];
-
-    /// The schema key.
-    pub fn key(&self) -> &'static str {
-        match self {
-            TestKind::Uniaxial => "uniaxial",
-            TestKind::PureShear => "pure_shear",
-            TestKind::Biaxial => "biaxial",
-        }
-    }
-
-    /// The strain tensor of amplitude `e`.
-    pub fn strain(&self, e: f64) -> Matrix3<f64> {
-        let mut m = Matrix3::zeros();
-        match self {
-            TestKind::Uniaxial => m[(0, 0)] = e,
-            TestKind::PureShear => {
-                m[(0, 1)] = e;
-                m[(1, 0)] = e;
-            }
-            TestKind::Biaxial => {
-                m[(0, 0)] = -e;
-                m[(1, 1)] = e;
-            }
-        }
-        m
-    }
-
-    /// The stress-change component whose ratio to strain is this test's modulus (times a constant).
-    fn signal(&self, d: &Matrix3<f64>) -> f64 {
-        match self {
-            TestKind::Uniaxial => d[(0, 0)],
-            TestKind::PureShear => d[(0, 1)],
-            TestKind::Biaxial => d[(1, 1)] - d[(0, 0)],
-        }
-    }
-}
+pub use super::test_kind::TestKind;
 
 /// How to relax after the affine step.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -196,17 +147,30 @@ fn run_moduli_here(
     packing_path: &Path,
     s: &ModuliSettings,
 ) -> anyhow::Result<ModuliRun> {
-    if s.spec.alpha == 0.0 {
-        // alpha = 0 has no tangential force: the frictionless law, no history, no rotations.
-        run_with_law(
-            Hertz::from_material(&s.spec.material),
+    // alpha = 0 has no tangential force: the law's frictionless form, no history, no rotations.
+    let (spec, run) = (
+        &s.spec,
+        Moduli3 {
             packing,
             packing_path,
             s,
-        )
-    } else {
-        let law = HertzMindlin::from_material(&s.spec.material, s.spec.alpha, s.spec.friction);
-        run_with_law(law, packing, packing_path, s)
+        },
+    );
+    spec.law
+        .with(&spec.material, spec.alpha, spec.friction, run)
+}
+
+/// [`run_with_law`] with the concrete law of the spec.
+struct Moduli3<'a> {
+    packing: &'a Packing,
+    packing_path: &'a Path,
+    s: &'a ModuliSettings,
+}
+
+impl WithLaw for Moduli3<'_> {
+    type Out = anyhow::Result<ModuliRun>;
+    fn run<L: ContactLaw + Copy + 'static>(self, law: L) -> Self::Out {
+        run_with_law(law, self.packing, self.packing_path, self.s)
     }
 }
 
@@ -487,14 +451,8 @@ pub fn crossdem_result<L: ContactLaw>(
 ) -> ModuliResult {
     let mut extra = Map::new();
     extra.insert("relax_method".into(), json!(method));
-    extra.insert(
-        "law".into(),
-        json!(if L::FRICTIONAL {
-            "hertz-mindlin"
-        } else {
-            "hertz (alpha = 0: frictionless)"
-        }),
-    );
+    extra.insert("law".into(), json!(spec.law.label(L::FRICTIONAL)));
+    spec.record(&mut extra);
     extra.insert(
         "stress_antisymmetric".into(),
         json!(measure::antisymmetric_max(&snap.stress)),
