@@ -1,19 +1,14 @@
-//! `crossdem validate`: run crossdem and each requested installed reference code on one packing,
-//! compare every quantity with its tolerance, and write the reports; or, with `--against`, check
-//! crossdem's fresh results against a stored golden result (regression mode). Each code's result
-//! is kept in the output folder with a fingerprint of its inputs (and of the executable), so a
-//! killed validation resumes: a finished result is reused, never recomputed.
+//! `crossdem validate`: read and check the flags, run [`crate::harness::validate`], print the
+//! table and choose the exit code. With `--against`, crossdem's fresh results are checked against
+//! a stored golden result (regression mode).
 
 use super::common::{
     check_law, check_range, check_runs, named, parse_codes, parse_strain, Executables, Failed,
 };
-use crate::codes::{self, run_code, ReferenceCode, TestSpec};
-use crate::compare::{self, ModuliResult, Run};
-use crate::io::{reuse, write_atomic, InputError, Packing, PackingFile};
-use crate::material::Material;
-use crate::protocol::moduli::{run_moduli, ModuliSettings, RelaxChoice};
-use crate::protocol::prepare::{prepare, Method, PrepareJob};
-use anyhow::Context;
+use crate::codes::{self, ReferenceCode};
+use crate::compare::{self, ModuliResult};
+use crate::harness::validate::{self as harness, Outcome, ValidateSettings};
+use crate::io::{InputError, Packing, PackingFile};
 use clap::Args;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
@@ -56,50 +51,6 @@ pub struct ValidateArgs {
     /// Executables of self-built codes.
     #[command(flatten)]
     pub executables: Executables,
-}
-
-/// The demonstration packing: `crossdem prepare` of 250 grains at 100 kPa (FIRE scaling steps,
-/// static to a force imbalance of 1e-10 so the reference state is far quieter than the tests'
-/// tolerance), in DIR/prepare/: small enough for all four codes in a minute or two.
-fn demo_packing(dir: &Path) -> anyhow::Result<PathBuf> {
-    let mut job = PrepareJob::paper(250, 1e5, 1, Method::Fire, dir.join("prepare"));
-    job.settings.tol_imbalance = 1e-10;
-    let path = job.dir.join("packing.csv");
-    if Packing::read(&path).is_ok() {
-        return Ok(path);
-    }
-    eprintln!("preparing a packing of 250 grains at 100 kPa (crossdem prepare --method fire)...");
-    let done = prepare(&job)
-        .map_err(anyhow::Error::msg)?
-        .context("the preparation stopped early")?;
-    Ok(done.path)
-}
-
-/// The key of a result's fingerprint: what a rerun must match to reuse the result.
-const FINGERPRINT: &str = "validate_fingerprint";
-
-/// A digest of everything a code's result depends on: crossdem's executable, the packing, the
-/// spec, the code and the code's executable.
-fn fingerprint(packing: &Packing, spec: &TestSpec, code: &dyn ReferenceCode) -> String {
-    let exe = codes::executable(code);
-    reuse::fingerprint(
-        packing,
-        &format!("{spec:?} {} {}", code.name(), exe.display()),
-    )
-}
-
-/// Reuse the result at `path` if an earlier run finished it with these inputs, else compute it
-/// and save it (atomically) with its fingerprint.
-fn cached(
-    path: &Path,
-    fingerprint: &str,
-    label: &str,
-    compute: impl FnOnce() -> anyhow::Result<ModuliResult>,
-) -> anyhow::Result<ModuliResult> {
-    reuse::cached(path, FINGERPRINT, fingerprint, label, || {
-        compute().map_err(|e| format!("{e:#}"))
-    })
-    .map_err(anyhow::Error::msg)
 }
 
 /// What a validation runs on, read and checked before anything is written.
@@ -162,138 +113,50 @@ fn inputs(a: &ValidateArgs) -> anyhow::Result<Inputs> {
     })
 }
 
-/// Run each code (reusing a finished result); the results, and a line for each code that failed.
-fn run_codes(
-    a: &ValidateArgs,
-    wanted: &[&'static dyn ReferenceCode],
-    (packing, packing_path): (&Packing, &Path),
-    spec: &TestSpec,
-) -> (Vec<Run>, Vec<String>) {
-    let mut runs = Vec::new();
-    let mut errors = Vec::new();
-    for &code in wanted {
-        let dir = a.out.join(code.name());
-        let result = cached(
-            &a.out.join(format!("{}.json", code.name())),
-            &fingerprint(packing, spec, code),
-            code.name(),
-            || {
-                eprintln!("{}: running...", code.name());
-                run_code(
-                    code,
-                    packing,
-                    packing_path,
-                    spec,
-                    &dir,
-                    Duration::from_secs_f64(a.timeout),
-                    a.np,
-                )
-            },
-        );
-        match result {
-            Ok(r) => runs.push(Run {
-                label: code.name().into(),
-                result: r,
-            }),
-            Err(e) => errors.push(format!("{}: {e:#}", code.name())),
-        }
-    }
-    (runs, errors)
-}
-
-/// Append the codes that did not run to report.md and print them.
-fn report_not_run(out: &Path, lines: &[String]) -> anyhow::Result<()> {
-    if lines.is_empty() {
-        return Ok(());
-    }
-    let report = out.join("report.md");
-    let mut text = std::fs::read_to_string(&report).unwrap_or_default();
-    text.push_str("\n## Codes not run (counted as not run, never as passed)\n\n");
-    for line in lines {
-        text.push_str(&format!("- {line}\n"));
-    }
-    write_atomic(&report, text.as_bytes())?;
-    for line in lines {
-        eprintln!("not run: {line}");
-    }
-    Ok(())
-}
-
 /// Run the validation: exit 0 when every check passed, 1 when one failed, 2 on bad input or when
 /// an installed code failed to run. Codes `--codes all` found not installed are listed, not failed.
 pub fn validate(a: ValidateArgs) -> anyhow::Result<()> {
     let inputs = inputs(&a)?;
     super::common::create_out(&a.out)?;
-    let (packing, packing_path) = match inputs.packing {
-        Some(pp) => pp,
-        None => {
-            let p = demo_packing(&a.out)?;
-            (Packing::read(&p)?, p)
-        }
+    let settings = ValidateSettings {
+        wanted: inputs.wanted,
+        missing: inputs.missing,
+        golden: inputs.golden,
+        packing: inputs.packing,
+        alpha: a.alpha,
+        friction: a.friction,
+        strain: parse_strain(&a.strain)?,
+        tol: a.tol,
+        timeout: Duration::from_secs_f64(a.timeout),
+        np: a.np,
+        out: a.out.clone(),
     };
-    let (alpha, friction, strain) = match &inputs.golden {
-        Some(g) => (g.alpha, g.friction, Some(g.strain)),
-        None => (a.alpha, a.friction, parse_strain(&a.strain)?),
-    };
-    let mut spec = TestSpec::for_packing(&packing, Material::default(), alpha, friction, strain);
-    spec.tol = a.tol;
-    let ours = cached(
-        &a.out.join("crossdem.json"),
-        &reuse::fingerprint(&packing, &format!("{spec:?} crossdem")),
-        "crossdem",
-        || {
+    match harness::validate(&settings)? {
+        Outcome::Alone(path) => {
             eprintln!(
-                "crossdem: moduli on {} ({} grains)",
-                packing_path.display(),
-                packing.len()
+                "validate: crossdem alone (--codes none): {}; nothing compared",
+                path.display()
             );
-            let settings = ModuliSettings {
-                spec,
-                relax: RelaxChoice::Auto,
-                linearity: true,
-                record: None,
-                progress: true,
-            };
-            Ok(run_moduli(&packing, &packing_path, &settings)
-                .map_err(anyhow::Error::msg)?
-                .result)
-        },
-    )?;
-    if inputs.golden.is_none() && inputs.wanted.is_empty() {
-        eprintln!(
-            "validate: crossdem alone (--codes none): {}; nothing compared",
-            a.out.join("crossdem.json").display()
-        );
-        return Ok(());
-    }
-    let (comparison, errors) = match inputs.golden {
-        Some(g) => (compare::regression(&ours, &g), Vec::new()),
-        None => {
-            let (runs, errors) = run_codes(&a, &inputs.wanted, (&packing, &packing_path), &spec);
-            if runs.is_empty() {
-                return Err(anyhow::anyhow!(
-                    "no reference code ran ({}); see each code's log.txt under {}",
-                    errors.join("; "),
-                    a.out.display()
-                ));
-            }
-            let ours = Run {
-                label: "crossdem".into(),
-                result: ours,
-            };
-            (compare::compare(ours, runs), errors)
+            Ok(())
         }
-    };
-    print!("{}", compare::terminal_table(&comparison));
-    compare::write_reports(&comparison, &a.out, true)
-        .with_context(|| format!("cannot write the reports to {}", a.out.display()))?;
-    report_not_run(&a.out, &[inputs.missing, errors.clone()].concat())?;
-    verdict(&comparison, &errors, &a.out)
+        Outcome::Compared {
+            comparison,
+            errors,
+            report,
+        } => {
+            print!("{}", compare::terminal_table(&comparison));
+            verdict(&comparison, &errors, &report, &a.out)
+        }
+    }
 }
 
 /// The exit: 1 when a check failed, 2 when an installed code failed to run, else 0.
-fn verdict(comparison: &compare::Comparison, errors: &[String], out: &Path) -> anyhow::Result<()> {
-    let report = out.join("report.md");
+fn verdict(
+    comparison: &compare::Comparison,
+    errors: &[String],
+    report: &Path,
+    out: &Path,
+) -> anyhow::Result<()> {
     if !comparison.passed() {
         let failed: usize = comparison.runs.iter().map(|r| r.failed).sum();
         return Err(Failed {

@@ -10,3 +10,4 @@ pub mod speed;
 pub mod speed_plot;
 pub mod step_split;
 pub mod stress_test;
+pub mod validate;

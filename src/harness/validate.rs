@@ -1,0 +1,241 @@
+//! `crossdem validate`'s orchestration: run crossdem and each requested installed reference code
+//! on one packing, compare every quantity with its tolerance, and write the reports; or, with a
+//! golden result, check crossdem's fresh results against it (regression mode). Each code's result
+//! is kept in the output folder with a fingerprint of its inputs (and of the executable), so a
+//! killed validation resumes: a finished result is reused, never recomputed.
+
+use crate::codes::{self, run_code, ReferenceCode, TestSpec};
+use crate::compare::{self, Comparison, ModuliResult, Run};
+use crate::io::{reuse, write_atomic, Packing, PackingFile};
+use crate::material::Material;
+use crate::protocol::moduli::{run_moduli, ModuliSettings, RelaxChoice};
+use crate::protocol::prepare::{prepare, Method, PrepareJob};
+use anyhow::Context;
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+/// Everything a validation runs on, read and checked by the caller before anything is written.
+#[derive(Clone)]
+pub struct ValidateSettings {
+    /// The installed codes to run (empty with `--codes none` or a golden result).
+    pub wanted: Vec<&'static dyn ReferenceCode>,
+    /// A line for each code `--codes all` left out because it is not installed.
+    pub missing: Vec<String>,
+    /// The golden result of regression mode.
+    pub golden: Option<ModuliResult>,
+    /// The packing and its path (None: the demonstration packing, made in `out/prepare/`).
+    pub packing: Option<(Packing, PathBuf)>,
+    /// Tangential stiffness multiplier alpha.
+    pub alpha: f64,
+    /// Coulomb friction coefficient.
+    pub friction: f64,
+    /// Strain amplitude, or None for `auto`.
+    pub strain: Option<f64>,
+    /// Relaxation stopping tolerance on the force-imbalance ratio, for every code.
+    pub tol: f64,
+    /// Wall-clock limit per reference code.
+    pub timeout: Duration,
+    /// MPI processes for LAMMPS and LIGGGHTS.
+    pub np: usize,
+    /// Output directory (created by the caller; a validation found there resumes).
+    pub out: PathBuf,
+}
+
+/// What a validation found.
+#[derive(Debug)]
+pub enum Outcome {
+    /// crossdem alone (`--codes none`): its result file; nothing compared.
+    Alone(PathBuf),
+    /// The comparison (its reports written), and a line for each installed code that failed.
+    Compared {
+        /// The comparison.
+        comparison: Box<Comparison>,
+        /// One line per installed code that failed to run.
+        errors: Vec<String>,
+        /// The Markdown report.
+        report: PathBuf,
+    },
+}
+
+/// The demonstration packing: `crossdem prepare` of 250 grains at 100 kPa (FIRE scaling steps,
+/// static to a force imbalance of 1e-10 so the reference state is far quieter than the tests'
+/// tolerance), in DIR/prepare/: small enough for all four codes in a minute or two.
+fn demo_packing(dir: &Path) -> anyhow::Result<PathBuf> {
+    let mut job = PrepareJob::paper(250, 1e5, 1, Method::Fire, dir.join("prepare"));
+    job.settings.tol_imbalance = 1e-10;
+    let path = job.dir.join("packing.csv");
+    if Packing::read(&path).is_ok() {
+        return Ok(path);
+    }
+    eprintln!("preparing a packing of 250 grains at 100 kPa (crossdem prepare --method fire)...");
+    let done = prepare(&job)
+        .map_err(anyhow::Error::msg)?
+        .context("the preparation stopped early")?;
+    Ok(done.path)
+}
+
+/// The key of a result's fingerprint: what a rerun must match to reuse the result.
+const FINGERPRINT: &str = "validate_fingerprint";
+
+/// A digest of everything a code's result depends on: crossdem's executable, the packing, the
+/// spec, the code and the code's executable.
+fn fingerprint(packing: &Packing, spec: &TestSpec, code: &dyn ReferenceCode) -> String {
+    let exe = codes::executable(code);
+    reuse::fingerprint(
+        packing,
+        &format!("{spec:?} {} {}", code.name(), exe.display()),
+    )
+}
+
+/// Reuse the result at `path` if an earlier run finished it with these inputs, else compute it
+/// and save it (atomically) with its fingerprint.
+fn cached(
+    path: &Path,
+    fingerprint: &str,
+    label: &str,
+    compute: impl FnOnce() -> anyhow::Result<ModuliResult>,
+) -> anyhow::Result<ModuliResult> {
+    reuse::cached(path, FINGERPRINT, fingerprint, label, || {
+        compute().map_err(|e| format!("{e:#}"))
+    })
+    .map_err(anyhow::Error::msg)
+}
+
+/// Run each code (reusing a finished result); the results, and a line for each code that failed.
+fn run_codes(
+    s: &ValidateSettings,
+    (packing, packing_path): (&Packing, &Path),
+    spec: &TestSpec,
+) -> (Vec<Run>, Vec<String>) {
+    let mut runs = Vec::new();
+    let mut errors = Vec::new();
+    for &code in &s.wanted {
+        let dir = s.out.join(code.name());
+        let result = cached(
+            &s.out.join(format!("{}.json", code.name())),
+            &fingerprint(packing, spec, code),
+            code.name(),
+            || {
+                eprintln!("{}: running...", code.name());
+                run_code(code, packing, packing_path, spec, &dir, s.timeout, s.np)
+            },
+        );
+        match result {
+            Ok(r) => runs.push(Run {
+                label: code.name().into(),
+                result: r,
+            }),
+            Err(e) => errors.push(format!("{}: {e:#}", code.name())),
+        }
+    }
+    (runs, errors)
+}
+
+/// Append a section of lines to report.md (nothing when there are none).
+fn append_section(out: &Path, title: &str, lines: &[String]) -> anyhow::Result<()> {
+    if lines.is_empty() {
+        return Ok(());
+    }
+    let report = out.join("report.md");
+    let mut text = std::fs::read_to_string(&report).unwrap_or_default();
+    text.push_str(&format!("\n## {title}\n\n"));
+    for line in lines {
+        text.push_str(&format!("- {line}\n"));
+    }
+    write_atomic(&report, text.as_bytes())?;
+    Ok(())
+}
+
+/// crossdem's own result on the packing (reused when an earlier run finished it).
+fn run_crossdem(
+    s: &ValidateSettings,
+    (packing, packing_path): (&Packing, &Path),
+    spec: &TestSpec,
+) -> anyhow::Result<ModuliResult> {
+    cached(
+        &s.out.join("crossdem.json"),
+        &reuse::fingerprint(packing, &format!("{spec:?} crossdem")),
+        "crossdem",
+        || {
+            eprintln!(
+                "crossdem: moduli on {} ({} grains)",
+                packing_path.display(),
+                packing.len()
+            );
+            let settings = ModuliSettings {
+                spec: *spec,
+                relax: RelaxChoice::Auto,
+                linearity: true,
+                record: None,
+                progress: true,
+            };
+            Ok(run_moduli(packing, packing_path, &settings)
+                .map_err(anyhow::Error::msg)?
+                .result)
+        },
+    )
+}
+
+/// Run the validation and write its reports (report.md, report.csv, report.json, the plots)
+/// to `s.out`. Codes `--codes all` found not installed, and codes that failed to run, are listed
+/// at the end of report.md, never counted as passed.
+pub fn validate(s: &ValidateSettings) -> anyhow::Result<Outcome> {
+    let (packing, packing_path) = match &s.packing {
+        Some(pp) => pp.clone(),
+        None => {
+            let p = demo_packing(&s.out)?;
+            (Packing::read(&p)?, p)
+        }
+    };
+    let (alpha, friction, strain) = match &s.golden {
+        Some(g) => (g.alpha, g.friction, Some(g.strain)),
+        None => (s.alpha, s.friction, s.strain),
+    };
+    let mut spec = TestSpec::for_packing(&packing, Material::default(), alpha, friction, strain);
+    spec.tol = s.tol;
+    let pp = (&packing, packing_path.as_path());
+    let ours = run_crossdem(s, pp, &spec)?;
+    if s.golden.is_none() && s.wanted.is_empty() {
+        return Ok(Outcome::Alone(s.out.join("crossdem.json")));
+    }
+    let (comparison, errors) = match &s.golden {
+        Some(g) => (compare::regression(&ours, g), Vec::new()),
+        None => {
+            let (runs, errors) = run_codes(s, pp, &spec);
+            if runs.is_empty() {
+                return Err(anyhow::anyhow!(
+                    "no reference code ran ({}); see each code's log.txt under {}",
+                    errors.join("; "),
+                    s.out.display()
+                ));
+            }
+            let ours = Run {
+                label: "crossdem".into(),
+                result: ours,
+            };
+            (compare::compare(ours, runs), errors)
+        }
+    };
+    write_report(&comparison, &s.out)?;
+    append_section(
+        &s.out,
+        "Codes not run (counted as not run, never as passed)",
+        &[s.missing.clone(), errors.clone()].concat(),
+    )?;
+    for line in [s.missing.clone(), errors.clone()].concat() {
+        eprintln!("not run: {line}");
+    }
+    Ok(Outcome::Compared {
+        comparison: Box::new(comparison),
+        errors,
+        report: s.out.join("report.md"),
+    })
+}
+
+/// The one place a validation's reports (report.md, report.csv, report.json, plots, explain.md)
+/// are written.
+fn write_report(comparison: &Comparison, out: &Path) -> anyhow::Result<()> {
+    compare::write_reports(comparison, out, true)
+        .with_context(|| format!("cannot write the reports to {}", out.display()))?;
+    Ok(())
+}
