@@ -140,6 +140,15 @@ pub struct Comparison {
     pub checks: Vec<Check>,
     /// Causes that fit the deviations.
     pub causes: Vec<CauseMatch>,
+    /// Every run against the linear limit, when a linear result was given ([`Comparison::anchored`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub anchor: Option<crate::anchor::Anchor>,
+    /// With an anchor: `pass`, `consistent, biased` or `FAIL` ([`crate::verdict::overall`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub overall: Option<&'static str>,
+    /// With an anchor: the summary line ([`crate::verdict::summary_line`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub summary: Option<String>,
     /// The runs compared, the reference first (not written to the verdict JSON).
     #[serde(skip)]
     pub results: Vec<Run>,
@@ -154,6 +163,15 @@ impl Comparison {
     /// The verdict as pretty JSON (schema [`VERDICT_SCHEMA`]).
     pub fn to_json(&self) -> String {
         serde_json::to_string_pretty(self).expect("a comparison serialises")
+    }
+
+    /// The comparison with every run judged against the linear result `linear` (crossdem's
+    /// exact linear response of the same packing and law).
+    pub fn anchored(mut self, linear: &ModuliResult) -> Self {
+        self.anchor = Some(crate::anchor::anchor(&self, linear));
+        self.overall = Some(crate::verdict::overall(&self).label());
+        self.summary = Some(crate::verdict::summary_line(&self));
+        self
     }
 
     /// The checks of one run.
@@ -249,6 +267,9 @@ pub fn compare_with(reference: Run, runs: Vec<Run>, catalogue: &Catalogue) -> Co
         runs,
         checks,
         causes,
+        anchor: None,
+        overall: None,
+        summary: None,
         results: all,
     }
 }

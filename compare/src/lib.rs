@@ -7,6 +7,7 @@
 //!
 //! Units: SI (Pa, m, s). Sign convention: compression positive for stress and strain.
 
+pub mod anchor;
 pub mod catalogue;
 pub mod check;
 pub mod explain;
@@ -20,6 +21,7 @@ mod synthetic;
 pub mod tolerance;
 pub mod verdict;
 
+pub use anchor::Anchor;
 pub use catalogue::Catalogue;
 pub use check::{compare, regression, Check, Comparison, Run, Verdict};
 pub use report::{terminal_table, write_reports};

@@ -148,7 +148,15 @@ fn heading(c: &Comparison, label: &str) -> String {
 /// consistency checks only when they deviate, then the likely causes.
 pub fn terminal_table(c: &Comparison) -> String {
     let mut out = String::new();
-    let _ = writeln!(out, "crossdem compare: {}", c.verdict.label());
+    match &c.anchor {
+        Some(a) => {
+            let _ = writeln!(out, "crossdem compare: {}", crate::verdict::summary_line(c));
+            out.push_str(&crate::anchor::terminal(a));
+        }
+        None => {
+            let _ = writeln!(out, "crossdem compare: {}", c.verdict.label());
+        }
+    }
     for run in &c.runs {
         let checks: Vec<&Check> = c.checks_of(&run.label).collect();
         let _ = writeln!(out, "\n== {}", heading(c, &run.label));
@@ -237,6 +245,10 @@ fn cell(s: &str) -> String {
 pub fn markdown(c: &Comparison) -> String {
     let mut out = String::new();
     let _ = writeln!(out, "# crossdem compare report\n");
+    if let Some(a) = &c.anchor {
+        let _ = writeln!(out, "**{}**\n", crate::verdict::summary_line(c));
+        out.push_str(&crate::anchor::markdown(a));
+    }
     let _ = writeln!(
         out,
         "Verdict: **{}**. Reference: `{}`. Relative differences are (value - reference) / scale, \

@@ -215,7 +215,7 @@ fn linearity(r: &ModuliResult, t: TestName, key: &str) -> Term {
 /// removes (|affine - relaxed| / |relaxed|), capped at 1, or the dimensional estimate
 /// residual x pressure / |relaxed dstress|, whichever is smaller. The initial imbalance is the run's own,
 /// else the other run's same test, else [`DEFAULT_INITIAL_IMBALANCE`].
-fn relaxation(
+pub fn relaxation(
     r: &ModuliResult,
     other: &ModuliResult,
     t: TestName,

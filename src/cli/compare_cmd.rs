@@ -23,6 +23,11 @@ pub struct CompareArgs {
     /// Also write explain.md: how each code realises each part of the paper's model.
     #[arg(long)]
     pub explain: bool,
+    /// The linear limit: crossdem's `moduli --relax exact` result of the same packing and law;
+    /// every result is also judged against it (`consistent, biased` when the codes agree but not
+    /// with it).
+    #[arg(long)]
+    pub linear: Option<PathBuf>,
 }
 
 /// Read one result file.
@@ -89,7 +94,8 @@ fn pick_reference(
     Ok((chosen, runs.into_iter().map(|(_, r)| r).collect()))
 }
 
-/// Run the comparison: exit 0 when nothing fails, 1 when a check fails, 2 on a usage error.
+/// Run the comparison: exit 0 when nothing fails, 1 when a check fails or (with `--linear`) the
+/// results agree but not with the linear limit, 2 on a usage error.
 pub fn compare(a: CompareArgs) -> anyhow::Result<()> {
     let mut loaded = Vec::new();
     for p in &a.results {
@@ -97,11 +103,21 @@ pub fn compare(a: CompareArgs) -> anyhow::Result<()> {
     }
     let (reference, runs) = pick_reference(&a.reference, label_runs(loaded))?;
     let c = compare::compare(reference, runs);
+    let c = match &a.linear {
+        Some(p) => c.anchored(&load(p)?),
+        None => c,
+    };
     print!("{}", compare::terminal_table(&c));
     let files = compare::write_reports(&c, &a.out, a.explain)
         .with_context(|| format!("cannot write the reports to {}", a.out.display()))?;
     eprintln!("wrote {} files to {}", files.len(), a.out.display());
-    if c.passed() {
+    if compare::verdict::overall(&c) == compare::verdict::Overall::ConsistentBiased {
+        Err(Failed {
+            code: 1,
+            message: c.summary.clone().unwrap_or_default(),
+        }
+        .into())
+    } else if c.passed() {
         Ok(())
     } else {
         let failed: usize = c.runs.iter().map(|r| r.failed).sum();

@@ -150,9 +150,12 @@ pub fn moduli(a: ModuliArgs) -> anyhow::Result<()> {
             } else {
                 "the strain search reached its floor"
             };
+            let secant = crate::protocol::strain_search::secant_line(
+                &run.result.extra["strain_search"]["secant"],
+            );
             eprintln!(
                 "moduli: --strain auto: {events} contact events remain at strain {:e}: {why} \
-                 (see strain_search; contacts_opened/closed/slid per test)",
+                 (see strain_search; contacts_opened/closed/slid per test); {secant}",
                 search.chosen
             );
         }

@@ -6,6 +6,7 @@ use super::common::{
     check_law, check_range, check_runs, named, parse_codes, parse_strain, Executables, Failed,
 };
 use crate::codes::{self, ReferenceCode};
+use crate::compare::verdict::{self, Overall};
 use crate::compare::{self, ModuliResult};
 use crate::harness::validate::{self as harness, Outcome, ValidateSettings};
 use crate::io::{InputError, Packing, PackingFile};
@@ -150,7 +151,8 @@ pub fn validate(a: ValidateArgs) -> anyhow::Result<()> {
     }
 }
 
-/// The exit: 1 when a check failed, 2 when an installed code failed to run, else 0.
+/// The exit: 1 when a check failed, 2 when an installed code failed to run, 1 when the codes
+/// agree but not with the linear limit (`consistent, biased`), else 0.
 fn verdict(
     comparison: &compare::Comparison,
     errors: &[String],
@@ -172,6 +174,20 @@ fn verdict(
                 "{} installed codes failed to run (their logs are under {}; rerun to resume)",
                 errors.len(),
                 out.display()
+            ),
+        }
+        .into());
+    }
+    if verdict::overall(comparison) == Overall::ConsistentBiased {
+        return Err(Failed {
+            code: 1,
+            message: format!(
+                "{} (see {})",
+                comparison
+                    .summary
+                    .as_deref()
+                    .unwrap_or("consistent, biased"),
+                report.display()
             ),
         }
         .into());

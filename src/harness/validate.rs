@@ -10,6 +10,7 @@ use crate::io::{reuse, write_atomic, Packing, PackingFile};
 use crate::material::Material;
 use crate::protocol::moduli::{run_moduli, ModuliSettings, RelaxChoice};
 use crate::protocol::prepare::{prepare, Method, PrepareJob};
+use crate::protocol::strain_search::{contact_events, run_moduli_auto_strain, secant_line};
 use anyhow::Context;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
@@ -146,15 +147,31 @@ fn append_section(out: &Path, title: &str, lines: &[String]) -> anyhow::Result<(
     Ok(())
 }
 
-/// crossdem's own result on the packing (reused when an earlier run finished it).
+/// crossdem's settings: the linearity runs and progress for the dynamics, neither for the exact
+/// solve (linear by construction, and quick).
+fn moduli_settings(spec: &TestSpec, relax: RelaxChoice) -> ModuliSettings {
+    let dynamic = relax != RelaxChoice::Exact;
+    ModuliSettings {
+        spec: *spec,
+        relax,
+        linearity: dynamic,
+        record: None,
+        progress: dynamic,
+    }
+}
+
+/// crossdem's own result on the packing (reused when an earlier run finished it). With the
+/// automatic strain (`spec.strain` from `auto_strain`, `search`), crossdem's strain search picks
+/// the largest strain with the fewest contact events; the caller hands that strain to every code.
 fn run_crossdem(
     s: &ValidateSettings,
     (packing, packing_path): (&Packing, &Path),
     spec: &TestSpec,
+    search: bool,
 ) -> anyhow::Result<ModuliResult> {
     cached(
         &s.out.join("crossdem.json"),
-        &reuse::fingerprint(packing, &format!("{spec:?} crossdem")),
+        &reuse::fingerprint(packing, &format!("{spec:?} crossdem search {search}")),
         "crossdem",
         || {
             eprintln!(
@@ -162,18 +179,58 @@ fn run_crossdem(
                 packing_path.display(),
                 packing.len()
             );
-            let settings = ModuliSettings {
-                spec: *spec,
-                relax: RelaxChoice::Auto,
-                linearity: true,
-                record: None,
-                progress: true,
+            let settings = moduli_settings(spec, RelaxChoice::Auto);
+            let run = if search {
+                run_moduli_auto_strain(packing, packing_path, &settings)
+                    .map_err(anyhow::Error::msg)?
+                    .0
+            } else {
+                run_moduli(packing, packing_path, &settings).map_err(anyhow::Error::msg)?
             };
+            Ok(run.result)
+        },
+    )
+}
+
+/// The strain -> 0 anchor: crossdem's exact linear response (`--relax exact`) of the same packing
+/// and law, at the validation's strain (reused when an earlier run finished it).
+fn run_linear(
+    s: &ValidateSettings,
+    (packing, packing_path): (&Packing, &Path),
+    spec: &TestSpec,
+) -> anyhow::Result<ModuliResult> {
+    cached(
+        &s.out.join("linear.json"),
+        &reuse::fingerprint(packing, &format!("{spec:?} exact")),
+        "linear limit",
+        || {
+            eprintln!("crossdem: the linear limit (--relax exact)");
+            let settings = moduli_settings(spec, RelaxChoice::Exact);
             Ok(run_moduli(packing, packing_path, &settings)
                 .map_err(anyhow::Error::msg)?
                 .result)
         },
     )
+}
+
+/// What the strain search says when it found no strain in reach that keeps every contact: the
+/// strain every code is given, the events there, and which modulus that gives.
+fn strain_notes(ours: &ModuliResult) -> Vec<String> {
+    let Some(search) = ours.extra.get("strain_search") else {
+        return Vec::new();
+    };
+    if search["clean"].as_bool() != Some(false) {
+        return Vec::new();
+    }
+    vec![format!(
+        "--strain auto: no strain in reach keeps every contact ({} contact events in crossdem at \
+         strain {:e}, the fewest of the strains tried; the search stopped: {}); every code is \
+         given that strain, and {}",
+        contact_events(ours),
+        ours.strain,
+        search["stopped"].as_str().unwrap_or("?"),
+        secant_line(&search["secant"])
+    )]
 }
 
 /// Run the validation and write its reports (report.md, report.csv, report.json, the plots)
@@ -194,7 +251,12 @@ pub fn validate(s: &ValidateSettings) -> anyhow::Result<Outcome> {
     let mut spec = TestSpec::for_packing(&packing, Material::default(), alpha, friction, strain);
     spec.tol = s.tol;
     let pp = (&packing, packing_path.as_path());
-    let ours = run_crossdem(s, pp, &spec)?;
+    let ours = run_crossdem(s, pp, &spec, strain.is_none())?;
+    spec.strain = ours.strain;
+    let notes = strain_notes(&ours);
+    for n in &notes {
+        eprintln!("validate: {n}");
+    }
     if s.golden.is_none() && s.wanted.is_empty() {
         return Ok(Outcome::Alone(s.out.join("crossdem.json")));
     }
@@ -216,7 +278,9 @@ pub fn validate(s: &ValidateSettings) -> anyhow::Result<Outcome> {
             (compare::compare(ours, runs), errors)
         }
     };
+    let comparison = comparison.anchored(&run_linear(s, pp, &spec)?);
     write_report(&comparison, &s.out)?;
+    append_section(&s.out, "The strain", &notes)?;
     append_section(
         &s.out,
         "Codes not run (counted as not run, never as passed)",

@@ -5,11 +5,15 @@
 //! has not fallen over two halvings the search stops at a plateau. The result is the run at the
 //! largest strain with the fewest events. The strains tried, their contact events, the strain
 //! chosen and why the search stopped are reported in the result's `strain_search` extension.
+//! Where no strain in reach keeps every contact (near jamming, alpha = 0), the extension also says
+//! which modulus the result gives (the secant at the chosen strain) and how far each is from the
+//! exact linear one (`--relax exact` on the same packing and law): its `secant` block.
 
+use crate::compare::anchor::ANCHORED;
 use crate::compare::ModuliResult;
 use crate::io::Packing;
-use crate::protocol::moduli::{run_moduli, ModuliRun, ModuliSettings};
-use serde_json::json;
+use crate::protocol::moduli::{run_moduli, ModuliRun, ModuliSettings, RelaxChoice};
+use serde_json::{json, Map, Value};
 use std::path::Path;
 
 /// The floor: at most this many halvings of the starting strain (a factor 64).
@@ -36,13 +40,46 @@ pub fn contact_events(r: &ModuliResult) -> usize {
     tests
         .iter()
         .filter_map(|t| t.as_ref())
-        .map(|t| {
-            ["contacts_opened", "contacts_closed", "contacts_slid"]
-                .iter()
-                .filter_map(|k| t.extra.get(*k).and_then(|v| v.as_u64()))
-                .sum::<u64>() as usize
-        })
-        .sum()
+        .filter_map(crate::compare::anchor::contact_events)
+        .sum::<u64>() as usize
+}
+
+/// The `secant` block: the relaxed moduli at the strain `r` was run at against the exact linear
+/// ones of `linear`, each as {secant, linear, rel} with rel = (secant - linear) / linear.
+pub fn secant_block(r: &ModuliResult, linear: &ModuliResult) -> Value {
+    let mut m = Map::new();
+    m.insert(
+        "modulus".into(),
+        json!(format!("secant at strain {:e}", r.strain)),
+    );
+    for q in ANCHORED {
+        if let (Some(sec), Some(lin)) =
+            (q.value(&r.moduli.relaxed), q.value(&linear.moduli.relaxed))
+        {
+            m.insert(
+                q.key().into(),
+                json!({"secant": sec, "linear": lin, "rel": (sec - lin) / lin}),
+            );
+        }
+    }
+    Value::Object(m)
+}
+
+/// One line on a `secant` block: the largest relative distance of a relaxed modulus.
+pub fn secant_line(block: &Value) -> String {
+    let worst = ANCHORED
+        .iter()
+        .filter_map(|q| Some((q.key(), block.get(q.key())?.get("rel")?.as_f64()?)))
+        .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()));
+    let what = block["modulus"].as_str().unwrap_or("secant");
+    match worst {
+        Some((k, rel)) => format!(
+            "the moduli are the {what}; relaxed {k} is {:+.2} % from the linear one (the largest \
+             distance; see strain_search.secant)",
+            100.0 * rel
+        ),
+        None => format!("the moduli are the {what}"),
+    }
 }
 
 /// Run the moduli tests from `s.spec.strain`, halving it while contacts open, close or slide.
@@ -80,14 +117,19 @@ pub fn run_moduli_auto_strain(
         clean: events == 0,
         stopped,
     };
-    run.result.extra.insert(
-        "strain_search".into(),
-        json!({
-            "tried": search.tried.iter().map(|(e, n)| json!([e, n])).collect::<Vec<_>>(),
-            "chosen": search.chosen,
-            "clean": search.clean,
-            "stopped": search.stopped,
-        }),
-    );
+    let mut block = json!({
+        "tried": search.tried.iter().map(|(e, n)| json!([e, n])).collect::<Vec<_>>(),
+        "chosen": search.chosen,
+        "clean": search.clean,
+        "stopped": search.stopped,
+    });
+    if !search.clean {
+        let mut exact = s.clone();
+        exact.relax = RelaxChoice::Exact;
+        exact.spec.strain = chosen;
+        let linear = run_moduli(packing, packing_path, &exact)?.result;
+        block["secant"] = secant_block(&run.result, &linear);
+    }
+    run.result.extra.insert("strain_search".into(), block);
     Ok((run, search))
 }
