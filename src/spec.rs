@@ -30,6 +30,83 @@ pub struct TestSpec {
     pub affine_steps: u64,
     /// YADE only: keep its default `avoidGranularRatcheting=True` (to show the difference).
     pub yade_ratcheting: bool,
+    /// A planted mistake in the code's input (`validate --plant`); None for every real run.
+    pub fault: Option<Fault>,
+}
+
+/// A known mistake planted in one reference code's input (`validate --plant FAULT`), so that the
+/// comparison must catch it with its cause. Never active by default.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Fault {
+    /// LAMMPS: the affine step by `fix deform ... remap x` with the grains at rest, so the
+    /// tangential springs are not loaded by the affine motion.
+    LammpsRemapX,
+    /// LAMMPS: the off-diagonal stress taken unsymmetrised (sum d_x f_y, as `compute pressure`'s
+    /// pxy), not the symmetric part.
+    LammpsPxy,
+    /// YADE: its default `avoidGranularRatcheting=True`.
+    YadeRatcheting,
+    /// The time step twice the stable limit (four times the spec's step).
+    DoubleStep,
+    /// Relaxation stopped at a force-imbalance ratio of 1e-4.
+    LooseRelaxation,
+    /// Poisson ratio 0.3 instead of the material's.
+    Poisson03,
+}
+
+impl Fault {
+    /// Every fault, in `--plant` order.
+    pub const ALL: [Fault; 6] = [
+        Fault::LammpsRemapX,
+        Fault::LammpsPxy,
+        Fault::YadeRatcheting,
+        Fault::DoubleStep,
+        Fault::LooseRelaxation,
+        Fault::Poisson03,
+    ];
+
+    /// The `--plant` name.
+    pub fn id(self) -> &'static str {
+        match self {
+            Fault::LammpsRemapX => "lammps-remap-x",
+            Fault::LammpsPxy => "lammps-pxy",
+            Fault::YadeRatcheting => "yade-ratcheting",
+            Fault::DoubleStep => "double-step",
+            Fault::LooseRelaxation => "loose-relaxation",
+            Fault::Poisson03 => "poisson-0.3",
+        }
+    }
+
+    /// The fault of a `--plant` name.
+    pub fn parse(id: &str) -> Option<Fault> {
+        Fault::ALL.into_iter().find(|f| f.id() == id)
+    }
+
+    /// The code the fault belongs to (None: any code, the first one run).
+    pub fn code(self) -> Option<&'static str> {
+        match self {
+            Fault::LammpsRemapX | Fault::LammpsPxy => Some("lammps"),
+            Fault::YadeRatcheting => Some("yade"),
+            _ => None,
+        }
+    }
+
+    /// The spec a code is given with this fault planted: the spec-level mistakes are made here,
+    /// the others are read by the code's emitter or parser from `fault`.
+    pub fn plant(self, spec: &TestSpec) -> TestSpec {
+        let mut s = TestSpec {
+            fault: Some(self),
+            ..*spec
+        };
+        match self {
+            Fault::YadeRatcheting => s.yade_ratcheting = true,
+            Fault::DoubleStep => s.dt = 2.0 * s.dt_crit,
+            Fault::LooseRelaxation => s.tol = 1e-4,
+            Fault::Poisson03 => s.material.poisson = 0.3,
+            Fault::LammpsRemapX | Fault::LammpsPxy => {}
+        }
+        s
+    }
 }
 
 impl TestSpec {
@@ -54,6 +131,7 @@ impl TestSpec {
             skin: 0.1 * p.max_radius(),
             affine_steps: 10,
             yade_ratcheting: false,
+            fault: None,
         }
     }
 }

@@ -188,7 +188,7 @@ fn judge(
         (Some(v), Some(l)) if l != 0.0 => Some((v - l) / l),
         _ => None,
     };
-    let tol = tolerance(&Quantity::Modulus(stage, m), r, lin);
+    let tol = with_imbalance(tolerance(&Quantity::Modulus(stage, m), r, lin), lin);
     let verdict = match diff {
         Some(d) => Verdict::judge(d, tol.rel),
         None => Verdict::NotAvailable,
@@ -248,6 +248,30 @@ fn judge(
                 Vec::new()
             },
         },
+    }
+}
+
+/// Key of the reference state's force-imbalance ratio in a crossdem result.
+pub const KEY_IMBALANCE: &str = "imbalance";
+
+/// The tolerance against the linear limit, plus the reference state's force-imbalance ratio: the
+/// linear response is that of a state at rest, and a state whose net forces are a fraction I of
+/// the mean contact force is at rest only to that fraction, so its linear moduli are known to
+/// about I (relative).
+fn with_imbalance(t: Tolerance, lin: &ModuliResult) -> Tolerance {
+    let imb = lin
+        .extra
+        .get(KEY_IMBALANCE)
+        .and_then(|v| v.as_f64())
+        .filter(|v| v.is_finite() && *v > 0.0)
+        .unwrap_or(0.0);
+    Tolerance {
+        rel: t.rel + imb,
+        reason: format!(
+            "{} + reference-state imbalance {imb:.1e} (the linear limit is that of a state at \
+             rest)",
+            t.reason
+        ),
     }
 }
 

@@ -10,6 +10,7 @@ use crate::compare::verdict::{self, Overall};
 use crate::compare::{self, ModuliResult};
 use crate::harness::validate::{self as harness, Outcome, ValidateSettings};
 use crate::io::{InputError, Packing, PackingFile};
+use crate::spec::Fault;
 use clap::Args;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
@@ -52,6 +53,42 @@ pub struct ValidateArgs {
     /// Executables of self-built codes.
     #[command(flatten)]
     pub executables: Executables,
+    /// Plant a known mistake in one reference code's input (its own code, else the first of
+    /// --codes), to see the report catch it: lammps-remap-x, lammps-pxy, yade-ratcheting,
+    /// double-step, loose-relaxation, poisson-0.3 (docs/faults.md).
+    #[arg(long, value_name = "FAULT")]
+    pub plant: Option<String>,
+}
+
+/// The fault of `--plant` and the code it is planted in (which must be among the codes run).
+fn planted(
+    plant: Option<&str>,
+    wanted: &[&'static dyn ReferenceCode],
+) -> Result<Option<(Fault, &'static str)>, InputError> {
+    let Some(id) = plant else {
+        return Ok(None);
+    };
+    let all: Vec<&str> = Fault::ALL.iter().map(|f| f.id()).collect();
+    let fault = Fault::parse(id).ok_or_else(|| {
+        InputError::flag(
+            "--plant",
+            format!("unknown fault {id:?}; one of {}", all.join(", ")),
+        )
+    })?;
+    let code = match fault.code() {
+        Some(c) => wanted.iter().find(|w| w.name() == c).map(|w| w.name()),
+        None => wanted.first().map(|w| w.name()),
+    };
+    let code = code.ok_or_else(|| {
+        InputError::flag(
+            "--plant",
+            format!(
+                "{id} needs {} among --codes (and installed)",
+                fault.code().unwrap_or("a reference code")
+            ),
+        )
+    })?;
+    Ok(Some((fault, code)))
 }
 
 /// What a validation runs on, read and checked before anything is written.
@@ -118,6 +155,7 @@ fn inputs(a: &ValidateArgs) -> anyhow::Result<Inputs> {
 /// an installed code failed to run. Codes `--codes all` found not installed are listed, not failed.
 pub fn validate(a: ValidateArgs) -> anyhow::Result<()> {
     let inputs = inputs(&a)?;
+    let plant = planted(a.plant.as_deref(), &inputs.wanted)?;
     super::common::create_out(&a.out)?;
     let settings = ValidateSettings {
         wanted: inputs.wanted,
@@ -131,6 +169,7 @@ pub fn validate(a: ValidateArgs) -> anyhow::Result<()> {
         timeout: Duration::from_secs_f64(a.timeout),
         np: a.np,
         out: a.out.clone(),
+        plant,
     };
     match harness::validate(&settings)? {
         Outcome::Alone(path) => {

@@ -11,6 +11,7 @@ use crate::material::Material;
 use crate::protocol::moduli::{run_moduli, ModuliSettings, RelaxChoice};
 use crate::protocol::prepare::{prepare, Method, PrepareJob};
 use crate::protocol::strain_search::{contact_events, run_moduli_auto_strain, secant_line};
+use crate::spec::Fault;
 use anyhow::Context;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
@@ -40,6 +41,8 @@ pub struct ValidateSettings {
     pub np: usize,
     /// Output directory (created by the caller; a validation found there resumes).
     pub out: PathBuf,
+    /// A mistake planted in one code's input (`--plant`), and that code's name.
+    pub plant: Option<(Fault, &'static str)>,
 }
 
 /// What a validation found.
@@ -112,6 +115,8 @@ fn run_codes(
     let mut errors = Vec::new();
     for &code in &s.wanted {
         let dir = s.out.join(code.name());
+        let planted = s.plant.filter(|(_, name)| *name == code.name());
+        let spec = &planted.map_or(*spec, |(f, _)| f.plant(spec));
         let result = cached(
             &s.out.join(format!("{}.json", code.name())),
             &fingerprint(packing, spec, code),
@@ -281,6 +286,17 @@ pub fn validate(s: &ValidateSettings) -> anyhow::Result<Outcome> {
     let comparison = comparison.anchored(&run_linear(s, pp, &spec)?);
     write_report(&comparison, &s.out)?;
     append_section(&s.out, "The strain", &notes)?;
+    if let Some((f, code)) = s.plant {
+        append_section(
+            &s.out,
+            "Planted fault",
+            &[format!(
+                "`--plant {}`: {code} was given this mistake on purpose (docs/faults.md); the \
+                 report must fail it with its cause",
+                f.id()
+            )],
+        )?;
+    }
     append_section(
         &s.out,
         "Codes not run (counted as not run, never as passed)",

@@ -3,7 +3,7 @@
 
 use super::deform::{Case, LammpsDeformation};
 use crate::io::Packing;
-use crate::spec::TestSpec;
+use crate::spec::{Fault, TestSpec};
 use std::fmt::Write as _;
 
 /// Steps between two checks of the stopping rule.
@@ -276,7 +276,13 @@ pub fn case_file(case: &Case, p: &Packing, spec: &TestSpec, overlap: f64) -> Str
             linear([g[(k, 0)], g[(k, 1)], g[(k, 2)]])
         );
     }
-    let _ = writeln!(s, "velocity        all set v_vx v_vy v_vz units box");
+    // The planted fault (`validate --plant lammps-remap-x`): grains at rest, positions remapped.
+    let remap_x = spec.fault == Some(Fault::LammpsRemapX);
+    if remap_x {
+        let _ = writeln!(s, "velocity        all set 0 0 0 units box");
+    } else {
+        let _ = writeln!(s, "velocity        all set v_vx v_vy v_vz units box");
+    }
     let _ = writeln!(
         s,
         "set             group all omega {} {} {}",
@@ -288,13 +294,14 @@ pub fn case_file(case: &Case, p: &Packing, spec: &TestSpec, overlap: f64) -> Str
         s,
         "fix             cell all deform 1 &
                 x final 0 {} y final 0 {} z final 0 {} &
-                xy final {} xz final {} yz final {} remap v",
+                xy final {} xz final {} yz final {} remap {}",
         num(c[(0, 0)]),
         num(c[(1, 1)]),
         num(c[(2, 2)]),
         num(c[(0, 1)]),
         num(c[(0, 2)]),
-        num(c[(1, 2)])
+        num(c[(1, 2)]),
+        if remap_x { "x" } else { "v" }
     );
     s
 }

@@ -9,6 +9,7 @@ use crate::codes::{assemble_result, TestSpec};
 use crate::compare::{ModuliResult, TestResult, Tests};
 use crate::io::Packing;
 use crate::measure::{antisymmetric_max, rows, symmetric};
+use crate::spec::Fault;
 use anyhow::anyhow;
 use nalgebra::Matrix3;
 use serde_json::{json, Map, Value};
@@ -25,6 +26,20 @@ struct State {
     pairs: Vec<(usize, usize)>,
     /// Contacts at the Coulomb cap.
     sliding: usize,
+}
+
+/// The stress a result reports: the symmetric part of the full Love-Weber tensor; with the planted
+/// fault `lammps-pxy`, the off-diagonal parts as `compute pressure` gives them (pxy = sum d_x f_y
+/// / V, the tensor's yx part, copied to xy), unsymmetrised.
+fn measured(spec: &TestSpec, t: &Matrix3<f64>) -> Matrix3<f64> {
+    if spec.fault != Some(Fault::LammpsPxy) {
+        return symmetric(t);
+    }
+    let mut m = *t;
+    for (i, j) in [(0, 1), (0, 2), (1, 2)] {
+        m[(i, j)] = t[(j, i)];
+    }
+    m
 }
 
 /// How many of the sorted pairs `a` are not in the sorted pairs `b`.
@@ -132,8 +147,8 @@ fn test_result(
         opened = opened.max(difference(&reference.pairs, &r.pairs));
         closed = closed.max(difference(&r.pairs, &reference.pairs));
         slid = slid.max(r.sliding);
-        affine.push((symmetric(&a.stress), a.record.imbalance));
-        relaxed.push((symmetric(&r.stress), r.record.imbalance, steps));
+        affine.push((measured(spec, &a.stress), a.record.imbalance));
+        relaxed.push((measured(spec, &r.stress), r.record.imbalance, steps));
     }
     let initial = affine.iter().map(|a| a.1).fold(0.0, f64::max);
     let residual = relaxed.iter().map(|r| r.1).fold(0.0, f64::max);
@@ -216,7 +231,7 @@ pub(super) fn parse(
         packing_path,
         packing,
         &reference.pairs,
-        rows(&symmetric(&reference.stress)),
+        rows(&measured(spec, &reference.stress)),
         tests,
         spec,
         Map::new(),
