@@ -9,7 +9,7 @@
 //! which modulus the result gives (the secant at the chosen strain) and how far each is from the
 //! exact linear one (`--relax exact` on the same packing and law): its `secant` block.
 
-use crate::compare::anchor::ANCHORED;
+use crate::compare::anchor::{percent, ANCHORED};
 use crate::compare::ModuliResult;
 use crate::io::Packing;
 use crate::protocol::moduli::{run_moduli, ModuliRun, ModuliSettings, RelaxChoice};
@@ -74,9 +74,9 @@ pub fn secant_line(block: &Value) -> String {
     let what = block["modulus"].as_str().unwrap_or("secant");
     match worst {
         Some((k, rel)) => format!(
-            "the moduli are the {what}; relaxed {k} is {:+.2} % from the linear one (the largest \
+            "the moduli are the {what}; relaxed {k} is {} from the linear one (the largest \
              distance; see strain_search.secant)",
-            100.0 * rel
+            percent(rel)
         ),
         None => format!("the moduli are the {what}"),
     }
