@@ -1,18 +1,16 @@
-//! `crossdem validate`: run crossdem and each requested installed reference code on one packing,
-//! compare every quantity with its tolerance, and write the reports; or, with `--against`, check
-//! crossdem's fresh results against a stored golden result (regression mode). Each code's result
-//! is kept in the output folder with a fingerprint of its inputs (and of the executable), so a
-//! killed validation resumes: a finished result is reused, never recomputed.
+//! `crossdem validate`: read and check the flags, run [`crate::harness::validate`], print the
+//! table and choose the exit code. With `--against`, crossdem's fresh results are checked against
+//! a stored golden result (regression mode).
 
 use super::common::{
     check_range, check_runs, named, parse_codes, parse_strain, Executables, Failed, PhysicsArgs,
 };
-use crate::codes::{self, run_code, ReferenceCode, TestSpec};
-use crate::compare::{self, ModuliResult, Run};
-use crate::io::{reuse, write_atomic, InputError, Packing, PackingFile};
-use crate::protocol::moduli::{run_moduli, ModuliSettings, RelaxChoice};
-use crate::protocol::prepare::{prepare, Method, PrepareJob};
-use anyhow::Context;
+use crate::codes::{self, ReferenceCode};
+use crate::compare::verdict::{self, Overall};
+use crate::compare::{self, ModuliResult};
+use crate::harness::validate::{self as harness, Outcome, ValidateSettings};
+use crate::io::{InputError, Packing};
+use crate::spec::Fault;
 use clap::Args;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
@@ -59,46 +57,42 @@ pub struct ValidateArgs {
     /// Executables of self-built codes.
     #[command(flatten)]
     pub executables: Executables,
+    /// Plant a known mistake in one reference code's input (its own code, else the first of
+    /// --codes), to see the report catch it: lammps-remap-x, lammps-pxy, yade-ratcheting,
+    /// double-step, loose-relaxation, poisson-0.3 (docs/faults.md).
+    #[arg(long, value_name = "FAULT")]
+    pub plant: Option<String>,
 }
 
-/// The demonstration packing: `crossdem prepare` of 250 grains at 100 kPa (FIRE scaling steps,
-/// static to a force imbalance of 1e-10 so the reference state is far quieter than the tests'
-/// tolerance), in DIR/prepare/: small enough for all four codes in a minute or two.
-fn demo_packing(dir: &Path) -> anyhow::Result<PathBuf> {
-    let mut job = PrepareJob::paper(250, 1e5, 1, Method::Fire, dir.join("prepare"));
-    job.settings.tol_imbalance = 1e-10;
-    let path = job.dir.join("packing.csv");
-    if Packing::read(&path).is_ok() {
-        return Ok(path);
-    }
-    eprintln!("preparing a packing of 250 grains at 100 kPa (crossdem prepare --method fire)...");
-    let done = prepare(&job)?.context("the preparation stopped early")?;
-    Ok(done.path)
-}
-
-/// The key of a result's fingerprint: what a rerun must match to reuse the result.
-const FINGERPRINT: &str = "validate_fingerprint";
-
-/// A digest of everything a code's result depends on: crossdem's executable, the packing, the
-/// spec, the code and the code's executable.
-fn fingerprint(packing: &Packing, spec: &TestSpec, code: &dyn ReferenceCode) -> String {
-    let exe = codes::executable(code);
-    reuse::fingerprint(
-        packing,
-        &format!("{spec:?} {} {}", code.name(), exe.display()),
-    )
-}
-
-/// Reuse the result at `path` if an earlier run finished it with these inputs, else compute it
-/// and save it (atomically) with its fingerprint.
-fn cached(
-    path: &Path,
-    fingerprint: &str,
-    label: &str,
-    compute: impl FnOnce() -> anyhow::Result<ModuliResult>,
-) -> anyhow::Result<ModuliResult> {
-    let bars = super::progress::Bars::default();
-    reuse::cached(path, FINGERPRINT, fingerprint, (label, &bars), compute)
+/// The fault of `--plant` and the code it is planted in (which must be among the codes run).
+fn planted(
+    plant: Option<&str>,
+    wanted: &[&'static dyn ReferenceCode],
+) -> Result<Option<(Fault, &'static str)>, InputError> {
+    let Some(id) = plant else {
+        return Ok(None);
+    };
+    let all: Vec<&str> = Fault::ALL.iter().map(|f| f.id()).collect();
+    let fault = Fault::parse(id).ok_or_else(|| {
+        InputError::flag(
+            "--plant",
+            format!("unknown fault {id:?}; one of {}", all.join(", ")),
+        )
+    })?;
+    let code = match fault.code() {
+        Some(c) => wanted.iter().find(|w| w.name() == c).map(|w| w.name()),
+        None => wanted.first().map(|w| w.name()),
+    };
+    let code = code.ok_or_else(|| {
+        InputError::flag(
+            "--plant",
+            format!(
+                "{id} needs {} among --codes (and installed)",
+                fault.code().unwrap_or("a reference code")
+            ),
+        )
+    })?;
+    Ok(Some((fault, code)))
 }
 
 /// What a validation runs on, read and checked before anything is written.
@@ -162,145 +156,61 @@ fn inputs(a: &ValidateArgs) -> anyhow::Result<Inputs> {
     })
 }
 
-/// Run each code (reusing a finished result); the results, and a line for each code that failed.
-fn run_codes(
-    a: &ValidateArgs,
-    wanted: &[&'static dyn ReferenceCode],
-    (packing, packing_path): (&Packing, &Path),
-    spec: &TestSpec,
-) -> (Vec<Run>, Vec<String>) {
-    let mut runs = Vec::new();
-    let mut errors = Vec::new();
-    for &code in wanted {
-        let dir = a.out.join(code.name());
-        let result = cached(
-            &a.out.join(format!("{}.json", code.name())),
-            &fingerprint(packing, spec, code),
-            code.name(),
-            || {
-                eprintln!("{}: running...", code.name());
-                run_code(
-                    code,
-                    packing,
-                    packing_path,
-                    spec,
-                    &dir,
-                    Duration::from_secs_f64(a.timeout),
-                    &codes::Launcher::from_flags(a.launcher.as_deref(), a.np)?,
-                )
-            },
-        );
-        match result {
-            Ok(r) => runs.push(Run {
-                label: code.name().into(),
-                result: r,
-            }),
-            Err(e) => errors.push(format!("{}: {e:#}", code.name())),
-        }
-    }
-    (runs, errors)
-}
-
-/// Append the codes that did not run to report.md and print them.
-fn report_not_run(out: &Path, lines: &[String]) -> anyhow::Result<()> {
-    if lines.is_empty() {
-        return Ok(());
-    }
-    let report = out.join("report.md");
-    let mut text = std::fs::read_to_string(&report).unwrap_or_default();
-    text.push_str("\n## Codes not run (counted as not run, never as passed)\n\n");
-    for line in lines {
-        text.push_str(&format!("- {line}\n"));
-    }
-    write_atomic(&report, text.as_bytes())?;
-    for line in lines {
-        eprintln!("not run: {line}");
-    }
-    Ok(())
-}
-
 /// Run the validation: exit 0 when every check passed, 1 when one failed, 2 on bad input or when
 /// an installed code failed to run. Codes `--codes all` found not installed are listed, not failed.
 pub fn validate(a: ValidateArgs) -> anyhow::Result<()> {
     let inputs = inputs(&a)?;
+    let plant = planted(a.plant.as_deref(), &inputs.wanted)?;
+    let launcher = codes::Launcher::from_flags(a.launcher.as_deref(), a.np)?;
+    let strain = parse_strain(&a.strain)?;
+    let physics = a
+        .physics
+        .resolve(inputs.packing.as_ref().map(|(p, path)| (p, path.as_path())))?;
     let _lock = crate::io::lock::lock_folder(&a.out)?;
-    let (packing, packing_path) = match inputs.packing {
-        Some(pp) => pp,
-        None => {
-            let p = demo_packing(&a.out)?;
-            (Packing::read(&p)?, p)
-        }
+    let settings = ValidateSettings {
+        wanted: inputs.wanted,
+        missing: inputs.missing,
+        golden: inputs.golden,
+        packing: inputs.packing,
+        material: physics.material,
+        law: physics.law,
+        alpha: a.physics.alpha,
+        friction: a.physics.friction,
+        strain,
+        tol: a.tol,
+        timeout: Duration::from_secs_f64(a.timeout),
+        launcher,
+        out: a.out.clone(),
+        plant,
+        progress: super::progress::Bars::reporter(),
     };
-    let mut physics = a.physics.clone();
-    let strain = match &inputs.golden {
-        Some(g) => {
-            (physics.alpha, physics.friction) = (g.alpha, g.friction);
-            Some(g.strain)
-        }
-        None => parse_strain(&a.strain)?,
-    };
-    let mut spec = physics.spec(&packing, &packing_path, strain)?;
-    spec.tol = a.tol;
-    let ours = cached(
-        &a.out.join("crossdem.json"),
-        &reuse::fingerprint(&packing, &format!("{spec:?} crossdem")),
-        "crossdem",
-        || {
+    match harness::validate(&settings)? {
+        Outcome::Alone(path) => {
             eprintln!(
-                "crossdem: moduli on {} ({} grains)",
-                packing_path.display(),
-                packing.len()
+                "validate: crossdem alone (--codes none): {}; nothing compared",
+                path.display()
             );
-            let settings = ModuliSettings {
-                spec,
-                relax: RelaxChoice::Auto,
-                linearity: true,
-                record: None,
-                progress: super::progress::Bars::reporter(),
-            };
-            Ok(run_moduli(&packing, &packing_path, &settings)?.result)
-        },
-    )?;
-    if inputs.golden.is_none() && inputs.wanted.is_empty() {
-        eprintln!(
-            "validate: crossdem alone (--codes none): {}; nothing compared",
-            a.out.join("crossdem.json").display()
-        );
-        return Ok(());
-    }
-    let (comparison, errors) = match inputs.golden {
-        Some(g) => (compare::regression(&ours, &g), Vec::new()),
-        None => {
-            let (runs, errors) = run_codes(&a, &inputs.wanted, (&packing, &packing_path), &spec);
-            if runs.is_empty() {
-                return Err(anyhow::anyhow!(
-                    "no reference code ran ({}); see each code's log.txt under {}",
-                    errors.join("; "),
-                    a.out.display()
-                ));
-            }
-            let ours = Run {
-                label: "crossdem".into(),
-                result: ours,
-            };
-            (compare::compare(ours, runs), errors)
+            Ok(())
         }
-    };
-    print!("{}", compare::terminal_table(&comparison));
-    compare::write_reports(&comparison, &a.out, true)
-        .with_context(|| format!("cannot write the reports to {}", a.out.display()))?;
-    compare::html::write_comparison(
-        &comparison,
-        &a.out,
-        &[inputs.missing.clone(), errors.clone()].concat(),
-    )?;
-    report_not_run(&a.out, &[inputs.missing, errors.clone()].concat())?;
-    verdict(&comparison, &errors, &a.out)
+        Outcome::Compared {
+            comparison,
+            errors,
+            report,
+        } => {
+            print!("{}", compare::terminal_table(&comparison));
+            verdict(&comparison, &errors, &report, &a.out)
+        }
+    }
 }
 
-/// The exit: 1 when a check failed, 2 when an installed code failed to run, else 0.
-fn verdict(comparison: &compare::Comparison, errors: &[String], out: &Path) -> anyhow::Result<()> {
-    let report = out.join("report.md");
+/// The exit: 1 when a check failed, 2 when an installed code failed to run, 1 when the codes
+/// agree but not with the linear limit (`consistent, biased`), else 0.
+fn verdict(
+    comparison: &compare::Comparison,
+    errors: &[String],
+    report: &Path,
+    out: &Path,
+) -> anyhow::Result<()> {
     if !comparison.passed() {
         let failed: usize = comparison.runs.iter().map(|r| r.failed).sum();
         return Err(Failed {
@@ -316,6 +226,20 @@ fn verdict(comparison: &compare::Comparison, errors: &[String], out: &Path) -> a
                 "{} installed codes failed to run (their logs are under {}; rerun to resume)",
                 errors.len(),
                 out.display()
+            ),
+        }
+        .into());
+    }
+    if verdict::overall(comparison) == Overall::ConsistentBiased {
+        return Err(Failed {
+            code: 1,
+            message: format!(
+                "{} (see {})",
+                comparison
+                    .summary
+                    .as_deref()
+                    .unwrap_or("consistent, biased"),
+                report.display()
             ),
         }
         .into());
