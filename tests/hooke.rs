@@ -257,7 +257,7 @@ fn validate_all(packing: &Path, out: &Path, extra: &[&str]) -> Value {
 // of the order of the overlap ratio, docs/codes/lammps.md) fails the affine pure-shear checks, and
 // LIGGGHTS's relaxed K and M sit 2e-6 off the linear limit against a 4e-7 tolerance; at the
 // unsearched strain contacts open and the verdict is `consistent, biased`. The tolerance model has
-// no term for either yet (see CHANGELOG, issue 17). Run with `--ignored`.
+// no term for either yet (docs/codes/lammps.md, "Tolerances" of hooke). Run with `--ignored`.
 #[test]
 #[ignore = "hooke under the linear anchor: LAMMPS contact-point and LIGGGHTS relaxation terms missing"]
 fn validate_with_the_law_hooke_passes_with_all_three_codes() {
