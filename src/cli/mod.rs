@@ -11,6 +11,7 @@ pub mod paper_cmd;
 pub mod prepare_cmd;
 pub mod progress;
 pub mod speed_cmd;
+pub mod strain_sweep_cmd;
 pub mod stress_test_cmd;
 pub mod validate_cmd;
 
@@ -53,6 +54,8 @@ pub enum Command {
     SpeedVsError(speed_cmd::SpeedArgs),
     /// The hard-case suite: a table of case, verdict, accuracy reached and wall time.
     StressTest(stress_test_cmd::StressTestArgs),
+    /// Every code's relaxed K and mu against the strain amplitude, beside the linear limit.
+    StrainSweep(strain_sweep_cmd::StrainSweepArgs),
 }
 
 /// Run a parsed command line; the error's exit code is chosen by [`common::exit_code`].
@@ -68,6 +71,7 @@ pub fn dispatch(cli: Cli) -> anyhow::Result<()> {
         Command::Compare(a) => compare_cmd::compare(a),
         Command::Prepare(a) => prepare_cmd::run(a),
         Command::Paper(a) => paper_cmd::run(a),
+        Command::StrainSweep(a) => strain_sweep_cmd::strain_sweep_cmd(a),
         Command::SpeedVsError(a) => speed_cmd::speed_vs_error(a),
         Command::StressTest(a) => stress_test_cmd::run(a),
     }

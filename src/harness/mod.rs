@@ -13,5 +13,6 @@ pub mod scene;
 pub mod speed;
 pub mod speed_plot;
 pub mod step_split;
+pub mod strain_sweep;
 pub mod stress_test;
 pub mod validate;

@@ -116,36 +116,48 @@ fn cached(
     )
 }
 
+/// One code's result on the packing, run in `dir` and kept in `file` (reused when an earlier run
+/// finished it with these inputs).
+pub(crate) fn code_result(
+    s: &ValidateSettings,
+    code: &dyn ReferenceCode,
+    (packing, packing_path): (&Packing, &Path),
+    spec: &TestSpec,
+    (dir, file): (&Path, &Path),
+) -> anyhow::Result<ModuliResult> {
+    cached(
+        file,
+        &fingerprint(packing, spec, code),
+        (code.name(), &s.progress),
+        || {
+            s.progress.line(&format!("{}: running...", code.name()));
+            run_code(
+                code,
+                packing,
+                packing_path,
+                spec,
+                dir,
+                s.timeout,
+                &s.launcher,
+            )
+        },
+    )
+}
+
 /// Run each code (reusing a finished result); the results, and a line for each code that failed.
 fn run_codes(
     s: &ValidateSettings,
-    (packing, packing_path): (&Packing, &Path),
+    pp: (&Packing, &Path),
     spec: &TestSpec,
 ) -> (Vec<Run>, Vec<String>) {
     let mut runs = Vec::new();
     let mut errors = Vec::new();
     for &code in &s.wanted {
         let dir = s.out.join(code.name());
+        let file = s.out.join(format!("{}.json", code.name()));
         let planted = s.plant.filter(|(_, name)| *name == code.name());
         let spec = &planted.map_or(*spec, |(f, _)| f.plant(spec));
-        let result = cached(
-            &s.out.join(format!("{}.json", code.name())),
-            &fingerprint(packing, spec, code),
-            (code.name(), &s.progress),
-            || {
-                s.progress.line(&format!("{}: running...", code.name()));
-                run_code(
-                    code,
-                    packing,
-                    packing_path,
-                    spec,
-                    &dir,
-                    s.timeout,
-                    &s.launcher,
-                )
-            },
-        );
-        match result {
+        match code_result(s, code, pp, spec, (&dir, &file)) {
             Ok(r) => runs.push(Run {
                 label: code.name().into(),
                 result: r,
@@ -187,14 +199,15 @@ fn moduli_settings(spec: &TestSpec, relax: RelaxChoice, progress: &Reporter) -> 
 /// crossdem's own result on the packing (reused when an earlier run finished it). With the
 /// automatic strain (`spec.strain` from `auto_strain`, `search`), crossdem's strain search picks
 /// the largest strain with the fewest contact events; the caller hands that strain to every code.
-fn run_crossdem(
+/// Kept in `file`.
+pub(crate) fn run_crossdem(
     s: &ValidateSettings,
     (packing, packing_path): (&Packing, &Path),
     spec: &TestSpec,
-    search: bool,
+    (search, file): (bool, &Path),
 ) -> anyhow::Result<ModuliResult> {
     cached(
-        &s.out.join("crossdem.json"),
+        file,
         &reuse::fingerprint(packing, &format!("{spec:?} crossdem search {search}")),
         ("crossdem", &s.progress),
         || {
@@ -216,7 +229,7 @@ fn run_crossdem(
 
 /// The strain -> 0 anchor: crossdem's exact linear response (`--relax exact`) of the same packing
 /// and law, at the validation's strain (reused when an earlier run finished it).
-fn run_linear(
+pub(crate) fn run_linear(
     s: &ValidateSettings,
     (packing, packing_path): (&Packing, &Path),
     spec: &TestSpec,
@@ -272,7 +285,12 @@ pub fn validate(s: &ValidateSettings) -> anyhow::Result<Outcome> {
     let mut spec = TestSpec::with_law(&packing, s.material, s.law, (alpha, friction), strain);
     spec.tol = s.tol;
     let pp = (&packing, packing_path.as_path());
-    let ours = run_crossdem(s, pp, &spec, strain.is_none())?;
+    let ours = run_crossdem(
+        s,
+        pp,
+        &spec,
+        (strain.is_none(), &s.out.join("crossdem.json")),
+    )?;
     spec.strain = ours.strain;
     let notes = strain_notes(&ours);
     for n in &notes {

@@ -1,0 +1,121 @@
+//! `crossdem strain-sweep`: read and check the flags, run [`crate::harness::strain_sweep`] and
+//! print one line.
+
+use super::common::{check_range, check_runs, codes_to_run, named, Executables, PhysicsArgs};
+use crate::codes;
+use crate::harness::strain_sweep::{strain_sweep, summary};
+use crate::harness::validate::ValidateSettings;
+use crate::io::InputError;
+use clap::Args;
+use std::path::PathBuf;
+use std::time::Duration;
+
+/// `crossdem strain-sweep` flags.
+#[derive(Args, Debug)]
+pub struct StrainSweepArgs {
+    /// Packing CSV.
+    #[arg(long)]
+    pub packing: PathBuf,
+    /// How --packing is read (any format of `crossdem convert`).
+    #[command(flatten)]
+    pub format: super::convert_cmd::PackingFormat,
+    /// Command that starts LAMMPS and LIGGGHTS (e.g. `srun -n 64`); default `mpirun
+    /// --allow-run-as-root -np N` when --np N > 1.
+    #[arg(long, value_name = "CMD")]
+    pub launcher: Option<String>,
+    /// Codes to run beside crossdem: `all` (every installed one), `none` or a comma list of
+    /// lammps, liggghts, yade (each must be installed).
+    #[arg(long, default_value = "all")]
+    pub codes: String,
+    /// Material and contact law.
+    #[command(flatten)]
+    pub physics: PhysicsArgs,
+    /// Strain amplitudes, a comma list (each in (0, 0.1)).
+    #[arg(long, default_value = "1e-8,1e-7,1e-6,1e-5")]
+    pub strains: String,
+    /// Relaxation stopping tolerance on the force-imbalance ratio, for every code.
+    #[arg(long, default_value_t = 1e-8)]
+    pub tol: f64,
+    /// Wall-clock limit per reference code run, s.
+    #[arg(long, default_value_t = 1800.0)]
+    pub timeout: f64,
+    /// MPI processes for LAMMPS and LIGGGHTS.
+    #[arg(long, default_value_t = 1)]
+    pub np: usize,
+    /// Output directory (a sweep found there resumes).
+    #[arg(long, default_value = "out/strain-sweep")]
+    pub out: PathBuf,
+    /// Executables of self-built codes.
+    #[command(flatten)]
+    pub executables: Executables,
+}
+
+/// Parse `--strains E,E,...`.
+fn parse_strains(s: &str) -> Result<Vec<f64>, InputError> {
+    let mut v = Vec::new();
+    for t in s.split(',').map(str::trim) {
+        let e: f64 = t
+            .parse()
+            .map_err(|_| InputError::flag("--strains", format!("expected numbers, got {t:?}")))?;
+        check_range(
+            "--strains",
+            e,
+            1e-300,
+            0.1,
+            "each strain must be in (0, 0.1]",
+        )?;
+        v.push(e);
+    }
+    Ok(v)
+}
+
+/// Run the sweep; exit 2 on bad input or when a run failed.
+pub fn strain_sweep_cmd(a: StrainSweepArgs) -> anyhow::Result<()> {
+    a.physics.check()?;
+    let strains = parse_strains(&a.strains)?;
+    check_range("--tol", a.tol, 1e-16, 1.0, "tol must be in [1e-16, 1]")?;
+    check_runs(a.timeout, a.np)?;
+    let launcher = codes::Launcher::from_flags(a.launcher.as_deref(), a.np)?;
+    let (names, missing) = codes_to_run(&a.codes, &a.executables)?;
+    let packing = a.format.read(&a.packing)?;
+    let physics = a.physics.resolve(Some((&packing, &a.packing)))?;
+    let _lock = crate::io::lock::lock_folder(&a.out)?;
+    let settings = ValidateSettings {
+        wanted: named(codes::all(), &names),
+        missing,
+        golden: None,
+        packing: Some((packing, a.packing.clone())),
+        material: physics.material,
+        law: physics.law,
+        alpha: a.physics.alpha,
+        friction: a.physics.friction,
+        strain: None,
+        tol: a.tol,
+        timeout: Duration::from_secs_f64(a.timeout),
+        launcher,
+        out: a.out.clone(),
+        plant: None,
+        progress: super::progress::Bars::reporter(),
+    };
+    for line in &settings.missing {
+        eprintln!("not run: {line}");
+    }
+    let sweep = strain_sweep(&settings, &strains)?;
+    println!(
+        "strain-sweep: {} ({})",
+        summary(&sweep),
+        a.out.join("strain_sweep.md").display()
+    );
+    if !sweep.errors.is_empty() {
+        return Err(super::common::Failed {
+            code: 2,
+            message: format!(
+                "{} runs failed (see {}; rerun to resume)",
+                sweep.errors.len(),
+                a.out.join("strain_sweep.md").display()
+            ),
+        }
+        .into());
+    }
+    Ok(())
+}
