@@ -53,6 +53,35 @@ pub fn create_out(out: &std::path::Path) -> Result<(), InputError> {
     })
 }
 
+/// How the reference codes are run by `validate` and `strain-sweep`: the launcher, the time limit
+/// and the MPI processes.
+#[derive(clap::Args, Debug)]
+pub struct CodeRunArgs {
+    /// Command that starts LAMMPS and LIGGGHTS (e.g. `srun -n 64`); default `mpirun
+    /// --allow-run-as-root -np N` when --np N > 1.
+    #[arg(long, value_name = "CMD")]
+    pub launcher: Option<String>,
+    /// Wall-clock limit per reference code run, s.
+    #[arg(long, default_value_t = 1800.0)]
+    pub timeout: f64,
+    /// MPI processes for LAMMPS and LIGGGHTS.
+    #[arg(long, default_value_t = 1)]
+    pub np: usize,
+}
+
+impl CodeRunArgs {
+    /// Check `--timeout` and `--np`; the launcher.
+    pub fn launcher(&self) -> Result<codes::Launcher, InputError> {
+        check_runs(self.timeout, self.np)?;
+        codes::Launcher::from_flags(self.launcher.as_deref(), self.np)
+    }
+
+    /// `--timeout` as a duration.
+    pub fn timeout(&self) -> std::time::Duration {
+        std::time::Duration::from_secs_f64(self.timeout)
+    }
+}
+
 /// Check `--timeout` (1 s to 10^7 s) and `--np` (1 to 1024) of the commands that run codes.
 pub fn check_runs(timeout: f64, np: usize) -> Result<(), InputError> {
     check_range("--timeout", timeout, 1.0, 1e7, "need 1 to 1e7 s")?;

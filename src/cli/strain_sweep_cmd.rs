@@ -1,14 +1,13 @@
 //! `crossdem strain-sweep`: read and check the flags, run [`crate::harness::strain_sweep`] and
 //! print one line.
 
-use super::common::{check_range, check_runs, codes_to_run, named, Executables, PhysicsArgs};
+use super::common::{check_range, codes_to_run, named, CodeRunArgs, Executables, PhysicsArgs};
 use crate::codes;
 use crate::harness::strain_sweep::{strain_sweep, summary};
 use crate::harness::validate::ValidateSettings;
 use crate::io::InputError;
 use clap::Args;
 use std::path::PathBuf;
-use std::time::Duration;
 
 /// `crossdem strain-sweep` flags.
 #[derive(Args, Debug)]
@@ -19,10 +18,9 @@ pub struct StrainSweepArgs {
     /// How --packing is read (any format of `crossdem convert`).
     #[command(flatten)]
     pub format: super::convert_cmd::PackingFormat,
-    /// Command that starts LAMMPS and LIGGGHTS (e.g. `srun -n 64`); default `mpirun
-    /// --allow-run-as-root -np N` when --np N > 1.
-    #[arg(long, value_name = "CMD")]
-    pub launcher: Option<String>,
+    /// How the codes are run.
+    #[command(flatten)]
+    pub run: CodeRunArgs,
     /// Codes to run beside crossdem: `all` (every installed one), `none` or a comma list of
     /// lammps, liggghts, yade (each must be installed).
     #[arg(long, default_value = "all")]
@@ -36,12 +34,6 @@ pub struct StrainSweepArgs {
     /// Relaxation stopping tolerance on the force-imbalance ratio, for every code.
     #[arg(long, default_value_t = 1e-8)]
     pub tol: f64,
-    /// Wall-clock limit per reference code run, s.
-    #[arg(long, default_value_t = 1800.0)]
-    pub timeout: f64,
-    /// MPI processes for LAMMPS and LIGGGHTS.
-    #[arg(long, default_value_t = 1)]
-    pub np: usize,
     /// Output directory (a sweep found there resumes).
     #[arg(long, default_value = "out/strain-sweep")]
     pub out: PathBuf,
@@ -74,8 +66,7 @@ pub fn strain_sweep_cmd(a: StrainSweepArgs) -> anyhow::Result<()> {
     a.physics.check()?;
     let strains = parse_strains(&a.strains)?;
     check_range("--tol", a.tol, 1e-16, 1.0, "tol must be in [1e-16, 1]")?;
-    check_runs(a.timeout, a.np)?;
-    let launcher = codes::Launcher::from_flags(a.launcher.as_deref(), a.np)?;
+    let launcher = a.run.launcher()?;
     let (names, missing) = codes_to_run(&a.codes, &a.executables)?;
     let packing = a.format.read(&a.packing)?;
     let physics = a.physics.resolve(Some((&packing, &a.packing)))?;
@@ -91,7 +82,7 @@ pub fn strain_sweep_cmd(a: StrainSweepArgs) -> anyhow::Result<()> {
         friction: a.physics.friction,
         strain: None,
         tol: a.tol,
-        timeout: Duration::from_secs_f64(a.timeout),
+        timeout: a.run.timeout(),
         launcher,
         out: a.out.clone(),
         plant: None,

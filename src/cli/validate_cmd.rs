@@ -3,7 +3,7 @@
 //! a stored golden result (regression mode).
 
 use super::common::{
-    check_range, check_runs, named, parse_codes, parse_strain, Executables, Failed, PhysicsArgs,
+    check_range, named, parse_codes, parse_strain, CodeRunArgs, Executables, Failed, PhysicsArgs,
 };
 use crate::codes::{self, ReferenceCode};
 use crate::compare::verdict::{self, Overall};
@@ -13,7 +13,6 @@ use crate::io::{InputError, Packing};
 use crate::spec::Fault;
 use clap::Args;
 use std::path::{Path, PathBuf};
-use std::time::Duration;
 
 /// `crossdem validate` flags.
 #[derive(Args, Debug)]
@@ -24,10 +23,9 @@ pub struct ValidateArgs {
     /// How --packing is read (any format of `crossdem convert`).
     #[command(flatten)]
     pub format: super::convert_cmd::PackingFormat,
-    /// Command that starts LAMMPS and LIGGGHTS (e.g. `srun -n 64`); default `mpirun
-    /// --allow-run-as-root -np N` when --np N > 1.
-    #[arg(long, value_name = "CMD")]
-    pub launcher: Option<String>,
+    /// How the codes are run.
+    #[command(flatten)]
+    pub run: CodeRunArgs,
     /// Codes to run beside crossdem: `all` (every installed one; the others are listed), `none`
     /// (crossdem alone, nothing compared) or a comma list of lammps, liggghts, yade (each must be
     /// installed).
@@ -45,12 +43,6 @@ pub struct ValidateArgs {
     /// Compare crossdem's fresh results with this golden result instead of running other codes.
     #[arg(long)]
     pub against: Option<PathBuf>,
-    /// Wall-clock limit per reference code, s.
-    #[arg(long, default_value_t = 1800.0)]
-    pub timeout: f64,
-    /// MPI processes for LAMMPS and LIGGGHTS.
-    #[arg(long, default_value_t = 1)]
-    pub np: usize,
     /// Output directory (a validation found there resumes).
     #[arg(long, default_value = "out/validate")]
     pub out: PathBuf,
@@ -112,8 +104,7 @@ fn inputs(a: &ValidateArgs) -> anyhow::Result<Inputs> {
     a.physics.check()?;
     parse_strain(&a.strain)?;
     check_range("--tol", a.tol, 1e-16, 1.0, "tol must be in [1e-16, 1]")?;
-    check_runs(a.timeout, a.np)?;
-    codes::Launcher::from_flags(a.launcher.as_deref(), a.np)?;
+    a.run.launcher()?;
     a.executables.apply()?;
     let choice = parse_codes(&a.codes)?;
     let (names, missing) = match &a.against {
@@ -161,7 +152,7 @@ fn inputs(a: &ValidateArgs) -> anyhow::Result<Inputs> {
 pub fn validate(a: ValidateArgs) -> anyhow::Result<()> {
     let inputs = inputs(&a)?;
     let plant = planted(a.plant.as_deref(), &inputs.wanted)?;
-    let launcher = codes::Launcher::from_flags(a.launcher.as_deref(), a.np)?;
+    let launcher = a.run.launcher()?;
     let strain = parse_strain(&a.strain)?;
     let physics = a
         .physics
@@ -178,7 +169,7 @@ pub fn validate(a: ValidateArgs) -> anyhow::Result<()> {
         friction: a.physics.friction,
         strain,
         tol: a.tol,
-        timeout: Duration::from_secs_f64(a.timeout),
+        timeout: a.run.timeout(),
         launcher,
         out: a.out.clone(),
         plant,
