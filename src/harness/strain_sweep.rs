@@ -178,8 +178,26 @@ fn recommended(rows: &[SweepRow], linear: &[Option<f64>; 3]) -> Option<f64> {
         .reduce(f64::max)
 }
 
-fn num(v: Option<f64>) -> String {
-    v.map_or(String::new(), |v| format!("{v:e}"))
+/// A row's cells: code, strain, the three moduli (`m`), their distances from the linear limit
+/// (`d`) and the three event counts, `blank` where there is none.
+fn cells(
+    r: &SweepRow,
+    linear: &[Option<f64>; 3],
+    fmt: [&dyn Fn(f64) -> String; 2],
+    blank: &str,
+) -> Vec<String> {
+    let mut v = vec![r.code.clone(), format!("{:e}", r.strain)];
+    v.extend(r.moduli.iter().map(|x| x.map_or(blank.into(), fmt[0])));
+    v.extend(r.rel(linear).iter().map(|x| x.map_or(blank.into(), fmt[1])));
+    match r.events {
+        Some(e) => v.extend(e.iter().map(|n| n.to_string())),
+        None => v.extend([blank.to_string(), blank.into(), blank.into()]),
+    }
+    v
+}
+
+fn num(v: f64) -> String {
+    format!("{v:e}")
 }
 
 /// strain_sweep.csv: one row per code and strain, and the linear limit as `linear` at strain 0.
@@ -188,19 +206,10 @@ fn csv(sw: &Sweep) -> String {
         "code,strain,K,mu_pure_shear,mu_biaxial,rel_K,rel_mu_pure_shear,rel_mu_biaxial,\
          contacts_opened,contacts_closed,contacts_slid\n",
     );
-    let lin = sw.linear.map(num);
+    let lin = sw.linear.map(|v| v.map_or(String::new(), num));
     let _ = writeln!(t, "linear,0,{},{},{},0,0,0,,,", lin[0], lin[1], lin[2]);
     for r in &sw.rows {
-        let m = r.moduli.map(num);
-        let d = r.rel(&sw.linear).map(num);
-        let ev = r
-            .events
-            .map_or(",,".into(), |[o, c, s]| format!("{o},{c},{s}"));
-        let _ = writeln!(
-            t,
-            "{},{:e},{},{},{},{},{},{},{ev}",
-            r.code, r.strain, m[0], m[1], m[2], d[0], d[1], d[2]
-        );
+        let _ = writeln!(t, "{}", cells(r, &sw.linear, [&num, &num], "").join(","));
     }
     t
 }
@@ -220,22 +229,14 @@ fn markdown(sw: &Sweep, packing: &Packing) -> String {
         "Linear limit: K = {}, mu_pure_shear = {}, mu_biaxial = {}.\n",
         lin[0], lin[1], lin[2]
     );
-    t.push_str("| code | strain | K | mu_pure_shear | mu_biaxial | rel K | rel mu_ps | rel mu_bi | events o/c/s |\n");
-    t.push_str("|---|---|---|---|---|---|---|---|---|\n");
-    let cell = |v: Option<f64>, f: &dyn Fn(f64) -> String| v.map_or("-".into(), f);
+    t.push_str(
+        "| code | strain | K | mu_pure_shear | mu_biaxial | rel K | rel mu_pure_shear | \
+         rel mu_biaxial | opened | closed | slid |\n|---|---|---|---|---|---|---|---|---|---|---|\n",
+    );
+    let six = |v: f64| format!("{v:.6e}");
     for r in &sw.rows {
-        let m = r.moduli.map(|v| cell(v, &|v| format!("{v:.6e}")));
-        let d = r
-            .rel(&sw.linear)
-            .map(|v| cell(v, &crate::compare::anchor::percent));
-        let ev = r
-            .events
-            .map_or("-".into(), |[o, c, s]| format!("{o}/{c}/{s}"));
-        let _ = writeln!(
-            t,
-            "| {} | {:e} | {} | {} | {} | {} | {} | {} | {ev} |",
-            r.code, r.strain, m[0], m[1], m[2], d[0], d[1], d[2]
-        );
+        let row = cells(r, &sw.linear, [&six, &crate::compare::anchor::percent], "-");
+        let _ = writeln!(t, "| {} |", row.join(" | "));
     }
     t.push_str(&format!("\n{}\n", summary(sw)));
     if !sw.errors.is_empty() {
