@@ -291,6 +291,8 @@ fn chart(sw: &Sweep, k: usize) -> Chart {
             let mark = if c == 0 { Mark::Line } else { Mark::Open };
             Series::new(code, pts, mark, colour(c))
         })
+        // a code that does not measure this modulus (LIGGGHTS's pure shear) is left out
+        .filter(|s| !s.points.is_empty())
         .collect();
     let (x0, x1) = (sw.strains[0], sw.strains[sw.strains.len() - 1]);
     if let Some(l) = sw.linear[k] {
