@@ -56,17 +56,20 @@ pub enum Fault {
     LooseRelaxation,
     /// Poisson ratio 0.3 instead of the material's.
     Poisson03,
+    /// LAMMPS: the radii written in the data file's diameter column (grains half as big).
+    RadiiAsDiameters,
 }
 
 impl Fault {
     /// Every fault, in `--plant` order.
-    pub const ALL: [Fault; 6] = [
+    pub const ALL: [Fault; 7] = [
         Fault::LammpsRemapX,
         Fault::LammpsPxy,
         Fault::YadeRatcheting,
         Fault::DoubleStep,
         Fault::LooseRelaxation,
         Fault::Poisson03,
+        Fault::RadiiAsDiameters,
     ];
 
     /// The `--plant` name.
@@ -78,6 +81,7 @@ impl Fault {
             Fault::DoubleStep => "double-step",
             Fault::LooseRelaxation => "loose-relaxation",
             Fault::Poisson03 => "poisson-0.3",
+            Fault::RadiiAsDiameters => "radii-as-diameters",
         }
     }
 
@@ -89,7 +93,7 @@ impl Fault {
     /// The code the fault belongs to (None: any code, the first one run).
     pub fn code(self) -> Option<&'static str> {
         match self {
-            Fault::LammpsRemapX | Fault::LammpsPxy => Some("lammps"),
+            Fault::LammpsRemapX | Fault::LammpsPxy | Fault::RadiiAsDiameters => Some("lammps"),
             Fault::YadeRatcheting => Some("yade"),
             _ => None,
         }
@@ -107,7 +111,7 @@ impl Fault {
             Fault::DoubleStep => s.dt = 2.0 * s.dt_crit,
             Fault::LooseRelaxation => s.tol = 1e-4,
             Fault::Poisson03 => s.material.poisson = 0.3,
-            Fault::LammpsRemapX | Fault::LammpsPxy => {}
+            Fault::LammpsRemapX | Fault::LammpsPxy | Fault::RadiiAsDiameters => {}
         }
         s
     }

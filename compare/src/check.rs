@@ -174,6 +174,49 @@ impl Comparison {
         self
     }
 
+    /// The comparison with a code that failed to run for a catalogued cause `id` (for example
+    /// `unstable-time-step`): one failed check [`RAN`] of run `label`, its note `evidence` (the
+    /// line of the code's log that shows the cause), and the cause named for it.
+    pub fn with_failed_run(mut self, label: &str, id: &str, evidence: &str) -> Self {
+        let title = Catalogue::builtin()
+            .get(id)
+            .map_or_else(|| id.to_string(), |c| c.title.clone());
+        self.checks.push(Check {
+            run: label.into(),
+            code: label.into(),
+            quantity: RAN.into(),
+            group: Group::Consistency,
+            value: None,
+            reference: None,
+            diff: None,
+            tolerance: Tolerance {
+                rel: 0.0,
+                reason: "a code that stops with an error gives no result".into(),
+            },
+            verdict: Verdict::Fail,
+            note: Some(evidence.into()),
+            causes: vec![id.into()],
+        });
+        self.causes.push(CauseMatch {
+            run: label.into(),
+            id: id.into(),
+            title,
+            quantities: vec![RAN.into()],
+        });
+        self.runs.push(RunSummary {
+            label: label.into(),
+            code: label.into(),
+            code_version: String::new(),
+            verdict: Verdict::Fail,
+            passed: 0,
+            marginal: 0,
+            failed: 1,
+            not_available: 0,
+        });
+        self.verdict = Verdict::Fail;
+        self
+    }
+
     /// The checks of one run.
     pub fn checks_of<'a>(&'a self, label: &'a str) -> impl Iterator<Item = &'a Check> + 'a {
         self.checks.iter().filter(move |c| c.run == label)
@@ -391,7 +434,48 @@ pub fn consistency_ids() -> Vec<String> {
     for s in Stage::ALL {
         ids.push(format!("consistency.{}.moduli", s.key()));
     }
+    for t in TestName::ALL {
+        ids.push(format!("consistency.{}.residual", t.key()));
+    }
+    ids.push(RAN.to_string());
     ids
+}
+
+/// Key of the relaxation tolerance the user requested (`validate --tol`) in a result's extensions:
+/// when given, each test's residual is checked against it.
+pub const KEY_REQUESTED_TOL: &str = "requested_tol";
+
+/// Id of the check that a code ran at all ([`Comparison::with_failed_run`]).
+pub const RAN: &str = "run.completed";
+
+/// Each test's final force-imbalance ratio against the requested tolerance (none without
+/// [`KEY_REQUESTED_TOL`]): a run that stopped above it did not relax to what was asked, however
+/// little its moduli moved (marginal up to 3x, failed above or not a number).
+fn residual_checks(run: &Run) -> Vec<Check> {
+    let r = &run.result;
+    let Some(tol) = r.extra.get(KEY_REQUESTED_TOL).and_then(|v| v.as_f64()) else {
+        return Vec::new();
+    };
+    TestName::ALL
+        .iter()
+        .filter_map(|t| t.get(&r.tests).map(|tr| (t, tr.residual)))
+        .map(|(t, residual)| Check {
+            run: run.label.clone(),
+            code: r.code.clone(),
+            quantity: format!("consistency.{}.residual", t.key()),
+            group: Group::Consistency,
+            value: Some(residual),
+            reference: Some(tol),
+            diff: Some(residual),
+            tolerance: Tolerance {
+                rel: tol,
+                reason: format!("the relaxation must stop at the requested --tol {tol:e}"),
+            },
+            verdict: Verdict::judge(residual, tol),
+            note: None,
+            causes: Vec::new(),
+        })
+        .collect()
 }
 
 /// Every id a check can have: the quantities and the consistency checks.
@@ -488,6 +572,7 @@ pub fn consistency_checks(run: &Run) -> Vec<Check> {
             "moduli follow from the stress changes by the schema's formulas; 1e-12 admits round-off",
         ));
     }
+    v.extend(residual_checks(run));
     v
 }
 

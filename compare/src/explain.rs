@@ -214,6 +214,23 @@ pub fn teaching_page(c: &Comparison) -> String {
             );
         }
     }
+    out + &not_run_section(c)
+}
+
+/// The codes that stopped without a result, each with its cause and the evidence
+/// ([`Comparison::with_failed_run`]).
+fn not_run_section(c: &Comparison) -> String {
+    let mut out = String::new();
+    for run in c.runs.iter().filter(|r| c.result(&r.label).is_none()) {
+        let _ = writeln!(out, "\n## {} (stopped without a result)\n", run.label);
+        for m in c.causes.iter().filter(|m| m.run == run.label) {
+            let evidence = c
+                .checks_of(&run.label)
+                .find_map(|k| k.note.clone())
+                .unwrap_or_default();
+            let _ = writeln!(out, "Likely cause: {} (`{}`): {evidence}.", m.title, m.id);
+        }
+    }
     out
 }
 

@@ -59,7 +59,7 @@ pub struct ValidateArgs {
     pub executables: Executables,
     /// Plant a known mistake in one reference code's input (its own code, else the first of
     /// --codes), to see the report catch it: lammps-remap-x, lammps-pxy, yade-ratcheting,
-    /// double-step, loose-relaxation, poisson-0.3 (docs/faults.md).
+    /// double-step, loose-relaxation, poisson-0.3, radii-as-diameters (docs/faults.md).
     #[arg(long, value_name = "FAULT")]
     pub plant: Option<String>,
 }

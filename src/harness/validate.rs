@@ -116,14 +116,58 @@ fn cached(
     )
 }
 
-/// Run each code (reusing a finished result); the results, and a line for each code that failed.
+/// What the codes gave: their results, a line for each code that failed, and for each failed code
+/// whose log shows why (a catalogue cause), its name, the cause and that line of its log.
+struct CodeRuns {
+    runs: Vec<Run>,
+    errors: Vec<String>,
+    explained: Vec<(String, &'static str, String)>,
+}
+
+/// The catalogue cause a failed code's log shows, with the first line that shows it: a numerical
+/// instability (atoms lost or out of range, a nan, a run that blew up) is `unstable-time-step`; the
+/// force-imbalance ratio divided by a zero contact force (no grain touches another, on positions
+/// where crossdem found contacts: the code's grains are smaller) is `grain-size`.
+fn failure_cause(log: &Path) -> Option<(&'static str, String)> {
+    let text = std::fs::read_to_string(log).ok()?;
+    text.lines().find_map(|l| {
+        let lower = l.to_lowercase();
+        let unstable = lower.contains("lost atoms")
+            || lower.contains("out of range atoms")
+            || lower.contains("blew up")
+            || lower
+                .split(|c: char| !c.is_ascii_alphanumeric())
+                .any(|w| w == "nan");
+        let no_contact =
+            lower.contains("divide by 0") && (lower.contains("fratio") || lower.contains("tratio"));
+        let cause = match (unstable, no_contact) {
+            (true, _) => "unstable-time-step",
+            (false, true) => "grain-size",
+            _ => return None,
+        };
+        Some((cause, format!("{}: {}", log.display(), l.trim())))
+    })
+}
+
+/// The result with the relaxation tolerance the user requested, so that its residuals are
+/// checked against it ([`compare::check::KEY_REQUESTED_TOL`]).
+fn with_requested_tol(mut r: ModuliResult, tol: f64) -> ModuliResult {
+    r.extra.insert(
+        compare::check::KEY_REQUESTED_TOL.into(),
+        serde_json::json!(tol),
+    );
+    r
+}
+
+/// Run each code (reusing a finished result).
 fn run_codes(
     s: &ValidateSettings,
     (packing, packing_path): (&Packing, &Path),
     spec: &TestSpec,
-) -> (Vec<Run>, Vec<String>) {
+) -> CodeRuns {
     let mut runs = Vec::new();
     let mut errors = Vec::new();
+    let mut explained = Vec::new();
     for &code in &s.wanted {
         let dir = s.out.join(code.name());
         let planted = s.plant.filter(|(_, name)| *name == code.name());
@@ -148,12 +192,21 @@ fn run_codes(
         match result {
             Ok(r) => runs.push(Run {
                 label: code.name().into(),
-                result: r,
+                result: with_requested_tol(r, s.tol),
             }),
-            Err(e) => errors.push(format!("{}: {e:#}", code.name())),
+            Err(e) => {
+                if let Some((cause, line)) = failure_cause(&dir.join("log.txt")) {
+                    explained.push((code.name().to_string(), cause, line));
+                }
+                errors.push(format!("{}: {e:#}", code.name()));
+            }
         }
     }
-    (runs, errors)
+    CodeRuns {
+        runs,
+        errors,
+        explained,
+    }
 }
 
 /// Append a section of lines to report.md (nothing when there are none).
@@ -284,8 +337,12 @@ pub fn validate(s: &ValidateSettings) -> anyhow::Result<Outcome> {
     let (comparison, errors) = match &s.golden {
         Some(g) => (compare::regression(&ours, g), Vec::new()),
         None => {
-            let (runs, errors) = run_codes(s, pp, &spec);
-            if runs.is_empty() {
+            let CodeRuns {
+                runs,
+                errors,
+                explained,
+            } = run_codes(s, pp, &spec);
+            if runs.is_empty() && explained.is_empty() {
                 return Err(anyhow::anyhow!(
                     "no reference code ran ({}); see each code's log.txt under {}",
                     errors.join("; "),
@@ -294,9 +351,14 @@ pub fn validate(s: &ValidateSettings) -> anyhow::Result<Outcome> {
             }
             let ours = Run {
                 label: "crossdem".into(),
-                result: ours,
+                result: with_requested_tol(ours, s.tol),
             };
-            (compare::compare(ours, runs), errors)
+            let c = explained
+                .iter()
+                .fold(compare::compare(ours, runs), |c, (code, cause, line)| {
+                    c.with_failed_run(code, cause, line)
+                });
+            (c, errors)
         }
     };
     let comparison = comparison.anchored(&run_linear(s, pp, &spec)?);
@@ -336,4 +398,32 @@ fn write_report(comparison: &Comparison, out: &Path) -> anyhow::Result<()> {
     compare::write_reports(comparison, out, true)
         .with_context(|| format!("cannot write the reports to {}", out.display()))?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::failure_cause;
+
+    fn cause_of(log: &str) -> Option<&'static str> {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("log.txt");
+        std::fs::write(&path, log).unwrap();
+        failure_cause(&path).map(|(cause, line)| {
+            assert!(line.contains("log.txt: "), "{line}");
+            cause
+        })
+    }
+
+    #[test]
+    fn a_failed_codes_log_names_its_cause_or_none() {
+        let lost = "Step v_imbalance\n10 0.0007\nERROR: Lost atoms: original 250 current 57\n";
+        assert_eq!(cause_of(lost), Some("unstable-time-step"));
+        assert_eq!(cause_of("10 -nan 3.0\n"), Some("unstable-time-step"));
+        let divide = "ERROR on proc 0: Variable fratio: Divide by 0 in variable formula\n";
+        assert_eq!(cause_of(divide), Some("grain-size"));
+        assert_eq!(
+            cause_of("timings in nanoseconds\nERROR: Unknown command\n"),
+            None
+        );
+    }
 }

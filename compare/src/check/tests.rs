@@ -330,3 +330,39 @@ fn labels_are_made_unique() {
     let c = compare(run("crossdem", base()), vec![run("crossdem", base())]);
     assert_eq!(c.runs[1].label, "crossdem#2");
 }
+
+#[test]
+fn a_residual_above_the_requested_tol_fails_however_little_the_moduli_moved() {
+    let with_tol = |residual: f64| {
+        let mut r = as_code("lammps");
+        r.extra.insert(KEY_REQUESTED_TOL.into(), 1e-8.into());
+        r.tests.biaxial.as_mut().unwrap().residual = residual;
+        against_base(r)
+    };
+    let c = with_tol(1e-4);
+    let k = check(&c, "consistency.biaxial.residual");
+    assert_eq!(k.verdict, Verdict::Fail);
+    assert!(k.causes.contains(&"relaxation-not-converged".to_string()));
+    assert_eq!(check(&c, "relaxed.mu_biaxial").verdict, Verdict::Pass);
+    // an honest run stops at or below the tolerance, and without a requested tol nothing is checked
+    assert!(with_tol(1e-8).passed());
+    assert!(!against_base(as_code("lammps"))
+        .checks
+        .iter()
+        .any(|k| k.quantity.ends_with(".residual")));
+}
+
+#[test]
+fn a_code_that_blew_up_fails_with_the_cause_from_its_log() {
+    let c = against_base(as_code("lammps")).with_failed_run(
+        "yade",
+        "unstable-time-step",
+        "log.txt: ERROR: Lost atoms",
+    );
+    assert_eq!(c.verdict, Verdict::Fail);
+    let k = c.checks_of("yade").next().unwrap();
+    assert_eq!((k.quantity.as_str(), k.verdict), (RAN, Verdict::Fail));
+    assert_eq!(causes_of(&c), ["unstable-time-step"]);
+    assert_eq!(c.runs.last().unwrap().failed, 1);
+    assert!(crate::explain::teaching_page(&c).contains("Lost atoms"));
+}

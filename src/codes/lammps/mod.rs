@@ -82,7 +82,11 @@ impl ReferenceCode for Lammps {
         };
         write(
             "packing.data",
-            input::data_file(packing, &source, spec.material.density),
+            input::data_file(
+                &planted_radii(packing, spec),
+                &source,
+                spec.material.density,
+            ),
         )?;
         write("setup.lmp", input::setup_file(packing, spec))?;
         write("measure.lmp", input::measure_file())?;
@@ -111,4 +115,15 @@ impl ReferenceCode for Lammps {
     ) -> anyhow::Result<ModuliResult> {
         parse::parse(self.name(), dir, packing, packing_path, spec)
     }
+}
+
+/// The packing the data file is written from: the packing itself, or with the planted fault
+/// `radii-as-diameters` (`validate --plant`) its radii halved, as when the radius is written in
+/// the diameter column.
+fn planted_radii(packing: &Packing, spec: &TestSpec) -> Packing {
+    let mut p = packing.clone();
+    if spec.fault == Some(crate::spec::Fault::RadiiAsDiameters) {
+        p.radius.iter_mut().for_each(|r| *r *= 0.5);
+    }
+    p
 }
