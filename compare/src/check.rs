@@ -419,7 +419,7 @@ fn relative(d: f64, scale: f64) -> f64 {
     }
 }
 
-/// Ids of the consistency checks, which compare a result with itself.
+/// Ids of the consistency checks every result gets, which compare a result with itself.
 pub fn consistency_ids() -> Vec<String> {
     let mut ids = vec![
         "consistency.stress.symmetry".to_string(),
@@ -434,10 +434,6 @@ pub fn consistency_ids() -> Vec<String> {
     for s in Stage::ALL {
         ids.push(format!("consistency.{}.moduli", s.key()));
     }
-    for t in TestName::ALL {
-        ids.push(format!("consistency.{}.residual", t.key()));
-    }
-    ids.push(RAN.to_string());
     ids
 }
 
@@ -478,10 +474,15 @@ fn residual_checks(run: &Run) -> Vec<Check> {
         .collect()
 }
 
-/// Every id a check can have: the quantities and the consistency checks.
+/// Every id a check can have: the quantities, the consistency checks, the residuals against a
+/// requested tolerance and [`RAN`].
 pub fn all_ids() -> Vec<String> {
     let mut ids: Vec<String> = Quantity::all().iter().map(Quantity::id).collect();
     ids.extend(consistency_ids());
+    for t in TestName::ALL {
+        ids.push(format!("consistency.{}.residual", t.key()));
+    }
+    ids.push(RAN.to_string());
     ids
 }
 
