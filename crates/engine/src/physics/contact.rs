@@ -24,21 +24,32 @@ pub trait ContactLaw: Sync + Send {
     fn normal_force(&self, delta: f64, r_star: f64) -> f64;
     /// Normal stiffness dF_n/d(delta), N/m.
     fn normal_stiffness(&self, delta: f64, r_star: f64) -> f64;
-    /// Tangential stiffness at this overlap, N/m (0 for a frictionless law).
-    fn tangential_stiffness(&self, delta: f64, r_star: f64) -> f64;
+    /// Tangential stiffness at this overlap, N/m (by default 0: a frictionless law).
+    fn tangential_stiffness(&self, _delta: f64, _r_star: f64) -> f64 {
+        0.0
+    }
     /// Advance the tangential force on grain i by one increment: `du` is the displacement of j's
     /// contact point relative to i's over the increment, `twist` the mean spin about `n` times the
-    /// increment (rad). Returns the tangential force on i and whether the contact slid.
+    /// increment (rad). Returns the tangential force on i and whether the contact slid (by
+    /// default none, never).
+    #[inline(always)]
     fn tangential(
         &self,
-        hist: &mut Self::History,
-        geo: &Geometry,
-        du: &Vector3<f64>,
-        twist: f64,
-        f_n: f64,
-    ) -> (Vector3<f64>, bool);
-    /// The largest tangential force a contact with normal force `f_n` carries (Coulomb), N.
-    fn friction_cap(&self, f_n: f64) -> f64;
-    /// The stored tangential force on i (zero for a memoryless law).
-    fn stored_tangential(&self, hist: &Self::History) -> Vector3<f64>;
+        _hist: &mut Self::History,
+        _geo: &Geometry,
+        _du: &Vector3<f64>,
+        _twist: f64,
+        _f_n: f64,
+    ) -> (Vector3<f64>, bool) {
+        (Vector3::zeros(), false)
+    }
+    /// The largest tangential force a contact with normal force `f_n` carries (Coulomb), N (by
+    /// default no cap).
+    fn friction_cap(&self, _f_n: f64) -> f64 {
+        f64::INFINITY
+    }
+    /// The stored tangential force on i (by default zero: a memoryless law).
+    fn stored_tangential(&self, _hist: &Self::History) -> Vector3<f64> {
+        Vector3::zeros()
+    }
 }

@@ -1,8 +1,7 @@
 //! Frictionless Hertz law: F_n = (4/3) E* sqrt(R*) delta^(3/2), the paper's (2/3) C_n R^(1/2) w^(3/2).
 
-use super::{ContactLaw, Geometry};
+use super::ContactLaw;
 use crate::material::Material;
-use nalgebra::Vector3;
 
 /// Hertz normal force only; no history, no torques.
 #[derive(Debug, Clone, Copy)]
@@ -33,26 +32,6 @@ impl ContactLaw for Hertz {
     }
     fn normal_stiffness(&self, delta: f64, r_star: f64) -> f64 {
         2.0 * self.e_star * (r_star * delta).sqrt()
-    }
-    fn tangential_stiffness(&self, _: f64, _: f64) -> f64 {
-        0.0
-    }
-    #[inline(always)]
-    fn tangential(
-        &self,
-        _: &mut (),
-        _: &Geometry,
-        _: &Vector3<f64>,
-        _: f64,
-        _: f64,
-    ) -> (Vector3<f64>, bool) {
-        (Vector3::zeros(), false)
-    }
-    fn friction_cap(&self, _: f64) -> f64 {
-        f64::INFINITY
-    }
-    fn stored_tangential(&self, _: &()) -> Vector3<f64> {
-        Vector3::zeros()
     }
 }
 

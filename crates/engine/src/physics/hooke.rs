@@ -51,26 +51,6 @@ impl ContactLaw for Hooke {
     fn normal_stiffness(&self, _: f64, _: f64) -> f64 {
         self.kn
     }
-    fn tangential_stiffness(&self, _: f64, _: f64) -> f64 {
-        0.0
-    }
-    #[inline(always)]
-    fn tangential(
-        &self,
-        _: &mut (),
-        _: &Geometry,
-        _: &Vector3<f64>,
-        _: f64,
-        _: f64,
-    ) -> (Vector3<f64>, bool) {
-        (Vector3::zeros(), false)
-    }
-    fn friction_cap(&self, _: f64) -> f64 {
-        f64::INFINITY
-    }
-    fn stored_tangential(&self, _: &()) -> Vector3<f64> {
-        Vector3::zeros()
-    }
 }
 
 impl ContactLaw for HookeHistory {
