@@ -10,7 +10,7 @@ use common::fcc::LatticeSum;
 use common::packing_path;
 use crossdem::codes::lammps::output::read_contacts;
 use crossdem::codes::lammps::Lammps;
-use crossdem::codes::{run_code, Launcher, ReferenceCode, TestSpec};
+use crossdem::codes::{run_code, Job, Launcher, ReferenceCode, TestSpec};
 use crossdem::compare::{ModuliResult, ModuliSet};
 use crossdem::dynamics::Damping;
 use crossdem::io::{Packing, PackingFile};
@@ -152,7 +152,16 @@ fn run_planted(path: &Path, p: &Packing, spec: &TestSpec) -> ModuliResult {
     require_lammps();
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    Lammps.emit(p, path, spec, d).unwrap();
+    Lammps
+        .emit(
+            &Job {
+                packing: p,
+                packing_path: path,
+                spec,
+            },
+            d,
+        )
+        .unwrap();
     let setup = std::fs::read_to_string(d.join("setup.lmp")).unwrap();
     let planted = setup.replace(
         "hertz/material 6.96e10 0 2e-1",
@@ -173,7 +182,16 @@ fn run_planted(path: &Path, p: &Packing, spec: &TestSpec) -> ModuliResult {
         .status()
         .unwrap();
     assert!(status.success());
-    Lammps.parse(d, p, path, spec).unwrap()
+    Lammps
+        .parse(
+            d,
+            &Job {
+                packing: p,
+                packing_path: path,
+                spec,
+            },
+        )
+        .unwrap()
 }
 
 #[test]

@@ -11,7 +11,7 @@ mod common;
 use common::fcc::LatticeSum;
 use common::packing_path;
 use crossdem::codes::liggghts::{Liggghts, INPUT};
-use crossdem::codes::{run_code, Launcher, ReferenceCode, TestSpec};
+use crossdem::codes::{run_code, Job, Launcher, ReferenceCode, TestSpec};
 use crossdem::compare::ModuliResult;
 use crossdem::io::{Packing, PackingFile};
 use crossdem::material::Material;
@@ -180,7 +180,16 @@ fn two_mpi_processes_give_the_serial_answer() {
 
 /// Emit a run directory, replace nu = 0.2 by 0.25 in its input and run LIGGGHTS on it.
 fn plant_poisson_and_run(p: &Packing, path: &Path, spec: &TestSpec, dir: &Path) {
-    Liggghts.emit(p, path, spec, dir).unwrap();
+    Liggghts
+        .emit(
+            &Job {
+                packing: p,
+                packing_path: path,
+                spec,
+            },
+            dir,
+        )
+        .unwrap();
     let input = dir.join(INPUT);
     let text = std::fs::read_to_string(&input).unwrap();
     let line = "variable        nu equal 0.2\n";
@@ -207,7 +216,16 @@ fn a_wrong_poisson_ratio_in_the_input_fails_the_checks() {
     let spec = TestSpec::for_packing(&p, Material::default(), 1.0, 0.3, None);
     let dir = tempfile::tempdir().unwrap();
     plant_poisson_and_run(&p, &fcc_path(), &spec, dir.path());
-    let r = Liggghts.parse(dir.path(), &p, &fcc_path(), &spec).unwrap();
+    let r = Liggghts
+        .parse(
+            dir.path(),
+            &Job {
+                packing: &p,
+                packing_path: &fcc_path(),
+                spec: &spec,
+            },
+        )
+        .unwrap();
     let bad = fcc_failures(&r, &p, 1.0);
     assert!(
         bad.iter().any(|b| b.starts_with("stress differs"))
@@ -328,7 +346,14 @@ fn a_wrong_poisson_ratio_fails_the_random_packing_checks() {
     let dir = tempfile::tempdir().unwrap();
     plant_poisson_and_run(&p, &random_path(), &spec, dir.path());
     let r = Liggghts
-        .parse(dir.path(), &p, &random_path(), &spec)
+        .parse(
+            dir.path(),
+            &Job {
+                packing: &p,
+                packing_path: &random_path(),
+                spec: &spec,
+            },
+        )
         .unwrap();
     let bad = random_failures(&r, crossdem_random());
     assert!(

@@ -12,7 +12,7 @@ mod common;
 
 use common::fcc::LatticeSum;
 use common::packing_path;
-use crossdem::codes::{run_code, yade::Yade, Launcher, ReferenceCode, TestSpec};
+use crossdem::codes::{run_code, yade::Yade, Job, Launcher, ReferenceCode, TestSpec};
 use crossdem::compare::{ModuliResult, ModuliSet};
 use crossdem::dynamics::Damping;
 use crossdem::io::{Packing, PackingFile};
@@ -57,7 +57,15 @@ fn run(p: &Packing, path: &Path, spec: &TestSpec, dir: &Path) -> ModuliResult {
 /// Emit, plant `nu = 0.25` in the input (and `max_steps` relaxation steps), run and parse.
 fn run_planted(p: &Packing, path: &Path, spec: &TestSpec, max_steps: u64) -> ModuliResult {
     let dir = tempfile::tempdir().unwrap();
-    Yade.emit(p, path, spec, dir.path()).unwrap();
+    Yade.emit(
+        &Job {
+            packing: p,
+            packing_path: path,
+            spec,
+        },
+        dir.path(),
+    )
+    .unwrap();
     let input = dir.path().join("moduli.py");
     let text = std::fs::read_to_string(&input).unwrap();
     let budget = format!("\nMAX_STEPS = {max_steps} ");
@@ -80,7 +88,15 @@ fn run_planted(p: &Packing, path: &Path, spec: &TestSpec, max_steps: u64) -> Mod
         .status()
         .expect("start yade");
     assert!(status.success(), "yade failed on the planted input");
-    Yade.parse(dir.path(), p, path, spec).unwrap()
+    Yade.parse(
+        dir.path(),
+        &Job {
+            packing: p,
+            packing_path: path,
+            spec,
+        },
+    )
+    .unwrap()
 }
 
 /// crossdem's own tests on the same packing with the same spec and the same relaxation as YADE's

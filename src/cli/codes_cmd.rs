@@ -3,7 +3,7 @@
 use super::common::{check_runs, parse_strain, Executables, Failed, PhysicsArgs};
 use super::convert_cmd::PackingFormat;
 use crate::codes::runner::write_run_script;
-use crate::codes::{by_name, is_installed, not_installed, run_code, Launcher, TestSpec};
+use crate::codes::{by_name, is_installed, not_installed, run_code, Job, Launcher, TestSpec};
 use crate::compare::ModuliResult;
 use crate::io::{InputError, Packing};
 use clap::Args;
@@ -91,7 +91,12 @@ pub fn emit(a: EmitArgs) -> anyhow::Result<()> {
     let code = by_name(&a.common.code)?;
     let (packing, spec) = prepare(&a.common)?;
     std::fs::create_dir_all(&a.common.out)?;
-    code.emit(&packing, &a.common.packing, &spec, &a.common.out)?;
+    let job = Job {
+        packing: &packing,
+        packing_path: &a.common.packing,
+        spec: &spec,
+    };
+    code.emit(&job, &a.common.out)?;
     let launcher = Launcher::from_flags(a.common.launcher.as_deref(), 1)?;
     write_run_script(&a.common.out, &code.command(&a.common.out, &launcher))?;
     eprintln!(

@@ -81,34 +81,73 @@ pub fn launch(code: &dyn ReferenceCode, launcher: Option<&Launcher>, args: &[&st
     c
 }
 
-/// One reference code.
-pub trait ReferenceCode: Sync {
+/// What a code's run is made of: the packing, the file it was read from (named in the inputs and
+/// in the result) and the tests to run on it.
+#[derive(Clone, Copy)]
+pub struct Job<'a> {
+    /// The packing.
+    pub packing: &'a Packing,
+    /// The file the packing was read from.
+    pub packing_path: &'a Path,
+    /// The tests, the law and the run settings.
+    pub spec: &'a TestSpec,
+}
+
+impl Job<'_> {
+    /// The packing file's name (`fallback` when the path has none), as the inputs cite it.
+    pub fn source_name(&self, fallback: &str) -> String {
+        self.packing_path
+            .file_name()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| fallback.into())
+    }
+}
+
+/// A reference code's names.
+pub struct Names {
     /// Short name used on the command line and in results: `lammps`, `liggghts`, `yade`.
-    fn name(&self) -> &'static str;
+    pub name: &'static str,
     /// The program that runs an input (looked up on PATH unless `CROSSDEM_<PROGRAM>` names one:
     /// see [`runner::executable`]).
-    fn program(&self) -> &'static str;
+    pub program: &'static str,
     /// The Debian package that installs it.
-    fn apt_package(&self) -> &'static str;
-    /// Write a self-contained run directory for `packing` (read from `packing_path`) into `dir`.
-    fn emit(
-        &self,
-        packing: &Packing,
-        packing_path: &Path,
-        spec: &TestSpec,
-        dir: &Path,
-    ) -> anyhow::Result<()>;
+    pub apt_package: &'static str,
+}
+
+impl Names {
+    /// The names in the order of the fields: command-line name, program, Debian package.
+    pub const fn new(name: &'static str, program: &'static str, apt_package: &'static str) -> Self {
+        Names {
+            name,
+            program,
+            apt_package,
+        }
+    }
+}
+
+/// One reference code.
+pub trait ReferenceCode: Sync {
+    /// The code's names.
+    fn names(&self) -> &'static Names;
+    /// Short name used on the command line and in results: `lammps`, `liggghts`, `yade`.
+    fn name(&self) -> &'static str {
+        self.names().name
+    }
+    /// The program that runs an input.
+    fn program(&self) -> &'static str {
+        self.names().program
+    }
+    /// The Debian package that installs it.
+    fn apt_package(&self) -> &'static str {
+        self.names().apt_package
+    }
+    /// Write a self-contained run directory for `job` into `dir`.
+    fn emit(&self, job: &Job, dir: &Path) -> anyhow::Result<()>;
     /// The command that runs an emitted directory, under `launcher` where the code has MPI. It is
     /// started with `dir` as its working directory; stdout and stderr go to `dir/log.txt`.
     fn command(&self, dir: &Path, launcher: &Launcher) -> Command;
-    /// Read a finished run directory into a result (`wall_s` is set by the runner).
-    fn parse(
-        &self,
-        dir: &Path,
-        packing: &Packing,
-        packing_path: &Path,
-        spec: &TestSpec,
-    ) -> anyhow::Result<ModuliResult>;
+    /// Read a finished run directory of `job` into a result (`wall_s` is set by the runner).
+    fn parse(&self, dir: &Path, job: &Job) -> anyhow::Result<ModuliResult>;
 }
 
 /// Every reference code.

@@ -1,7 +1,7 @@
 //! Running an installed reference code on an emitted directory, with a timeout, a kept log and a
 //! clear error that names the apt package when the program is missing.
 
-use super::{ReferenceCode, TestSpec};
+use super::{Job, ReferenceCode, TestSpec};
 use crate::compare::verdict::record_verdict;
 use crate::compare::{Moduli, ModuliResult, Tests, SCHEMA};
 use crate::io::{InputError, Packing};
@@ -240,7 +240,12 @@ pub fn run_code(
         bail!("{}", not_installed(code));
     }
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
-    code.emit(packing, packing_path, spec, dir)?;
+    let job = Job {
+        packing,
+        packing_path,
+        spec,
+    };
+    code.emit(&job, dir)?;
     let cmd = code.command(dir, launcher);
     write_run_script(dir, &cmd)
         .with_context(|| format!("cannot write {}", dir.join(RUN_SCRIPT).display()))?;
@@ -248,7 +253,7 @@ pub fn run_code(
     let start = Instant::now();
     let status = run_logged(cmd, dir, code.name(), timeout, |_| {})?;
     let wall = start.elapsed().as_secs_f64();
-    let parsed = code.parse(dir, packing, packing_path, spec);
+    let parsed = code.parse(dir, &job);
     if !status.success() && parsed.is_err() {
         bail!(
             "{} exited with {status} and wrote no readable results; the end of its log ({}):\n{}",

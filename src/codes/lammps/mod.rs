@@ -15,7 +15,7 @@ pub mod law;
 pub mod output;
 mod parse;
 
-use super::{ReferenceCode, TestSpec};
+use super::{Job, Names, ReferenceCode, TestSpec};
 use crate::compare::ModuliResult;
 use crate::io::{InputError, Packing};
 use crate::measure::survey::survey;
@@ -27,46 +27,31 @@ use std::process::Command;
 /// The LAMMPS reference code.
 pub struct Lammps;
 
+/// Its names.
+static NAMES: Names = Names::new("lammps", "lmp", "lammps");
+
 /// The input's driver file.
 pub const DRIVER: &str = "in.moduli";
 
 /// Output files a run writes (removed when a directory is emitted again).
 const OUTPUTS: [&str; 2] = ["results.txt", "log.lammps"];
 
-fn source_name(packing_path: &Path) -> String {
-    packing_path
-        .file_name()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "packing".into())
-}
-
 impl ReferenceCode for Lammps {
-    fn name(&self) -> &'static str {
-        "lammps"
-    }
-    fn program(&self) -> &'static str {
-        "lmp"
-    }
-    fn apt_package(&self) -> &'static str {
-        "lammps"
+    fn names(&self) -> &'static Names {
+        &NAMES
     }
 
-    fn emit(
-        &self,
-        packing: &Packing,
-        packing_path: &Path,
-        spec: &TestSpec,
-        dir: &Path,
-    ) -> anyhow::Result<()> {
+    fn emit(&self, job: &Job, dir: &Path) -> anyhow::Result<()> {
+        let (packing, spec) = (job.packing, job.spec);
         if let Some(why) = restricted_form_error(packing.cell.matrix()) {
             return Err(InputError::field(
-                &crate::io::packing::sidecar_path(packing_path),
+                &crate::io::packing::sidecar_path(job.packing_path),
                 "h",
                 why,
             )
             .into());
         }
-        let source = source_name(packing_path);
+        let source = job.source_name("packing");
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
         for entry in std::fs::read_dir(dir)? {
             let name = entry?.file_name().to_string_lossy().into_owned();
@@ -106,14 +91,8 @@ impl ReferenceCode for Lammps {
         super::launch(self, Some(launcher), &["-in", DRIVER])
     }
 
-    fn parse(
-        &self,
-        dir: &Path,
-        packing: &Packing,
-        packing_path: &Path,
-        spec: &TestSpec,
-    ) -> anyhow::Result<ModuliResult> {
-        parse::parse(self.name(), dir, packing, packing_path, spec)
+    fn parse(&self, dir: &Path, job: &Job) -> anyhow::Result<ModuliResult> {
+        parse::parse(self.name(), dir, job.packing, job.packing_path, job.spec)
     }
 }
 

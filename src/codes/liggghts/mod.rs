@@ -12,9 +12,8 @@ mod emit;
 mod law;
 mod parse;
 
-use super::{ReferenceCode, TestSpec};
+use super::{Job, Names, ReferenceCode};
 use crate::compare::ModuliResult;
-use crate::io::Packing;
 use std::path::Path;
 use std::process::Command;
 
@@ -82,35 +81,20 @@ pub(crate) const CASES: [Case; 5] = [
 /// LIGGGHTS-PUBLIC.
 pub struct Liggghts;
 
+/// Its names.
+static NAMES: Names = Names::new("liggghts", "liggghts", "liggghts");
+
 impl ReferenceCode for Liggghts {
-    fn name(&self) -> &'static str {
-        "liggghts"
+    fn names(&self) -> &'static Names {
+        &NAMES
     }
-    fn program(&self) -> &'static str {
-        "liggghts"
-    }
-    fn apt_package(&self) -> &'static str {
-        "liggghts"
-    }
-    fn emit(
-        &self,
-        packing: &Packing,
-        packing_path: &Path,
-        spec: &TestSpec,
-        dir: &Path,
-    ) -> anyhow::Result<()> {
-        emit::write_run_dir(packing, packing_path, spec, dir)
+    fn emit(&self, job: &Job, dir: &Path) -> anyhow::Result<()> {
+        emit::write_run_dir(job.packing, job.packing_path, job.spec, dir)
     }
     fn command(&self, _dir: &Path, launcher: &crate::codes::Launcher) -> Command {
         super::launch(self, Some(launcher), &["-in", INPUT, "-log", LOG])
     }
-    fn parse(
-        &self,
-        dir: &Path,
-        packing: &Packing,
-        packing_path: &Path,
-        spec: &TestSpec,
-    ) -> anyhow::Result<ModuliResult> {
-        parse::read_run(dir, packing, packing_path, spec)
+    fn parse(&self, dir: &Path, job: &Job) -> anyhow::Result<ModuliResult> {
+        parse::read_run(dir, job.packing, job.packing_path, job.spec)
     }
 }

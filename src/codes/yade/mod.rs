@@ -4,7 +4,7 @@
 //!
 //! The emitted run directory holds `packing.csv` / `packing.json` (the packing as crossdem read
 //! it, which the input reads directly), `moduli.py` (a parameter block generated from the
-//! [`TestSpec`] followed by the fixed procedure in `moduli_body.py`) and `README.md`. The input
+//! [`TestSpec`](super::TestSpec) followed by the fixed procedure in `moduli_body.py`) and `README.md`. The input
 //! writes `reference.txt`, `contacts.txt` and one `<test>_<plus|minus>.txt` per run.
 
 mod bench;
@@ -12,9 +12,9 @@ mod input;
 mod law;
 mod output;
 
-use super::{ReferenceCode, TestSpec};
+use super::{Job, Names, ReferenceCode};
 use crate::compare::ModuliResult;
-use crate::io::{write_atomic, Packing, PackingFile};
+use crate::io::{write_atomic, PackingFile};
 use anyhow::Context;
 use std::path::Path;
 use std::process::Command;
@@ -25,31 +25,20 @@ pub const INPUT: &str = "moduli.py";
 /// YADE, run as `yade -j1 -n -x moduli.py`.
 pub struct Yade;
 
+/// Its names.
+static NAMES: Names = Names::new("yade", "yade", "yade");
+
 impl ReferenceCode for Yade {
-    fn name(&self) -> &'static str {
-        "yade"
+    fn names(&self) -> &'static Names {
+        &NAMES
     }
-    fn program(&self) -> &'static str {
-        "yade"
-    }
-    fn apt_package(&self) -> &'static str {
-        "yade"
-    }
-    fn emit(
-        &self,
-        packing: &Packing,
-        packing_path: &Path,
-        spec: &TestSpec,
-        dir: &Path,
-    ) -> anyhow::Result<()> {
+    fn emit(&self, job: &Job, dir: &Path) -> anyhow::Result<()> {
+        let (packing, spec) = (job.packing, job.spec);
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
         packing
             .write(&dir.join("packing.csv"))
             .with_context(|| format!("cannot write the packing into {}", dir.display()))?;
-        let name = packing_path
-            .file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_else(|| "packing.csv".into());
+        let name = job.source_name("packing.csv");
         let script = input::script(packing, &name, spec)?;
         write_atomic(&dir.join(INPUT), script.as_bytes())?;
         write_atomic(
@@ -63,13 +52,7 @@ impl ReferenceCode for Yade {
     fn command(&self, _dir: &Path, _launcher: &crate::codes::Launcher) -> Command {
         super::launch(self, None, &["-j1", "-n", "-x", INPUT])
     }
-    fn parse(
-        &self,
-        dir: &Path,
-        packing: &Packing,
-        packing_path: &Path,
-        spec: &TestSpec,
-    ) -> anyhow::Result<ModuliResult> {
-        output::parse(dir, packing, packing_path, spec)
+    fn parse(&self, dir: &Path, job: &Job) -> anyhow::Result<ModuliResult> {
+        output::parse(dir, job.packing, job.packing_path, job.spec)
     }
 }
