@@ -4,7 +4,7 @@
 //! initial velocities of `velocities.txt`; `affine_relax` runs the moduli input's uniaxial +e
 //! affine step and relaxation. The timed part is `O.run(n, True)` timed inside the script.
 
-use super::input::{functions, py};
+use super::input::{functions, py, with_relax};
 use super::Yade;
 use crate::codes::bench::{BenchCode, BenchScene, CodeTiming, Stage};
 use crate::io::write_atomic;
@@ -50,7 +50,8 @@ with open("bench_result.txt", "w") as f:
             % (loop_s, STEPS, float(numpy.trace(s)) / 3.0, kinetic))
 "#;
 
-/// The `affine_relax` main part: one test of the moduli input's loop.
+/// The `affine_relax` main part: one test of the moduli input's loop (`# <relax.py>` stands for the
+/// relaxation it shares with that loop).
 const AFFINE_RELAX: &str = r#"
 # ---- benchmark: the uniaxial +e affine step and relaxation, timed together ---------------------
 build_scene()
@@ -60,16 +61,7 @@ O.cell.velGrad = affine_velocity_gradient(TESTS["uniaxial"], 1.0)
 O.run(AFFINE_STEPS, True)
 O.cell.velGrad = Matrix3.Zero
 O.step()
-zero_velocities()
-for b in O.bodies:
-    b.state.blockedDOFs = ""
-it0 = O.iter
-Run.relax_start = it0
-Run.relaxing = True
-Run.residual = imbalance()
-if not Run.residual < TOL:
-    O.run(MAX_STEPS, True)
-Run.relaxing = False
+# <relax.py>
 loop_s = time.time() - t0
 steps = O.iter - it0 + AFFINE_STEPS + 1
 residual = final_imbalance()
@@ -93,7 +85,7 @@ impl BenchCode for Yade {
             .with_context(|| format!("cannot write the packing into {}", dir.display()))?;
         let mut s = functions(&scene.packing, "bench packing", &spec)?;
         if stage == Stage::AffineRelax {
-            s.push_str(AFFINE_RELAX);
+            s.push_str(&with_relax(AFFINE_RELAX));
         } else {
             let _ = writeln!(s, "WARMUP = {}\nSTEPS = {}", scene.warmup, scene.steps);
             s.push_str(STEPPING);

@@ -11,6 +11,29 @@ use std::fmt::Write as _;
 /// The procedure shared by every packing (Python, run by `yade -x`).
 const BODY: &str = include_str!("moduli_body.py");
 
+/// The relaxation at fixed cell (velocities zeroed, every DOF freed, damped dynamics until the
+/// imbalance ratio is below TOL or MAX_STEPS), at zero indent: the procedure's tests and the
+/// benchmark's `affine_relax` both run it.
+const RELAX: &str = include_str!("relax.py");
+
+/// `text` with each line `<indent># <relax.py>` replaced by [`RELAX`] at that indent.
+pub(crate) fn with_relax(text: &str) -> String {
+    let mut out = String::with_capacity(text.len() + 2 * RELAX.len());
+    for line in text.split_inclusive('\n') {
+        match line.strip_suffix("# <relax.py>\n") {
+            Some(indent) if indent.trim().is_empty() => {
+                for l in RELAX.lines() {
+                    out.push_str(indent);
+                    out.push_str(l);
+                    out.push('\n');
+                }
+            }
+            _ => out.push_str(line),
+        }
+    }
+    out
+}
+
 /// A float as a Python literal that reads back to the same bits.
 pub(crate) fn py(name: &str, x: f64) -> anyhow::Result<String> {
     if !x.is_finite() {
@@ -100,7 +123,7 @@ DAMPING = 0.7  # NewtonIntegrator.damping (local damping: no bias of the static 
         affine_steps = spec.affine_steps,
         ratchet = py_bool(spec.yade_ratcheting),
     );
-    s.push_str(BODY);
+    s.push_str(&with_relax(BODY));
     if let Law::Hooke { kn, kt } = spec.law {
         super::law::hooke_script(&mut s, kn, kt)?;
     }

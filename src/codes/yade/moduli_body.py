@@ -296,16 +296,7 @@ for test, eps in TESTS.items():
         aff_pairs, aff_sliding, aff_shear_ratio = contact_census()
         # Relaxation at fixed cell: damped dynamics until the imbalance ratio is below TOL.
         t1 = time.time()
-        zero_velocities()
-        for b in O.bodies:
-            b.state.blockedDOFs = ""
-        it0 = O.iter
-        Run.relax_start = it0
-        Run.relaxing = True
-        Run.residual = imbalance()
-        if not Run.residual < TOL:
-            O.run(MAX_STEPS, True)
-        Run.relaxing = False
+        # <relax.py>
         steps = O.iter - it0
         Run.residual = final_imbalance()
         relax_wall = time.time() - t1
