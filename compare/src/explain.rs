@@ -4,7 +4,7 @@
 
 use crate::check::{Check, Comparison, Verdict};
 use crate::quantity::{glob_match, Group};
-use crate::report::{fmt_diff, fmt_value};
+use crate::report::{fmt_diff, fmt_packing, fmt_value};
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -137,13 +137,9 @@ pub fn teaching_page(c: &Comparison) -> String {
     if let Some(r) = reference {
         let _ = writeln!(
             out,
-            "Packing: `{}`, {} grains, {} contacts, Z = {:.4}, phi = {:.4}, pressure = {} Pa, \
-             alpha = {}, friction = {}, strain = {:e}.\n",
+            "Packing: `{}`, {}, pressure = {} Pa, alpha = {}, friction = {}, strain = {:e}.\n",
             r.packing,
-            r.n,
-            r.contacts,
-            r.z,
-            r.phi,
+            fmt_packing(r),
             fmt_value(Some(r.pressure)),
             r.alpha,
             r.friction,

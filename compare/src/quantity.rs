@@ -214,18 +214,8 @@ impl Quantity {
     /// Every quantity, in report order.
     pub fn all() -> Vec<Quantity> {
         use Quantity::*;
-        let mut v = vec![
-            N,
-            Alpha,
-            Friction,
-            Strain,
-            Contacts,
-            Z,
-            ZNoRattlers,
-            Rattlers,
-            Phi,
-            Pressure,
-        ];
+        let mut v = vec![N, Alpha, Friction, Strain, Contacts];
+        v.extend([Z, ZNoRattlers, Rattlers, Phi, Pressure]);
         v.extend(COMPONENTS.iter().map(|&(_, i, j)| Stress(i, j)));
         for t in TestName::ALL {
             for s in Stage::ALL {

@@ -91,6 +91,14 @@ pub fn fmt_value(v: Option<f64>) -> String {
     }
 }
 
+/// A result's packing in words: `N grains, M contacts, Z = z, phi = phi`.
+pub fn fmt_packing(r: &crate::ModuliResult) -> String {
+    format!(
+        "{} grains, {} contacts, Z = {:.4}, phi = {:.4}",
+        r.n, r.contacts, r.z, r.phi
+    )
+}
+
 /// A relative difference for a table: `0` when exact, else signed with 3 digits; `-` when absent.
 pub fn fmt_diff(v: Option<f64>) -> String {
     match v {

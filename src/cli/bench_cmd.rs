@@ -2,7 +2,7 @@
 //! reference code (LAMMPS and LIGGGHTS serial and under `mpirun -np T`, YADE with 1..T threads):
 //! particle-steps per second, crossdem's speed-up and peak memory, as a table and `bench.csv`.
 
-use super::common::{check_range, codes_to_run, named, Executables, PhysicsArgs};
+use super::common::{check_range, named, CodesFlag, Executables, PhysicsArgs};
 use crate::codes::bench::all;
 use crate::harness::bench::{bench_side_by_side, scene_for, BenchReport, BenchSettings, Measured};
 use crate::io::InputError;
@@ -29,10 +29,9 @@ pub struct BenchArgs {
     /// How --packing is read (any format of `crossdem convert`).
     #[command(flatten)]
     pub format: super::convert_cmd::PackingFormat,
-    /// Reference codes: `all` (every installed one; the others are listed), `none` or a comma
-    /// list of lammps, liggghts, yade (each must be installed).
-    #[arg(long, default_value = "all")]
-    pub codes: String,
+    /// `--codes`.
+    #[command(flatten)]
+    pub codes: CodesFlag,
     /// Largest thread (and MPI process) count.
     #[arg(long, default_value_t = 2)]
     pub threads: usize,
@@ -164,7 +163,7 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
         check_range("--n", a.n as f64, 20.0, 1e8, "need at least 20 grains")?;
     }
     a.physics.check()?;
-    let (names, missing) = codes_to_run(&a.codes, &a.executables)?;
+    let (names, missing) = a.codes.to_run(&a.executables)?;
     let codes = named(all(), &names);
     let given = match &a.packing {
         Some(p) => Some((a.format.read(p)?, p.clone())),

@@ -74,7 +74,7 @@ pub struct RunArgs {
 fn prepare(a: &CodeArgs) -> anyhow::Result<(Packing, TestSpec)> {
     a.physics.check()?;
     let strain = parse_strain(&a.strain)?;
-    super::common::check_range("--tol", a.tol, 1e-16, 1.0, "tol must be in [1e-16, 1]")?;
+    super::common::check_tol(a.tol)?;
     if a.max_steps == 0 {
         return Err(InputError::flag("--max-steps", "must be >= 1").into());
     }

@@ -108,6 +108,61 @@ pub fn parse_strain(s: &str) -> Result<Option<f64>, InputError> {
     Ok(Some(v))
 }
 
+/// Check `--tol` (1e-16 to 1) and give it back.
+pub fn check_tol(tol: f64) -> Result<f64, InputError> {
+    check_range("--tol", tol, 1e-16, 1.0, "tol must be in [1e-16, 1]")?;
+    Ok(tol)
+}
+
+/// `--strain` of the commands that compare codes.
+#[derive(clap::Args, Debug, Clone)]
+pub struct StrainFlag {
+    /// Strain amplitude or `auto`.
+    #[arg(long, default_value = "auto")]
+    pub strain: String,
+}
+
+impl StrainFlag {
+    /// The amplitude, `None` for `auto` ([`parse_strain`]).
+    pub fn value(&self) -> Result<Option<f64>, InputError> {
+        parse_strain(&self.strain)
+    }
+}
+
+/// `--tol` of the commands that run every code with one stopping rule.
+#[derive(clap::Args, Debug, Clone)]
+pub struct TolFlag {
+    /// Relaxation stopping tolerance on the force-imbalance ratio, for every code.
+    #[arg(long, default_value_t = 1e-8)]
+    pub tol: f64,
+}
+
+impl TolFlag {
+    /// The tolerance, checked ([`check_tol`]).
+    pub fn value(&self) -> Result<f64, InputError> {
+        check_tol(self.tol)
+    }
+}
+
+/// `--codes` of the commands that time or measure every installed code.
+#[derive(clap::Args, Debug, Clone)]
+pub struct CodesFlag {
+    /// Reference codes: `all` (every installed one; the others are listed), `none` or a comma
+    /// list of lammps, liggghts, yade (each must be installed).
+    #[arg(long, default_value = "all")]
+    pub codes: String,
+}
+
+impl CodesFlag {
+    /// The codes to run and a line for each left out ([`codes_to_run`]).
+    pub fn to_run(
+        &self,
+        executables: &Executables,
+    ) -> Result<(Vec<&'static str>, Vec<String>), InputError> {
+        codes_to_run(&self.codes, executables)
+    }
+}
+
 /// Check the common physics flags: alpha >= 0, friction >= 0.
 pub fn check_law(alpha: f64, friction: f64) -> Result<(), InputError> {
     check_range("--alpha", alpha, 0.0, 1e6, "alpha must be >= 0")?;

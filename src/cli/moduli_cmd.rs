@@ -1,6 +1,6 @@
 //! `crossdem moduli`: the paper's three small-strain tests on a static packing, as JSON on stdout.
 
-use super::common::{check_range, parse_strain, Failed, PhysicsArgs};
+use super::common::{check_range, check_tol, parse_strain, Failed, PhysicsArgs};
 use crate::dynamics::Damping;
 use crate::io::InputError;
 use crate::physics::timestep::check_step;
@@ -118,7 +118,7 @@ pub fn compute(
 ) -> anyhow::Result<(String, Vec<String>)> {
     a.physics.check()?;
     let strain = parse_strain(&a.strain)?;
-    check_range("--tol", a.tol, 1e-16, 1.0, "tol must be in [1e-16, 1]")?;
+    check_tol(a.tol)?;
     check_range(
         "--dt-factor",
         a.dt_factor,

@@ -1,7 +1,7 @@
 //! `crossdem speed-vs-error`: wall time against the error of K and mu for every route to the
 //! relaxed moduli, with the exact linear response as the reference.
 
-use super::common::{check_runs, codes_to_run, named, parse_strain, Executables, PhysicsArgs};
+use super::common::{check_runs, named, CodesFlag, Executables, PhysicsArgs, StrainFlag};
 use crate::codes::{all, TestSpec};
 use crate::harness::speed::{run_ladder, to_csv, to_markdown, SpeedSettings};
 use crate::harness::speed_plot::write_plot;
@@ -22,16 +22,15 @@ pub struct SpeedArgs {
     /// How --packing is read (any format of `crossdem convert`).
     #[command(flatten)]
     pub format: super::convert_cmd::PackingFormat,
-    /// Reference codes: `all` (every installed one; the others are listed), `none` or a comma
-    /// list of lammps, liggghts, yade (each must be installed).
-    #[arg(long, default_value = "all")]
-    pub codes: String,
+    /// `--codes`.
+    #[command(flatten)]
+    pub codes: CodesFlag,
     /// Material and contact law.
     #[command(flatten)]
     pub physics: PhysicsArgs,
-    /// Strain amplitude or `auto`.
-    #[arg(long, default_value = "auto")]
-    pub strain: String,
+    /// `--strain`.
+    #[command(flatten)]
+    pub strain: StrainFlag,
     /// Stopping tolerances, comma-separated.
     #[arg(
         long,
@@ -81,7 +80,7 @@ fn static_spec(
 /// Run the ladders and write `speed_vs_error.{png,svg,csv,md}`.
 pub fn speed_vs_error(a: SpeedArgs) -> anyhow::Result<()> {
     a.physics.check()?;
-    let strain = parse_strain(&a.strain)?;
+    let strain = a.strain.value()?;
     if a.tols.iter().any(|t| !(*t > 0.0 && *t < 1.0)) {
         return Err(InputError::flag("--tols", "every tolerance must be in (0, 1)").into());
     }
@@ -92,7 +91,7 @@ pub fn speed_vs_error(a: SpeedArgs) -> anyhow::Result<()> {
         return Err(InputError::flag("--max-steps", "must be >= 1").into());
     }
     check_runs(a.timeout, a.np)?;
-    let (names, missing) = codes_to_run(&a.codes, &a.executables)?;
+    let (names, missing) = a.codes.to_run(&a.executables)?;
     let codes = named(all(), &names);
     let given = match &a.packing {
         Some(p) => Some((a.format.read(p)?, p.clone())),

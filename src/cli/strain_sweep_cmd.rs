@@ -1,7 +1,9 @@
 //! `crossdem strain-sweep`: read and check the flags, run [`crate::harness::strain_sweep`] and
 //! print one line.
 
-use super::common::{check_range, codes_to_run, named, CodeRunArgs, Executables, PhysicsArgs};
+use super::common::{
+    check_range, codes_to_run, named, CodeRunArgs, Executables, PhysicsArgs, TolFlag,
+};
 use crate::codes;
 use crate::harness::strain_sweep::{strain_sweep, summary};
 use crate::harness::validate::ValidateSettings;
@@ -31,9 +33,9 @@ pub struct StrainSweepArgs {
     /// Strain amplitudes, a comma list (each in (0, 0.1)).
     #[arg(long, default_value = "1e-8,1e-7,1e-6,1e-5")]
     pub strains: String,
-    /// Relaxation stopping tolerance on the force-imbalance ratio, for every code.
-    #[arg(long, default_value_t = 1e-8)]
-    pub tol: f64,
+    /// `--tol`.
+    #[command(flatten)]
+    pub tol: TolFlag,
     /// Output directory (a sweep found there resumes).
     #[arg(long, default_value = "out/strain-sweep")]
     pub out: PathBuf,
@@ -65,7 +67,7 @@ fn parse_strains(s: &str) -> Result<Vec<f64>, InputError> {
 pub fn strain_sweep_cmd(a: StrainSweepArgs) -> anyhow::Result<()> {
     a.physics.check()?;
     let strains = parse_strains(&a.strains)?;
-    check_range("--tol", a.tol, 1e-16, 1.0, "tol must be in [1e-16, 1]")?;
+    let tol = a.tol.value()?;
     let launcher = a.run.launcher()?;
     let (names, missing) = codes_to_run(&a.codes, &a.executables)?;
     let packing = a.format.read(&a.packing)?;
@@ -81,7 +83,7 @@ pub fn strain_sweep_cmd(a: StrainSweepArgs) -> anyhow::Result<()> {
         alpha: a.physics.alpha,
         friction: a.physics.friction,
         strain: None,
-        tol: a.tol,
+        tol,
         timeout: a.run.timeout(),
         launcher,
         out: a.out.clone(),

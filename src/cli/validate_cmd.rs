@@ -3,7 +3,7 @@
 //! a stored golden result (regression mode).
 
 use super::common::{
-    check_range, named, parse_codes, parse_strain, CodeRunArgs, Executables, Failed, PhysicsArgs,
+    named, parse_codes, CodeRunArgs, Executables, Failed, PhysicsArgs, StrainFlag, TolFlag,
 };
 use crate::codes::{self, ReferenceCode};
 use crate::compare::verdict::{self, Overall};
@@ -34,12 +34,12 @@ pub struct ValidateArgs {
     /// Material and contact law.
     #[command(flatten)]
     pub physics: PhysicsArgs,
-    /// Strain amplitude or `auto`.
-    #[arg(long, default_value = "auto")]
-    pub strain: String,
-    /// Relaxation stopping tolerance on the force-imbalance ratio, for every code.
-    #[arg(long, default_value_t = 1e-8)]
-    pub tol: f64,
+    /// `--strain`.
+    #[command(flatten)]
+    pub strain: StrainFlag,
+    /// `--tol`.
+    #[command(flatten)]
+    pub tol: TolFlag,
     /// Compare crossdem's fresh results with this golden result instead of running other codes.
     #[arg(long)]
     pub against: Option<PathBuf>,
@@ -102,8 +102,8 @@ struct Inputs {
 /// Read and check every input: flags, codes, the golden result and the packing.
 fn inputs(a: &ValidateArgs) -> anyhow::Result<Inputs> {
     a.physics.check()?;
-    parse_strain(&a.strain)?;
-    check_range("--tol", a.tol, 1e-16, 1.0, "tol must be in [1e-16, 1]")?;
+    a.strain.value()?;
+    a.tol.value()?;
     a.run.launcher()?;
     a.executables.apply()?;
     let choice = parse_codes(&a.codes)?;
@@ -153,7 +153,7 @@ pub fn validate(a: ValidateArgs) -> anyhow::Result<()> {
     let inputs = inputs(&a)?;
     let plant = planted(a.plant.as_deref(), &inputs.wanted)?;
     let launcher = a.run.launcher()?;
-    let strain = parse_strain(&a.strain)?;
+    let strain = a.strain.value()?;
     let physics = a
         .physics
         .resolve(inputs.packing.as_ref().map(|(p, path)| (p, path.as_path())))?;
@@ -168,7 +168,7 @@ pub fn validate(a: ValidateArgs) -> anyhow::Result<()> {
         alpha: a.physics.alpha,
         friction: a.physics.friction,
         strain,
-        tol: a.tol,
+        tol: a.tol.tol,
         timeout: a.run.timeout(),
         launcher,
         out: a.out.clone(),

@@ -8,7 +8,7 @@ use crate::catalogue::Catalogue;
 use crate::check::{Check, Comparison, Verdict};
 use crate::explain::parts;
 use crate::quantity::{glob_match, Group};
-use crate::report::{cause_or_note, fmt_diff, fmt_tol, fmt_value};
+use crate::report::{cause_or_note, fmt_diff, fmt_packing, fmt_tol, fmt_value};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -132,15 +132,11 @@ fn summary(c: &Comparison, dirs: &[(String, String)], not_run: &[String]) -> Str
     if let Some(r) = c.result(&c.reference) {
         let _ = writeln!(
             s,
-            "<p>Reference <code>{}</code>. Packing: {} grains, {} contacts, Z = {:.4}, phi = {:.4}, \
-             pressure {} Pa; alpha {}, friction {}, strain {:e}. SI units, compression positive. \
-             Relative difference = (value - reference) / scale; pass: |diff| &lt;= tol, marginal: \
+            "<p>Reference <code>{}</code>. Packing: {}, pressure {} Pa; alpha {}, friction {}, \
+             strain {:e}. SI units, compression positive. Relative difference = (value - reference) / scale; pass: |diff| &lt;= tol, marginal: \
              &lt;= 3 tol, fail otherwise (docs/tolerances.md).</p>",
             escape(&c.reference),
-            r.n,
-            r.contacts,
-            r.z,
-            r.phi,
+            fmt_packing(r),
             fmt_value(Some(r.pressure)),
             r.alpha,
             r.friction,
