@@ -4,7 +4,10 @@
 //! friction), the two solvers against each other, the affine part on its own, and the residual of
 //! the solve.
 
-use crossdem::compare::{ModuliResult, ModuliSet};
+mod common;
+
+use common::moduli::worst;
+use crossdem::compare::ModuliResult;
 use crossdem::dynamics::Damping;
 use crossdem::io::Packing;
 use crossdem::lattice::fcc;
@@ -88,24 +91,6 @@ fn stiffness(p: &Packing, alpha: f64) -> Stiffness {
         sys.compute_forces(&mut c, 0.0, false);
         linear::stiffness(&sys, &c).expect("solves")
     }
-}
-
-fn values(m: &ModuliSet) -> [f64; 4] {
-    [
-        m.m.unwrap(),
-        m.k.unwrap(),
-        m.mu_pure_shear.unwrap(),
-        m.mu_biaxial.unwrap(),
-    ]
-}
-
-/// Largest relative difference over the four moduli.
-fn worst(a: &ModuliSet, b: &ModuliSet) -> f64 {
-    values(a)
-        .iter()
-        .zip(values(b))
-        .map(|(x, y)| ((x - y) / y).abs())
-        .fold(0.0, f64::max)
 }
 
 fn max_abs(c: &[[f64; 6]; 6]) -> f64 {

@@ -5,6 +5,9 @@
 //! for the rest. The runs that need LAMMPS use the real `lmp` on the 108-grain FCC crystal or with
 //! a budget of a few relaxation steps, so each takes a second or two.
 
+mod common;
+
+use common::cli::{codes_run, read_json};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -91,15 +94,8 @@ fn validate_all_runs_the_installed_codes_and_lists_the_missing_ones() {
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(report.contains("## Codes not run"), "{report}");
     assert!(report.contains("CROSSDEM_YADE"), "{report}");
-    let json: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
-    let codes: Vec<&str> = json["runs"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|r| r["code"].as_str().unwrap())
-        .collect();
-    assert_eq!(codes, ["crossdem", "lammps"]);
+    let json = read_json(&out.join("report.json"));
+    assert_eq!(codes_run(&json), ["crossdem", "lammps"]);
 }
 
 #[test]

@@ -3,8 +3,11 @@
 //! planted drift (FIRE at its old largest step, twice the stable limit, which ends in another
 //! state) is reported as not converged. See `docs/fire_friction.md`.
 
+mod common;
+
+use common::moduli::worst;
 use crossdem::codes::TestSpec;
-use crossdem::compare::{ModuliResult, ModuliSet};
+use crossdem::compare::ModuliResult;
 use crossdem::dynamics::fire::FIRE_DT_MAX;
 use crossdem::dynamics::watch::Watch;
 use crossdem::dynamics::{relax, Control, Damping, RelaxMethod, RelaxSettings};
@@ -34,14 +37,6 @@ fn run(relax: RelaxChoice, tol: f64) -> ModuliResult {
     spec.tol = tol;
     let s = ModuliSettings::new(spec, relax);
     run_moduli(p, Path::new("p.csv"), &s).expect("runs").result
-}
-
-fn worst(a: &ModuliSet, b: &ModuliSet) -> f64 {
-    let v = |m: &ModuliSet| [m.m, m.k, m.mu_pure_shear, m.mu_biaxial].map(|x| x.unwrap());
-    v(a).iter()
-        .zip(v(b))
-        .map(|(x, y)| ((x - y) / y).abs())
-        .fold(0.0, f64::max)
 }
 
 #[test]

@@ -4,6 +4,9 @@
 //! FCC crystal's known contact openings for the strain search; energy conservation of an elastic
 //! gas; the time-step guard; and the command's table itself.
 
+mod common;
+
+use common::cli::{crossdem, succeeded};
 use crossdem::compare::ModuliResult;
 use crossdem::harness::paper::mu_iso;
 use crossdem::harness::stress_test::cases::{
@@ -216,12 +219,8 @@ fn steps_above_the_stable_limit_are_refused_and_a_blow_up_names_step_and_grain()
 #[test]
 fn the_stress_test_command_gives_every_case_a_verdict_in_three_tables() {
     let dir = tempfile::tempdir().unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_crossdem"))
-        .args(["stress-test", "--out", dir.path().to_str().unwrap()])
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(0), "{err}");
+    let out = crossdem(&["stress-test", "--out", dir.path().to_str().unwrap()]);
+    succeeded(&out);
     let text = std::fs::read_to_string(dir.path().join("stress_test.json")).unwrap();
     let v: serde_json::Value = serde_json::from_str(&text).unwrap();
     let cases = v["cases"].as_array().unwrap();

@@ -4,7 +4,11 @@
 //! material from the packing's sidecar; bad `[law]` / `[material]` keys and values refused with
 //! exit 2 naming the field.
 
-use crossdem::compare::{ModuliResult, ModuliSet};
+mod common;
+
+use common::cli::{codes_run, crossdem, read_json, succeeded};
+use common::moduli::{values, worst};
+use crossdem::compare::ModuliResult;
 use crossdem::dynamics::Damping;
 use crossdem::io::{Packing, PackingFile};
 use crossdem::material::{Material, PAPER_RADII};
@@ -16,7 +20,7 @@ use crossdem::space::Cell;
 use crossdem::spec::TestSpec;
 use serde_json::Value;
 use std::path::Path;
-use std::process::{Command, Output};
+use std::process::Command;
 use std::sync::OnceLock;
 
 /// hooke's normal stiffness of these tests, N/m (about the Hertz tangent stiffness of glass
@@ -88,33 +92,10 @@ fn run(p: &Packing, alpha: f64, relax: RelaxChoice, tol: f64, strain: Option<f64
     let mut spec = TestSpec::with_law(p, Material::default(), hooke(), (alpha, 0.3), strain);
     spec.tol = tol;
     spec.max_steps = 3_000_000;
-    let s = ModuliSettings {
-        spec,
-        relax,
-        linearity: false,
-        record: None,
-        progress: crossdem::progress::silent(),
-    };
+    let s = ModuliSettings::new(spec, relax);
     run_moduli(p, Path::new("test.csv"), &s)
         .expect("runs")
         .result
-}
-
-fn values(m: &ModuliSet) -> [f64; 4] {
-    [
-        m.m.unwrap(),
-        m.k.unwrap(),
-        m.mu_pure_shear.unwrap(),
-        m.mu_biaxial.unwrap(),
-    ]
-}
-
-fn worst(a: &ModuliSet, b: &ModuliSet) -> f64 {
-    values(a)
-        .iter()
-        .zip(values(b))
-        .map(|(x, y)| ((x - y) / y).abs())
-        .fold(0.0, f64::max)
 }
 
 #[test]
@@ -198,23 +179,10 @@ fn run_kn(p: &Packing, kn: f64, strain: Option<f64>) -> ModuliResult {
     };
     let mut spec = TestSpec::with_law(p, Material::default(), law, (1.0, 0.3), strain);
     spec.tol = 1e-10;
-    let s = ModuliSettings {
-        spec,
-        relax: RelaxChoice::Exact,
-        linearity: false,
-        record: None,
-        progress: crossdem::progress::silent(),
-    };
+    let s = ModuliSettings::new(spec, RelaxChoice::Exact);
     run_moduli(p, Path::new("test.csv"), &s)
         .expect("runs")
         .result
-}
-
-fn crossdem(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_crossdem"))
-        .args(args)
-        .output()
-        .unwrap()
 }
 
 /// `validate` with every code on `packing` and extra flags: exit 0, all four codes ran and every
@@ -230,26 +198,15 @@ fn validate_all(packing: &Path, out: &Path, extra: &[&str]) -> Value {
         out.to_str().unwrap(),
     ];
     args.extend_from_slice(extra);
-    let o = crossdem(&args);
-    let (stdout, stderr) = (
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr),
-    );
-    assert_eq!(o.status.code(), Some(0), "{stdout}\n{stderr}");
-    let report: Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    let (stdout, _) = succeeded(&crossdem(&args));
+    let report = read_json(&out.join("report.json"));
     assert_eq!(report["verdict"], "pass", "{stdout}");
-    let codes: Vec<&str> = report["runs"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|r| r["code"].as_str().unwrap())
-        .collect();
+    let codes = codes_run(&report);
     for code in ["crossdem", "lammps", "liggghts", "yade"] {
         assert!(codes.contains(&code), "{code} did not run: {codes:?}");
     }
     eprintln!("{stdout}");
-    serde_json::from_str(&std::fs::read_to_string(out.join("crossdem.json")).unwrap()).unwrap()
+    read_json(&out.join("crossdem.json"))
 }
 
 // Ignored since validate anchors every modulus to the exact linear limit and searches a strain

@@ -1,6 +1,9 @@
 //! The preparation protocol and the study: relaxation below RCP, the servo's static end state,
 //! isostaticity, resumption, and every output file of `paper`.
 
+mod common;
+
+use common::cli::PAPER_FIGURES;
 use crossdem::harness::paper::{run_paper, RESULTS_COLUMNS};
 use crossdem::harness::paper_report::{write_figures, write_report};
 use crossdem::harness::scene::Scene;
@@ -144,15 +147,7 @@ fn the_study_writes_every_file_and_they_parse() {
         let m: usize = contacts.lines().nth(3).unwrap().parse().unwrap();
         assert_eq!(contacts.lines().count(), 9 + m);
     }
-    for f in [
-        "fig1a",
-        "fig1b",
-        "fig2",
-        "fig3",
-        "fig4a",
-        "fig4b",
-        "sound_speeds",
-    ] {
+    for f in PAPER_FIGURES {
         for ext in ["png", "svg"] {
             let path = dir.path().join(format!("{f}.{ext}"));
             assert!(std::fs::metadata(&path).unwrap().len() > 1000, "{path:?}");

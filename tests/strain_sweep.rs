@@ -4,6 +4,9 @@
 //! tick labels in the figures, and a recommended strain that is one of the strains and has no
 //! contact event.
 
+mod common;
+
+use common::cli::succeeded;
 use crossdem::compare::figure::svg_texts;
 use crossdem::compare::ticks::is_exponent_notation;
 use std::process::Command;
@@ -23,11 +26,7 @@ fn strain_sweep_table_figures_and_recommended_strain() {
         .arg(out.path())
         .output()
         .unwrap();
-    let (stdout, stderr) = (
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr),
-    );
-    assert_eq!(o.status.code(), Some(0), "{stdout}\n{stderr}");
+    let (stdout, _) = succeeded(&o);
     assert!(stdout.contains("Recommended strain"), "{stdout}");
 
     let csv = std::fs::read_to_string(out.path().join("strain_sweep.csv")).unwrap();

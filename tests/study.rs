@@ -4,6 +4,7 @@
 
 mod common;
 
+use common::cli::{crossdem, PAPER_FIGURES};
 use common::fcc::LatticeSum;
 use crossdem::compare::figure::svg_texts;
 use crossdem::compare::ticks::is_exponent_notation;
@@ -11,14 +12,6 @@ use crossdem::harness::paper::{mu_iso, sound_speeds};
 use crossdem::material::Material;
 use nalgebra::Matrix3;
 use std::path::Path;
-use std::process::{Command, Output};
-
-fn crossdem(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_crossdem"))
-        .args(args)
-        .output()
-        .unwrap()
-}
 
 fn text(b: &[u8]) -> String {
     String::from_utf8_lossy(b).into_owned()
@@ -200,17 +193,8 @@ fn three_seeds_give_means_standard_errors_and_verdicts_in_them() {
         assert!(report.contains(needle), "{needle} not in the report");
     }
     assert!(report.matches(" SE |").count() >= 9, "verdicts in SE");
-    for f in [
-        "fig1a",
-        "fig1b",
-        "fig2",
-        "fig3",
-        "fig4a",
-        "fig4b",
-        "sound_speeds",
-        "finite_size_k_over_mu",
-        "finite_size_z",
-    ] {
+    let finite_size = ["finite_size_k_over_mu", "finite_size_z"];
+    for f in PAPER_FIGURES.iter().chain(&finite_size) {
         check_figure_ticks(&out.join(format!("{f}.svg")));
     }
     let fig1 = std::fs::read_to_string(out.join("fig1a.svg")).unwrap();

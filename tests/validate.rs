@@ -4,40 +4,24 @@
 //! counted), every quantity must carry a tolerance with its reason and a verdict, and LIGGGHTS's
 //! pure shear must be reported as not available with its reason, never as a number.
 
-use serde_json::Value;
-use std::process::Command;
+mod common;
+
+use common::cli::{codes_run, crossdem, read_json, succeeded};
 
 #[test]
 fn validate_prepares_a_packing_and_all_four_codes_agree() {
     let out = tempfile::tempdir().unwrap();
-    let o = Command::new(env!("CARGO_BIN_EXE_crossdem"))
-        .args(["validate", "--out", out.path().to_str().unwrap()])
-        .output()
-        .unwrap();
-    let (stdout, stderr) = (
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr),
-    );
-    assert_eq!(o.status.code(), Some(0), "{stdout}\n{stderr}");
+    let o = crossdem(&["validate", "--out", out.path().to_str().unwrap()]);
+    succeeded(&o);
 
     // the packing came from prepare, at the requested pressure
-    let meta: Value = serde_json::from_str(
-        &std::fs::read_to_string(out.path().join("prepare/packing.json")).unwrap(),
-    )
-    .unwrap();
+    let meta = read_json(&out.path().join("prepare/packing.json"));
     let p = meta["pressure"].as_f64().unwrap();
     assert!((p - 1e5).abs() < 1e-3 * 1e5, "prepared at {p} Pa");
 
-    let report: Value =
-        serde_json::from_str(&std::fs::read_to_string(out.path().join("report.json")).unwrap())
-            .unwrap();
+    let report = read_json(&out.path().join("report.json"));
     assert_eq!(report["verdict"], "pass");
-    let codes: Vec<&str> = report["runs"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|r| r["code"].as_str().unwrap())
-        .collect();
+    let codes = codes_run(&report);
     for code in ["crossdem", "lammps", "liggghts", "yade"] {
         assert!(codes.contains(&code), "{code} did not run: {codes:?}");
     }

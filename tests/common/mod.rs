@@ -1,9 +1,12 @@
 //! What several test files share: the FCC lattice-sum oracle, the golden check of emitted run
-//! directories and the reference packings. (Each test file compiles its own copy and uses part of it.)
+//! directories, the reference packings, running the binary and the codes, comparing moduli. (Each
+//! test file compiles its own copy and uses part of it.)
 #![allow(dead_code)]
 
+pub mod cli;
 pub mod fcc;
 pub mod golden;
+pub mod moduli;
 
 use crossdem::codes::{is_installed, ReferenceCode};
 use std::path::{Path, PathBuf};
