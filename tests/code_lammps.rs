@@ -10,7 +10,7 @@ use common::fcc::LatticeSum;
 use common::packing_path;
 use crossdem::codes::lammps::output::read_contacts;
 use crossdem::codes::lammps::Lammps;
-use crossdem::codes::{run_code, Job, Launcher, ReferenceCode, TestSpec};
+use crossdem::codes::{Job, Launcher, ReferenceCode, TestSpec};
 use crossdem::compare::{ModuliResult, ModuliSet};
 use crossdem::dynamics::Damping;
 use crossdem::io::{Packing, PackingFile};
@@ -21,9 +21,6 @@ use crossdem::system::{Contacts, System};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::process::Stdio;
-use std::time::Duration;
-
-const TIMEOUT: Duration = Duration::from_secs(600);
 
 fn fcc_path() -> PathBuf {
     packing_path("fcc")
@@ -104,16 +101,7 @@ fn run_fcc(alpha: f64, np: usize) -> (ModuliResult, Packing) {
     let p = Packing::read(&path).unwrap();
     let spec = fcc_spec(&p, alpha);
     let dir = tempfile::tempdir().unwrap();
-    let r = run_code(
-        &Lammps,
-        &p,
-        &path,
-        &spec,
-        dir.path(),
-        TIMEOUT,
-        &Launcher::mpirun(np),
-    )
-    .unwrap();
+    let r = common::moduli::run(&Lammps, (&p, &path), &spec, dir.path(), np);
     (r, p)
 }
 
@@ -312,16 +300,7 @@ fn random500_with_friction_agrees_with_crossdem() {
     let p = Packing::read(&path).unwrap();
     let spec = random_spec(&p);
     let dir = tempfile::tempdir().unwrap();
-    let l = run_code(
-        &Lammps,
-        &p,
-        &path,
-        &spec,
-        dir.path(),
-        TIMEOUT,
-        &Launcher::default(),
-    )
-    .unwrap();
+    let l = common::moduli::run(&Lammps, (&p, &path), &spec, dir.path(), 1);
     let c = crossdem_result(&p, &path, &spec);
     assert_eq!(
         lammps_contacts(dir.path(), &p),

@@ -11,7 +11,7 @@ mod common;
 use common::fcc::LatticeSum;
 use common::packing_path;
 use crossdem::codes::liggghts::{Liggghts, INPUT};
-use crossdem::codes::{run_code, Job, Launcher, ReferenceCode, TestSpec};
+use crossdem::codes::{Job, Launcher, ReferenceCode, TestSpec};
 use crossdem::compare::ModuliResult;
 use crossdem::io::{Packing, PackingFile};
 use crossdem::material::Material;
@@ -19,7 +19,6 @@ use crossdem::protocol::moduli::{run_moduli, ModuliSettings, RelaxChoice};
 use nalgebra::{Matrix3, Vector3};
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
-use std::time::Duration;
 
 fn fcc_path() -> PathBuf {
     packing_path("fcc")
@@ -30,16 +29,7 @@ fn fcc() -> Packing {
 }
 
 fn run(p: &Packing, spec: &TestSpec, dir: &Path, np: usize) -> ModuliResult {
-    run_code(
-        &Liggghts,
-        p,
-        &fcc_path(),
-        spec,
-        dir,
-        Duration::from_secs(600),
-        &Launcher::mpirun(np),
-    )
-    .unwrap_or_else(|e| panic!("LIGGGHTS run failed: {e:#}"))
+    common::moduli::run(&Liggghts, (p, &fcc_path()), spec, dir, np)
 }
 
 fn sym(m: &Matrix3<f64>) -> Matrix3<f64> {
@@ -125,28 +115,29 @@ fn assert_common(r: &ModuliResult) {
     assert!(why.contains("triclinic"), "{why}");
 }
 
-#[test]
-fn fcc_frictional_matches_the_lattice_sum() {
+/// The FCC crystal at `alpha` (friction 0.3) in one process: the result, checked against the
+/// lattice sum, and its spec.
+fn fcc_matching_the_lattice_sum(alpha: f64) -> (ModuliResult, TestSpec) {
     let p = fcc();
-    let spec = TestSpec::for_packing(&p, Material::default(), 1.0, 0.3, None);
+    let spec = TestSpec::for_packing(&p, Material::default(), alpha, 0.3, None);
     let dir = tempfile::tempdir().unwrap();
     let r = run(&p, &spec, dir.path(), 1);
     assert_common(&r);
-    let bad = fcc_failures(&r, &p, 1.0);
+    let bad = fcc_failures(&r, &p, alpha);
     assert!(bad.is_empty(), "{bad:#?}");
+    (r, spec)
+}
+
+#[test]
+fn fcc_frictional_matches_the_lattice_sum() {
+    let (r, spec) = fcc_matching_the_lattice_sum(1.0);
     let t = r.tests.uniaxial.as_ref().unwrap();
     assert!(t.residual < spec.tol && t.relax_steps == 0, "{t:?}");
 }
 
 #[test]
 fn fcc_frictionless_matches_the_lattice_sum() {
-    let p = fcc();
-    let spec = TestSpec::for_packing(&p, Material::default(), 0.0, 0.3, None);
-    let dir = tempfile::tempdir().unwrap();
-    let r = run(&p, &spec, dir.path(), 1);
-    assert_common(&r);
-    let bad = fcc_failures(&r, &p, 0.0);
-    assert!(bad.is_empty(), "{bad:#?}");
+    fcc_matching_the_lattice_sum(0.0);
 }
 
 #[test]
@@ -324,16 +315,7 @@ fn random_packing_matches_crossdem() {
     let p = Packing::read(&random_path()).expect("the committed random packing");
     let spec = random_spec(&p);
     let dir = tempfile::tempdir().unwrap();
-    let r = run_code(
-        &Liggghts,
-        &p,
-        &random_path(),
-        &spec,
-        dir.path(),
-        Duration::from_secs(600),
-        &Launcher::default(),
-    )
-    .unwrap_or_else(|e| panic!("LIGGGHTS run failed: {e:#}"));
+    let r = common::moduli::run(&Liggghts, (&p, &random_path()), &spec, dir.path(), 1);
     assert_common(&r);
     let bad = random_failures(&r, crossdem_random());
     assert!(bad.is_empty(), "{bad:#?}");

@@ -12,7 +12,7 @@ mod common;
 
 use common::fcc::LatticeSum;
 use common::packing_path;
-use crossdem::codes::{run_code, yade::Yade, Job, Launcher, ReferenceCode, TestSpec};
+use crossdem::codes::{yade::Yade, Job, Launcher, ReferenceCode, TestSpec};
 use crossdem::compare::{ModuliResult, ModuliSet};
 use crossdem::dynamics::Damping;
 use crossdem::io::{Packing, PackingFile};
@@ -24,7 +24,6 @@ use crossdem::system::{Contacts, System};
 use std::path::{Path, PathBuf};
 use std::process::Stdio;
 use std::sync::Mutex;
-use std::time::Duration;
 
 static ONE_YADE_AT_A_TIME: Mutex<()> = Mutex::new(());
 
@@ -42,16 +41,7 @@ fn spec(p: &Packing) -> TestSpec {
 
 fn run(p: &Packing, path: &Path, spec: &TestSpec, dir: &Path) -> ModuliResult {
     let _one = ONE_YADE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
-    run_code(
-        &Yade,
-        p,
-        path,
-        spec,
-        dir,
-        Duration::from_secs(600),
-        &Launcher::default(),
-    )
-    .expect("yade run")
+    common::moduli::run(&Yade, (p, path), spec, dir, 1)
 }
 
 /// Emit, plant `nu = 0.25` in the input (and `max_steps` relaxation steps), run and parse.
