@@ -2,10 +2,12 @@
 //! (N = 300 at 1 MPa, 20 + 20 steps): the CSV's columns, one row per (code, stage, procs,
 //! threads), and the same final state in every code (the identical scene). No timing assertions.
 
+mod common;
+
+use common::cli::{crossdem, succeeded};
 use crossdem::codes::bench::all;
 use crossdem::codes::is_installed;
 use std::collections::HashMap;
-use std::process::Command;
 
 type Table = Vec<HashMap<String, String>>;
 
@@ -38,18 +40,9 @@ fn rel(a: f64, b: f64) -> f64 {
 #[test]
 fn every_code_runs_the_identical_scene() {
     let out = tempfile::tempdir().unwrap();
-    let run = Command::new(env!("CARGO_BIN_EXE_crossdem"))
-        .args(["bench", "--n", "300", "--steps", "20", "--threads", "2"])
-        .arg("--out")
-        .arg(out.path())
-        .output()
-        .unwrap();
-    assert!(
-        run.status.success(),
-        "crossdem bench failed:\n{}\n{}",
-        String::from_utf8_lossy(&run.stdout),
-        String::from_utf8_lossy(&run.stderr)
-    );
+    let out_dir = out.path().to_str().unwrap();
+    let args = ["bench", "--n", "300", "--steps", "20", "--threads", "2"];
+    succeeded(&crossdem(&[&args[..], &["--out", out_dir]].concat()));
 
     let (header, rows) = read_csv(&out.path().join("bench.csv"));
     assert_eq!(

@@ -4,6 +4,7 @@
 
 mod common;
 
+use common::cli::{crossdem, succeeded};
 use common::fcc::LatticeSum;
 use crossdem::dynamics::{verlet_step, Damping};
 use crossdem::io::{Packing, PackingFile};
@@ -351,23 +352,10 @@ fn one_and_two_threads_give_the_same_bits() {
     let path = dir.path().join("p.csv");
     q.write(&path).unwrap();
     let run = |threads: &str| {
-        let out = std::process::Command::new(env!("CARGO_BIN_EXE_crossdem"))
-            .args([
-                "moduli",
-                "--packing",
-                path.to_str().unwrap(),
-                "--threads",
-                threads,
-                "--no-linearity",
-            ])
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        let mut v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        let packing = path.to_str().unwrap();
+        let args = ["moduli", "--packing", packing, "--threads", threads];
+        let (stdout, _) = succeeded(&crossdem(&[&args[..], &["--no-linearity"]].concat()));
+        let mut v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
         let o = v.as_object_mut().unwrap();
         o.remove("wall_s");
         o.remove("threads");

@@ -7,6 +7,7 @@
 mod common;
 
 use common::moduli::worst;
+use common::pooled;
 use crossdem::compare::ModuliResult;
 use crossdem::dynamics::Damping;
 use crossdem::io::Packing;
@@ -50,17 +51,6 @@ fn jammed(low: bool) -> &'static Packing {
             .expect("relaxes")
             .0
     })
-}
-
-/// Run a test body on a pool of its own with one worker, the body on the worker itself: the tests
-/// already run in parallel, and at 256 grains handing each pair loop to another thread costs more
-/// than the loop.
-fn pooled<T: Send>(f: impl FnOnce() -> T + Send) -> T {
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(1)
-        .build()
-        .expect("pool")
-        .install(f)
 }
 
 /// The strain of the dynamical runs: a tenth of the automatic amplitude, small enough that no

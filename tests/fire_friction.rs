@@ -5,6 +5,7 @@
 
 mod common;
 
+use common::cli::{crossdem, succeeded};
 use common::moduli::worst;
 use crossdem::codes::TestSpec;
 use crossdem::compare::ModuliResult;
@@ -120,25 +121,18 @@ fn speed_vs_error_rows_at_tight_tolerances_are_converged_and_exact_to_1e_3() {
     let dir = tempfile::tempdir().unwrap();
     let bin = env!("CARGO_BIN_EXE_crossdem");
     let prepared = dir.path().join("p");
-    let ok = std::process::Command::new(bin)
-        .args([
-            "prepare",
-            "--n",
-            "500",
-            "--pressure",
-            "1e6",
-            "--method",
-            "fire",
-        ])
-        .arg("--out")
-        .arg(&prepared)
-        .output()
-        .unwrap();
-    assert!(
-        ok.status.success(),
-        "{}",
-        String::from_utf8_lossy(&ok.stderr)
-    );
+    let args = [
+        "prepare",
+        "--n",
+        "500",
+        "--pressure",
+        "1e6",
+        "--method",
+        "fire",
+    ];
+    succeeded(&crossdem(
+        &[&args[..], &["--out", prepared.to_str().unwrap()]].concat(),
+    ));
     let out = dir.path().join("speed");
     let o = std::process::Command::new(bin)
         .args(["speed-vs-error", "--codes", "none", "--tols", "1e-6,1e-8"])

@@ -6,6 +6,9 @@
 
 use crossdem::io::{read_any, Packing, PackingFile, ReadOptions};
 use std::path::{Path, PathBuf};
+mod common;
+
+use common::cli::succeeded;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
@@ -398,11 +401,7 @@ fn the_readmes_own_simulation_commands_work_as_written() {
         .current_dir(d.path())
         .output()
         .unwrap();
-    assert!(
-        o.status.success(),
-        "{validate}: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    succeeded(&o);
     assert!(d.path().join("out/mine/report.md").is_file());
 }
 

@@ -8,6 +8,7 @@ mod common;
 
 use common::cli::{codes_run, crossdem, read_json, succeeded};
 use common::moduli::{values, worst};
+use common::pooled;
 use crossdem::compare::ModuliResult;
 use crossdem::dynamics::Damping;
 use crossdem::io::{Packing, PackingFile};
@@ -78,14 +79,6 @@ fn clean(n: usize, law: Option<Law>) -> Packing {
 fn hooke_256() -> &'static Packing {
     static P: OnceLock<Packing> = OnceLock::new();
     P.get_or_init(|| jammed(256, Some(hooke()), 3))
-}
-
-fn pooled<T: Send>(f: impl FnOnce() -> T + Send) -> T {
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(1)
-        .build()
-        .expect("pool")
-        .install(f)
 }
 
 fn run(p: &Packing, alpha: f64, relax: RelaxChoice, tol: f64, strain: Option<f64>) -> ModuliResult {

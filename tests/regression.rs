@@ -4,27 +4,22 @@
 //! comparison's derived tolerances. A change of the engine that moves a modulus beyond its
 //! tolerance fails here; regenerate the golden file deliberately when the change is intended.
 
+mod common;
+
+use common::cli::{crossdem, succeeded};
 use std::process::Command;
 
 fn check(name: &str) {
     let golden = format!("reference_inputs/golden/{name}.json");
     let out = tempfile::tempdir().unwrap();
-    let o = Command::new(env!("CARGO_BIN_EXE_crossdem"))
-        .args([
-            "validate",
-            "--against",
-            &golden,
-            "--out",
-            out.path().to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(
-        o.status.success(),
-        "{name}: regression check failed:\n{}\n{err}",
-        String::from_utf8_lossy(&o.stdout)
-    );
+    let out_dir = out.path().to_str().unwrap();
+    succeeded(&crossdem(&[
+        "validate",
+        "--against",
+        &golden,
+        "--out",
+        out_dir,
+    ]));
     assert!(out.path().join("report.md").exists());
 }
 

@@ -25,3 +25,14 @@ pub fn require(code: &dyn ReferenceCode) {
 pub fn packing_path(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("reference_inputs/packings/{name}.csv"))
 }
+
+/// Run a test body on a pool of its own with one worker, the body on the worker itself: the tests
+/// already run in parallel, and at 256 grains handing each pair loop to another thread costs more
+/// than the loop.
+pub fn pooled<T: Send>(f: impl FnOnce() -> T + Send) -> T {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .expect("pool")
+        .install(f)
+}
