@@ -44,6 +44,12 @@ fn expect_error(args: &[&str], needle: &str) {
     );
 }
 
+/// [`expect_error`] of `moduli --packing PACKING --out OUT`.
+fn expect_moduli_error(packing: &Path, out: &Path, needle: &str) {
+    let (p, o) = (packing.to_str().unwrap(), out.to_str().unwrap());
+    expect_error(&["moduli", "--packing", p, "--out", o], needle);
+}
+
 #[test]
 fn malformed_packings_name_file_line_and_field() {
     let cases: &[(&str, &str, &str)] = &[
@@ -106,16 +112,7 @@ fn malformed_packings_name_file_line_and_field() {
         let dir = tempfile::tempdir().unwrap();
         let p = packing(dir.path(), csv, json);
         let out = dir.path().join("out");
-        expect_error(
-            &[
-                "moduli",
-                "--packing",
-                p.to_str().unwrap(),
-                "--out",
-                out.to_str().unwrap(),
-            ],
-            needle,
-        );
+        expect_moduli_error(&p, &out, needle);
         assert!(!out.exists(), "nothing may be written for {needle}");
     }
 }
@@ -350,16 +347,7 @@ fn unwritable_outputs_are_one_line_errors_and_previous_results_stay() {
     let previous = dir.path().join("r.json");
     std::fs::write(&previous, "previous").unwrap();
     let bad = packing(dir.path(), "id,x,y,z,r\n1,0,0,0,-1\n", GOOD_JSON);
-    expect_error(
-        &[
-            "moduli",
-            "--packing",
-            bad.to_str().unwrap(),
-            "--out",
-            previous.to_str().unwrap(),
-        ],
-        "field `r`",
-    );
+    expect_moduli_error(&bad, &previous, "field `r`");
     assert_eq!(std::fs::read_to_string(&previous).unwrap(), "previous");
 }
 
