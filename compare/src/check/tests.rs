@@ -21,6 +21,15 @@ fn check<'a>(c: &'a Comparison, id: &str) -> &'a Check {
         .unwrap_or_else(|| panic!("no check {id}"))
 }
 
+/// Assert that `check` names `cause` (the message shows every cause of `c`).
+fn assert_cause(check: &Check, cause: &str, c: &Comparison) {
+    assert!(
+        check.causes.iter().any(|x| x == cause),
+        "{cause} not in {:?}",
+        c.causes
+    );
+}
+
 fn causes_of(c: &Comparison) -> Vec<&str> {
     c.causes.iter().map(|m| m.id.as_str()).collect()
 }
@@ -55,11 +64,7 @@ fn mu_off_by_three_percent_fails_and_names_the_tangential_stiffness() {
     assert_eq!(mu.verdict, Verdict::Fail);
     assert!((mu.diff.unwrap() - 0.03).abs() < 1e-12);
     assert_eq!(check(&c, "affine.K").verdict, Verdict::Pass);
-    assert!(
-        mu.causes.contains(&"tangential-stiffness".to_string()),
-        "{:?}",
-        c.causes
-    );
+    assert_cause(mu, "tangential-stiffness", &c);
     assert!(!causes_of(&c).contains(&"wrong-material-constant"));
 }
 
@@ -74,11 +79,7 @@ fn one_missing_contact_is_named() {
     assert_eq!(check(&c, "contacts").verdict, Verdict::Fail);
     let p = check(&c, "pressure");
     assert_eq!(p.verdict, Verdict::Fail);
-    assert!(
-        p.causes.contains(&"missing-contact".to_string()),
-        "{:?}",
-        c.causes
-    );
+    assert_cause(p, "missing-contact", &c);
     assert!(check(&c, "contacts")
         .causes
         .contains(&"missing-contact".to_string()));
@@ -113,11 +114,7 @@ fn pure_shear_from_sigma_xy_alone_is_named_unsymmetrised() {
     let c = against_base(r);
     let mu = check(&c, "affine.mu_pure_shear");
     assert_eq!(mu.verdict, Verdict::Fail);
-    assert!(
-        mu.causes.contains(&"unsymmetrised-stress".to_string()),
-        "{:?}",
-        c.causes
-    );
+    assert_cause(mu, "unsymmetrised-stress", &c);
     assert!(!causes_of(&c).contains(&"tangential-not-loaded"));
     assert_eq!(check(&c, "affine.mu_biaxial").verdict, Verdict::Pass);
 }
@@ -130,7 +127,7 @@ fn an_unsymmetric_tensor_is_caught_by_the_consistency_check() {
     let c = against_base(r);
     let sym = check(&c, "consistency.pure_shear.affine.symmetry");
     assert_eq!(sym.verdict, Verdict::Fail);
-    assert!(sym.causes.contains(&"unsymmetrised-stress".to_string()));
+    assert_cause(sym, "unsymmetrised-stress", &c);
 }
 
 #[test]
@@ -154,11 +151,7 @@ fn unloaded_tangential_springs_are_named() {
     assert_eq!(check(&c, "affine.K").verdict, Verdict::Pass);
     let m = check(&c, "affine.mu_biaxial");
     assert_eq!(m.verdict, Verdict::Fail);
-    assert!(
-        m.causes.contains(&"tangential-not-loaded".to_string()),
-        "{:?}",
-        c.causes
-    );
+    assert_cause(m, "tangential-not-loaded", &c);
     assert!(!causes_of(&c).contains(&"unsymmetrised-stress"));
 }
 
@@ -187,11 +180,7 @@ fn a_large_residual_widens_the_tolerance_and_an_unconverged_run_is_named() {
     let mu = check(&c, "relaxed.mu_biaxial");
     assert!(mu.tolerance.rel > 2.0 * synthetic::LIN_RELAXED);
     assert_eq!(mu.verdict, Verdict::Fail);
-    assert!(
-        mu.causes.contains(&"relaxation-not-converged".to_string()),
-        "{:?}",
-        c.causes
-    );
+    assert_cause(mu, "relaxation-not-converged", &c);
     assert_eq!(check(&c, "affine.mu_biaxial").verdict, Verdict::Pass);
 }
 
@@ -342,7 +331,7 @@ fn a_residual_above_the_requested_tol_fails_however_little_the_moduli_moved() {
     let c = with_tol(1e-4);
     let k = check(&c, "consistency.biaxial.residual");
     assert_eq!(k.verdict, Verdict::Fail);
-    assert!(k.causes.contains(&"relaxation-not-converged".to_string()));
+    assert_cause(k, "relaxation-not-converged", &c);
     assert_eq!(check(&c, "relaxed.mu_biaxial").verdict, Verdict::Pass);
     // an honest run stops at or below the tolerance, and without a requested tol nothing is checked
     assert!(with_tol(1e-8).passed());
