@@ -9,4 +9,3 @@ pub mod jam;
 pub mod moduli;
 pub mod prepare;
 pub mod strain_search;
-pub mod test_kind;

@@ -33,7 +33,7 @@ pub fn fire_dt_max(frictional: bool, spec: &TestSpec) -> f64 {
     }
 }
 
-pub use super::test_kind::TestKind;
+pub use crate::spec::TestKind;
 
 /// How to relax after the affine step.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -4,7 +4,7 @@
 //! set-up, its uniaxial +e affine step and its relaxation block. Timing is LAMMPS' own `Loop time`
 //! of the marked runs; the final state goes to `bench_result.txt`.
 
-use super::deform::{Case, Test};
+use super::deform::Case;
 use super::input::{
     case_file, data_file, frictionless, num, pair_lines, relax_block, setup_file, CHECK_EVERY,
 };
@@ -14,6 +14,7 @@ use crate::codes::bench::{
     mpi_command, mpi_configurations, BenchCode, BenchScene, CodeTiming, Stage,
 };
 use crate::measure::survey::survey;
+use crate::spec::TestKind;
 use anyhow::{anyhow, Context};
 use std::fmt::Write as _;
 use std::path::Path;
@@ -132,7 +133,7 @@ impl BenchCode for Lammps {
             }
             let overlap = survey(p, &spec.material, spec.alpha).mean_overlap_ratio;
             let case = Case {
-                test: Test::Uniaxial,
+                test: TestKind::Uniaxial,
                 sign: 1,
             };
             write("packing.data", data_file(p, "bench", density))?;

@@ -10,53 +10,13 @@
 
 use nalgebra::{Matrix3, Vector3};
 
-/// The three small-strain tests.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum Test {
-    /// eps = diag(e, 0, 0).
-    Uniaxial,
-    /// eps_xy = eps_yx = e.
-    PureShear,
-    /// eps = diag(-e, +e, 0).
-    Biaxial,
-}
-
-impl Test {
-    /// All three, in result order.
-    pub const ALL: [Test; 3] = [Test::Uniaxial, Test::PureShear, Test::Biaxial];
-
-    /// Name as in the results schema.
-    pub fn name(self) -> &'static str {
-        match self {
-            Test::Uniaxial => "uniaxial",
-            Test::PureShear => "pure_shear",
-            Test::Biaxial => "biaxial",
-        }
-    }
-
-    /// The strain tensor of amplitude `e` (tensor strain, compression positive).
-    pub fn strain(self, e: f64) -> Matrix3<f64> {
-        let mut m = Matrix3::zeros();
-        match self {
-            Test::Uniaxial => m[(0, 0)] = e,
-            Test::PureShear => {
-                m[(0, 1)] = e;
-                m[(1, 0)] = e;
-            }
-            Test::Biaxial => {
-                m[(0, 0)] = -e;
-                m[(1, 1)] = e;
-            }
-        }
-        m
-    }
-}
+use crate::spec::TestKind;
 
 /// One strained run: a test and the sign of its strain.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Case {
     /// Which test.
-    pub test: Test,
+    pub test: TestKind,
     /// +1 or -1.
     pub sign: i8,
 }
@@ -64,7 +24,7 @@ pub struct Case {
 impl Case {
     /// The six runs, in the order the input runs them.
     pub fn all() -> Vec<Case> {
-        Test::ALL
+        TestKind::ALL
             .iter()
             .flat_map(|&test| [1, -1].map(|sign| Case { test, sign }))
             .collect()
@@ -73,7 +33,7 @@ impl Case {
     /// File and log name, e.g. `uniaxial_plus`.
     pub fn name(&self) -> String {
         let s = if self.sign > 0 { "plus" } else { "minus" };
-        format!("{}_{s}", self.test.name())
+        format!("{}_{s}", self.test.key())
     }
 
     /// The deformation gradient of the protocol, F = I - s eps.
@@ -168,7 +128,7 @@ mod tests {
         let e = 1e-7;
         for c in Case::all()
             .into_iter()
-            .filter(|c| c.test != Test::PureShear)
+            .filter(|c| c.test != TestKind::PureShear)
         {
             let f = c.gradient(e);
             let d = LammpsDeformation::new(&cube(), &f);
@@ -182,7 +142,7 @@ mod tests {
     fn pure_shear_is_a_rotated_symmetric_shear() {
         let e = 2e-7;
         let c = Case {
-            test: Test::PureShear,
+            test: TestKind::PureShear,
             sign: 1,
         };
         let f = c.gradient(e);

@@ -199,7 +199,7 @@ pub fn case_file(case: &Case, p: &Packing, spec: &TestSpec, overlap: f64) -> Str
 #   eps = [{}, {}, {}]:
 # cell and grains follow F = I - s eps over {} steps of {} s,
 # that is T = {} s.",
-        case.test.name(),
+        case.test.key(),
         row(0),
         row(1),
         row(2),

@@ -2,7 +2,7 @@
 //! contacts (full precision) give the symmetric Love-Weber stress, turned back into the protocol's
 //! frame; LAMMPS' own virial is kept as a cross-check. Pa, compression positive.
 
-use super::deform::{Case, LammpsDeformation, Test};
+use super::deform::{Case, LammpsDeformation};
 use super::input;
 use super::output::{self, love_weber, read_contacts, read_log, read_results, Log, Record};
 use crate::codes::{assemble_result, TestSpec};
@@ -10,6 +10,7 @@ use crate::compare::{ModuliResult, TestResult, Tests};
 use crate::io::Packing;
 use crate::measure::{antisymmetric_max, rows, symmetric};
 use crate::spec::Fault;
+use crate::spec::TestKind;
 use anyhow::anyhow;
 use nalgebra::Matrix3;
 use serde_json::{json, Map, Value};
@@ -117,7 +118,7 @@ fn test_result(
     log: &Log,
     packing: &Packing,
     reference: &State,
-    test: Test,
+    test: TestKind,
 ) -> anyhow::Result<TestResult> {
     let spec = files.spec;
     let mut affine = Vec::new();
@@ -193,16 +194,16 @@ pub(super) fn parse(
     };
     let reference = files.state("reference", "state", None)?;
     let mut per_test = HashMap::new();
-    for test in Test::ALL {
+    for test in TestKind::ALL {
         per_test.insert(
             test,
             test_result(&mut files, &log, packing, &reference, test)?,
         );
     }
     let tests = Tests {
-        uniaxial: per_test.remove(&Test::Uniaxial),
-        pure_shear: per_test.remove(&Test::PureShear),
-        biaxial: per_test.remove(&Test::Biaxial),
+        uniaxial: per_test.remove(&TestKind::Uniaxial),
+        pure_shear: per_test.remove(&TestKind::PureShear),
+        biaxial: per_test.remove(&TestKind::Biaxial),
     };
     let method = if input::frictionless(spec) {
         "fire".to_string()
