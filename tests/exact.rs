@@ -6,7 +6,7 @@
 
 mod common;
 
-use common::moduli::worst;
+use common::moduli::{measure, worst};
 use common::pooled;
 use crossdem::compare::ModuliResult;
 use crossdem::dynamics::Damping;
@@ -18,12 +18,11 @@ use crossdem::material::PAPER_RADII;
 use crossdem::measure::survey::{auto_strain, survey};
 use crossdem::physics::{Hertz, HertzMindlin};
 use crossdem::protocol::jam::{random_packing, relax_frictionless};
-use crossdem::protocol::moduli::{run_moduli, ModuliSettings, RelaxChoice};
+use crossdem::protocol::moduli::RelaxChoice;
 use crossdem::space::Cell;
 use crossdem::spec::TestSpec;
 use crossdem::system::{Contacts, System};
 use nalgebra::Matrix3;
-use std::path::Path;
 use std::sync::OnceLock;
 
 /// A jammed packing of 256 grains relaxed frictionless to imbalance 1e-12: about 1 MPa, or that
@@ -63,10 +62,7 @@ fn run(p: &Packing, alpha: f64, relax: RelaxChoice, tol: f64, strain: Option<f64
     let mut spec = TestSpec::for_packing(p, Material::default(), alpha, 0.3, strain);
     spec.tol = tol;
     spec.max_steps = 3_000_000;
-    let s = ModuliSettings::new(spec, relax);
-    run_moduli(p, Path::new("test.csv"), &s)
-        .expect("runs")
-        .result
+    measure(p, spec, relax)
 }
 
 fn stiffness(p: &Packing, alpha: f64) -> Stiffness {

@@ -6,7 +6,7 @@
 mod common;
 
 use common::cli::{crossdem, succeeded};
-use common::moduli::worst;
+use common::moduli::{measure, worst};
 use crossdem::codes::TestSpec;
 use crossdem::compare::ModuliResult;
 use crossdem::dynamics::fire::FIRE_DT_MAX;
@@ -16,10 +16,9 @@ use crossdem::io::Packing;
 use crossdem::material::Material;
 use crossdem::measure::{self, symmetric};
 use crossdem::physics::HertzMindlin;
-use crossdem::protocol::moduli::{fire_dt_max, run_moduli, ModuliSettings, RelaxChoice, TestKind};
+use crossdem::protocol::moduli::{fire_dt_max, RelaxChoice, TestKind};
 use crossdem::protocol::prepare::{prepare, Method, PrepareJob};
 use crossdem::system::{Contacts, System};
-use std::path::Path;
 use std::sync::OnceLock;
 
 /// `crossdem prepare --n 500 --pressure 1e6 --method fire` (the defaults: seed 1, imbalance 1e-6).
@@ -36,8 +35,7 @@ fn run(relax: RelaxChoice, tol: f64) -> ModuliResult {
     let p = packing();
     let mut spec = TestSpec::for_packing(p, Material::default(), 1.0, 0.3, None);
     spec.tol = tol;
-    let s = ModuliSettings::new(spec, relax);
-    run_moduli(p, Path::new("p.csv"), &s).expect("runs").result
+    measure(p, spec, relax)
 }
 
 #[test]

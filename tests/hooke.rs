@@ -7,7 +7,7 @@
 mod common;
 
 use common::cli::{codes_run, crossdem, read_json, succeeded};
-use common::moduli::{values, worst};
+use common::moduli::{measure, values, worst};
 use common::pooled;
 use crossdem::compare::ModuliResult;
 use crossdem::dynamics::Damping;
@@ -16,7 +16,7 @@ use crossdem::material::{Material, PAPER_RADII};
 use crossdem::measure::survey::{auto_strain, survey};
 use crossdem::physics::Law;
 use crossdem::protocol::jam::{random_packing, relax_frictionless, relax_frictionless_law};
-use crossdem::protocol::moduli::{run_moduli, ModuliSettings, RelaxChoice};
+use crossdem::protocol::moduli::RelaxChoice;
 use crossdem::space::Cell;
 use crossdem::spec::TestSpec;
 use serde_json::Value;
@@ -85,10 +85,7 @@ fn run(p: &Packing, alpha: f64, relax: RelaxChoice, tol: f64, strain: Option<f64
     let mut spec = TestSpec::with_law(p, Material::default(), hooke(), (alpha, 0.3), strain);
     spec.tol = tol;
     spec.max_steps = 3_000_000;
-    let s = ModuliSettings::new(spec, relax);
-    run_moduli(p, Path::new("test.csv"), &s)
-        .expect("runs")
-        .result
+    measure(p, spec, relax)
 }
 
 #[test]
@@ -172,10 +169,7 @@ fn run_kn(p: &Packing, kn: f64, strain: Option<f64>) -> ModuliResult {
     };
     let mut spec = TestSpec::with_law(p, Material::default(), law, (1.0, 0.3), strain);
     spec.tol = 1e-10;
-    let s = ModuliSettings::new(spec, RelaxChoice::Exact);
-    run_moduli(p, Path::new("test.csv"), &s)
-        .expect("runs")
-        .result
+    measure(p, spec, RelaxChoice::Exact)
 }
 
 /// `validate` with every code on `packing` and extra flags: exit 0, all four codes ran and every

@@ -3,6 +3,7 @@
 use crossdem::codes::{run_code, Launcher, ReferenceCode, TestSpec};
 use crossdem::compare::{ModuliResult, ModuliSet};
 use crossdem::io::Packing;
+use crossdem::protocol::moduli::{run_moduli, ModuliSettings, RelaxChoice};
 use std::path::Path;
 use std::time::Duration;
 
@@ -18,6 +19,14 @@ pub fn worst(a: &ModuliSet, b: &ModuliSet) -> f64 {
         .zip(values(b))
         .map(|(x, y)| ((x - y) / y).abs())
         .fold(0.0, f64::max)
+}
+
+/// crossdem's three tests of `spec` on `p`, relaxed by `relax` ([`ModuliSettings::new`]).
+pub fn measure(p: &Packing, spec: TestSpec, relax: RelaxChoice) -> ModuliResult {
+    let s = ModuliSettings::new(spec, relax);
+    run_moduli(p, Path::new("test.csv"), &s)
+        .expect("runs")
+        .result
 }
 
 /// `code` run on the packing `p` (read from `path`) with `spec` in `dir`, under `mpirun -np np`
