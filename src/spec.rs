@@ -3,7 +3,7 @@
 
 use crate::io::Packing;
 use crate::material::Material;
-use crate::measure::survey::{auto_strain, survey_law};
+use crate::measure::survey::{auto_strain_law, survey_law};
 use crate::physics::Law;
 
 /// The tests to run on one packing, shared by crossdem and the reference codes.
@@ -38,6 +38,9 @@ pub struct TestSpec {
     pub fault: Option<Fault>,
 }
 
+/// The label of crossdem's run with a planted fault (`--plant lever-arm`), beside the true one.
+pub const PLANTED_CROSSDEM: &str = "crossdem-planted";
+
 /// A known mistake planted in one reference code's input (`validate --plant FAULT`), so that the
 /// comparison must catch it with its cause. Never active by default.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -58,11 +61,15 @@ pub enum Fault {
     Poisson03,
     /// LAMMPS: the radii written in the data file's diameter column (grains half as big).
     RadiiAsDiameters,
+    /// crossdem: the lever arm r instead of r - delta/2 in the contact-point velocity and the
+    /// torque (no code's input can express it, so it is planted in crossdem's own dynamics, run
+    /// as a second crossdem beside the true one).
+    LeverArm,
 }
 
 impl Fault {
     /// Every fault, in `--plant` order.
-    pub const ALL: [Fault; 7] = [
+    pub const ALL: [Fault; 8] = [
         Fault::LammpsRemapX,
         Fault::LammpsPxy,
         Fault::YadeRatcheting,
@@ -70,6 +77,7 @@ impl Fault {
         Fault::LooseRelaxation,
         Fault::Poisson03,
         Fault::RadiiAsDiameters,
+        Fault::LeverArm,
     ];
 
     /// The `--plant` name.
@@ -82,6 +90,7 @@ impl Fault {
             Fault::LooseRelaxation => "loose-relaxation",
             Fault::Poisson03 => "poisson-0.3",
             Fault::RadiiAsDiameters => "radii-as-diameters",
+            Fault::LeverArm => "lever-arm",
         }
     }
 
@@ -95,6 +104,7 @@ impl Fault {
         match self {
             Fault::LammpsRemapX | Fault::LammpsPxy | Fault::RadiiAsDiameters => Some("lammps"),
             Fault::YadeRatcheting => Some("yade"),
+            Fault::LeverArm => Some(PLANTED_CROSSDEM),
             _ => None,
         }
     }
@@ -111,7 +121,7 @@ impl Fault {
             Fault::DoubleStep => s.dt = 2.0 * s.dt_crit,
             Fault::LooseRelaxation => s.tol = 1e-4,
             Fault::Poisson03 => s.material.poisson = 0.3,
-            Fault::LammpsRemapX | Fault::LammpsPxy | Fault::RadiiAsDiameters => {}
+            Fault::LammpsRemapX | Fault::LammpsPxy | Fault::RadiiAsDiameters | Fault::LeverArm => {}
         }
         s
     }
@@ -145,7 +155,7 @@ impl TestSpec {
             law,
             alpha,
             friction,
-            strain: strain.unwrap_or_else(|| auto_strain(&s)),
+            strain: strain.unwrap_or_else(|| auto_strain_law(&s, &law)),
             tol: 1e-8,
             max_steps: 2_000_000,
             dt: 0.5 * s.dt_crit,

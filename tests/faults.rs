@@ -2,8 +2,9 @@
 //! FAULT` gives one reference code one known mistake, and the report must fail it and name the
 //! right cause from the catalogue, in report.json and on the explanation page. The LAMMPS faults
 //! share one demonstration packing (250 grains, 100 kPa, alpha 1), prepared once; crossdem's result
-//! and the linear limit are reused between them (same fingerprint). YADE's ratcheting gets a
-//! packing at 10 MPa, where its effect is large.
+//! and the linear limit are reused between them (same fingerprint); `lever-arm`, which no code's
+//! input can express, is planted in a second crossdem run on the same packing. YADE's ratcheting
+//! gets a packing at 10 MPa, where its effect is large.
 
 use serde_json::Value;
 use std::path::Path;
@@ -18,10 +19,16 @@ fn packing_of(out: &Path) -> Vec<String> {
     }
 }
 
-/// Run `validate --plant fault --codes code` in `out`: exit code, report.json, explain.md.
+/// Run `validate --plant fault --codes code` in `out` (`--codes none` for the fault planted in a
+/// second crossdem run): exit code, report.json, explain.md.
 fn plant(out: &Path, code: &str, fault: &str) -> (Option<i32>, Value, String) {
+    let codes = if code == "crossdem-planted" {
+        "none"
+    } else {
+        code
+    };
     let o = Command::new(env!("CARGO_BIN_EXE_crossdem"))
-        .args(["validate", "--codes", code, "--plant", fault])
+        .args(["validate", "--codes", codes, "--plant", fault])
         .args(packing_of(out))
         .args(["--out", out.to_str().unwrap()])
         .output()
@@ -77,6 +84,9 @@ fn every_planted_lammps_fault_is_caught_with_its_cause() {
         ("lammps", "double-step", "fail", "unstable-time-step"),
         // no contact at all: LAMMPS stops dividing by the zero contact force
         ("lammps", "radii-as-diameters", "fail", "grain-size"),
+        // no code's input can express it: planted in a second crossdem run (the engine's law
+        // with the lever arm r), judged against the true crossdem and the linear limit
+        ("crossdem-planted", "lever-arm", "fail", "lever-arm"),
     ];
     for case in cases {
         assert_caught(dir.path(), case);

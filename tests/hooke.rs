@@ -252,18 +252,22 @@ fn validate_all(packing: &Path, out: &Path, extra: &[&str]) -> Value {
     serde_json::from_str(&std::fs::read_to_string(out.join("crossdem.json")).unwrap()).unwrap()
 }
 
-// Ignored since validate anchors every modulus to the exact linear limit and searches a strain
-// that keeps every contact (issue 18): at that strain LAMMPS's full-radii contact point (an error
-// of the order of the overlap ratio, docs/codes/lammps.md) fails the affine pure-shear checks, and
-// LIGGGHTS's relaxed K and M sit 2e-6 off the linear limit against a 4e-7 tolerance; at the
-// unsearched strain contacts open and the verdict is `consistent, biased`. The tolerance model has
-// no term for either yet (docs/codes/lammps.md, "Tolerances" of hooke). Run with `--ignored`.
+// Under the linear anchor with the law's own `--strain auto` (survey::auto_strain_law): LAMMPS's
+// full-radii contact point is a declared law term of the order of the overlap ratio
+// (docs/codes/lammps.md), and the codes that report no initial imbalance (LIGGGHTS, YADE) have
+// their relaxation share judged against crossdem's, the imbalance of the same affine state.
 #[test]
-#[ignore = "hooke under the linear anchor: LAMMPS contact-point and LIGGGHTS relaxation terms missing"]
 fn validate_with_the_law_hooke_passes_with_all_three_codes() {
+    let r = validate_hooke(&clean(250, Some(hooke())));
+    assert_eq!(r["contact_law"]["kn"], KN);
+    assert_eq!(r["contact_law"]["kt"], 2.0 / 7.0 * KN);
+}
+
+/// [`validate_all`] of `p` under `--law hooke --kn KN`: crossdem's result, which records hooke.
+fn validate_hooke(p: &Packing) -> Value {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("hooke.csv");
-    clean(250, Some(hooke())).write(&path).unwrap();
+    p.write(&path).unwrap();
     let kn = format!("{KN}");
     let r = validate_all(
         &path,
@@ -271,8 +275,17 @@ fn validate_with_the_law_hooke_passes_with_all_three_codes() {
         &["--law", "hooke", "--kn", &kn],
     );
     assert_eq!(r["contact_law"]["name"], "hooke");
-    assert_eq!(r["contact_law"]["kn"], KN);
-    assert_eq!(r["contact_law"]["kt"], 2.0 / 7.0 * KN);
+    r
+}
+
+/// The second packing of the hooke tolerances (docs/codes/lammps.md): 500 grains, the first clean
+/// one of [`jammed`]'s seeds, so that every tolerance is checked on a packing other than the
+/// 250-grain test's. Not in CI (500 grains, four codes: several minutes loaded); run with
+/// `--ignored`.
+#[test]
+#[ignore = "the second hooke packing, 500 grains with all codes: run by hand"]
+fn validate_with_the_law_hooke_passes_on_500_grains() {
+    validate_hooke(&clean(500, Some(hooke())));
 }
 
 #[test]

@@ -10,7 +10,8 @@ use crate::check::{Comparison, Verdict};
 use crate::quantity::{Modulus, Quantity, Stage, TestName};
 use crate::schema::{ModuliResult, TestResult};
 use crate::tolerance::{
-    relaxation, tolerance, Tolerance, KEY_LINEARITY_AFFINE, KEY_LINEARITY_RELAXED,
+    relaxation, tolerance, Tolerance, KEY_INITIAL_IMBALANCE, KEY_LINEARITY_AFFINE,
+    KEY_LINEARITY_RELAXED,
 };
 use serde::Serialize;
 use serde_json::json;
@@ -110,19 +111,33 @@ impl Anchor {
 }
 
 /// The linear result as an anchor: its response is linear by construction, so its linearity
-/// errors are 0 (written into its tests, so that the tolerance counts only the run's own).
-pub fn as_anchor(linear: &ModuliResult) -> ModuliResult {
+/// errors are 0 (written into its tests, so that the tolerance counts only the run's own). The
+/// exact solve takes no affine step of its own, so it reports no force imbalance right after one;
+/// that imbalance is a property of the affine state (the same packing strained by the same e in
+/// every code), so each test takes it from crossdem's dynamic result `ours`, scaled to the linear
+/// result's strain (to first order it is proportional to e). A run that does not report its own
+/// (LIGGGHTS, YADE) then has its relaxation share judged against the imbalance its relaxation
+/// really started from, not an assumed one.
+pub fn as_anchor(linear: &ModuliResult, ours: Option<&ModuliResult>) -> ModuliResult {
     let mut a = linear.clone();
-    for t in [
-        &mut a.tests.uniaxial,
-        &mut a.tests.pure_shear,
-        &mut a.tests.biaxial,
-    ]
-    .into_iter()
-    .flatten()
-    {
+    let scale = ours.map_or(0.0, |o| linear.strain / o.strain);
+    for name in [TestName::Uniaxial, TestName::PureShear, TestName::Biaxial] {
+        let initial = ours
+            .and_then(|o| name.get(&o.tests))
+            .and_then(|t| crate::tolerance::test_extra(t, KEY_INITIAL_IMBALANCE))
+            .map(|v| v * scale)
+            .filter(|v| v.is_finite() && *v > 0.0);
+        let t = match name {
+            TestName::Uniaxial => &mut a.tests.uniaxial,
+            TestName::PureShear => &mut a.tests.pure_shear,
+            TestName::Biaxial => &mut a.tests.biaxial,
+        };
+        let Some(t) = t.as_mut() else { continue };
         t.extra.insert(KEY_LINEARITY_AFFINE.into(), json!(0.0));
         t.extra.insert(KEY_LINEARITY_RELAXED.into(), json!(0.0));
+        if let Some(v) = initial {
+            t.extra.entry(KEY_INITIAL_IMBALANCE).or_insert(json!(v));
+        }
     }
     a
 }
@@ -130,8 +145,8 @@ pub fn as_anchor(linear: &ModuliResult) -> ModuliResult {
 /// Judge every run of `c` against the linear result `linear` (crossdem's `--relax exact` on the
 /// same packing and law).
 pub fn anchor(c: &Comparison, linear: &ModuliResult) -> Anchor {
-    let lin = as_anchor(linear);
     let ours = c.results.iter().find(|r| r.result.code == "crossdem");
+    let lin = as_anchor(linear, ours.map(|o| &o.result));
     let mut checks = Vec::new();
     for run in &c.results {
         let causes: Vec<String> = c
@@ -395,4 +410,48 @@ pub fn markdown(a: &Anchor) -> String {
     }
     out.push('\n');
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::synthetic;
+
+    fn initial(r: &ModuliResult) -> Option<f64> {
+        crate::tolerance::test_extra(r.tests.biaxial.as_ref().unwrap(), KEY_INITIAL_IMBALANCE)
+    }
+
+    #[test]
+    fn the_anchor_takes_the_affine_states_imbalance_from_crossdem_scaled_by_the_strain() {
+        let mut linear = synthetic::base();
+        for t in [
+            &mut linear.tests.uniaxial,
+            &mut linear.tests.pure_shear,
+            &mut linear.tests.biaxial,
+        ] {
+            t.as_mut().unwrap().extra.remove(KEY_INITIAL_IMBALANCE);
+        }
+        let mut ours = synthetic::base();
+        assert_eq!(initial(&as_anchor(&linear, None)), None);
+        assert_eq!(
+            initial(&as_anchor(&linear, Some(&ours))),
+            Some(synthetic::IMBALANCE)
+        );
+        ours.strain *= 2.0;
+        let half = initial(&as_anchor(&linear, Some(&ours))).unwrap();
+        assert!((half - 0.5 * synthetic::IMBALANCE).abs() < 1e-15);
+        // a linear result that reports its own keeps it
+        let own = synthetic::base();
+        assert_eq!(
+            initial(&as_anchor(&own, Some(&ours))),
+            Some(synthetic::IMBALANCE)
+        );
+        assert_eq!(
+            crate::tolerance::test_extra(
+                as_anchor(&own, Some(&ours)).tests.biaxial.as_ref().unwrap(),
+                KEY_LINEARITY_RELAXED
+            ),
+            Some(0.0)
+        );
+    }
 }

@@ -25,6 +25,12 @@ pub const KEY_LINEARITY_AFFINE: &str = "linearity_affine";
 pub const KEY_LINEARITY_RELAXED: &str = "linearity_relaxed";
 /// Key of a test's force-imbalance ratio right after the affine step.
 pub const KEY_INITIAL_IMBALANCE: &str = "initial_imbalance";
+/// Key of a test's known law term of the affine stress: the relative size of a difference of
+/// the code's law from the paper's that is of first order in the strain (so not in its linearity
+/// error), as the code's reader derives it (docs/codes/; e.g. LAMMPS's contact point).
+pub const KEY_LAW_AFFINE: &str = "law_term_affine";
+/// Key of a test's known law term of the relaxed stress.
+pub const KEY_LAW_RELAXED: &str = "law_term_relaxed";
 
 /// A relative tolerance and why it is that size.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -133,7 +139,8 @@ impl Pair<'_> {
         [self.run, self.reference]
     }
 
-    /// rel = max(FORMULA_TOL, c * (lin_run + lin_reference)) over the tests the quantity uses.
+    /// rel = max(FORMULA_TOL, c * (lin_run + lin_reference)) + law_run + law_reference over the
+    /// tests the quantity uses.
     fn affine(&self, tests: &[TestName]) -> Tolerance {
         let mut sum = 0.0;
         let mut parts = Vec::new();
@@ -144,15 +151,40 @@ impl Pair<'_> {
                 parts.push(format!("{} {}", r.code, lin.describe()));
             }
         }
-        let rel = (LINEARITY_FACTOR * sum).max(FORMULA_TOL);
+        let (law, law_text) = self.law_terms(tests, KEY_LAW_AFFINE);
+        let rel = (LINEARITY_FACTOR * sum).max(FORMULA_TOL) + law;
         Tolerance::new(
             rel,
             format!(
-                "max(1e-9 formula, {LINEARITY_FACTOR} x {KEY_LINEARITY_AFFINE} of {}: {})",
+                "max(1e-9 formula, {LINEARITY_FACTOR} x {KEY_LINEARITY_AFFINE} of {}: {}){law_text}",
                 names(tests),
                 parts.join(" + ")
             ),
         )
+    }
+
+    /// The sum of both runs' known law terms `key` over `tests` (0 where a run declares none),
+    /// and its part of the reason (empty when 0).
+    fn law_terms(&self, tests: &[TestName], key: &str) -> (f64, String) {
+        let mut sum = 0.0;
+        let mut parts = Vec::new();
+        for t in tests {
+            for r in self.both() {
+                let Some(v) = t.get(&r.tests).and_then(|tr| test_extra(tr, key)) else {
+                    continue;
+                };
+                if v > 0.0 {
+                    sum += v;
+                    parts.push(format!("{} {} {v:.1e}", r.code, t.key()));
+                }
+            }
+        }
+        let text = if parts.is_empty() {
+            String::new()
+        } else {
+            format!(" + known law terms ({key}: {})", parts.join(" + "))
+        };
+        (sum, text)
     }
 
     /// rel = c * (lin_run + lin_reference) + relax_run + relax_reference + RELAXED_FLOOR, where
@@ -173,10 +205,11 @@ impl Pair<'_> {
             rel += term;
             relax_parts.push(format!("{} {text}", r.code));
         }
+        let (law, law_text) = self.law_terms(&[t], KEY_LAW_RELAXED);
         Tolerance::new(
-            rel,
+            rel + law,
             format!(
-                "{LINEARITY_FACTOR} x {KEY_LINEARITY_RELAXED} of {} ({}) + relaxation ({}) + floor 1e-8",
+                "{LINEARITY_FACTOR} x {KEY_LINEARITY_RELAXED} of {} ({}) + relaxation ({}) + floor 1e-8{law_text}",
                 t.key(),
                 lin_parts.join(" + "),
                 relax_parts.join("; ")
@@ -353,6 +386,27 @@ mod tests {
         )
         .rel;
         assert!((ratio - k - mu).abs() < 1e-18);
+    }
+
+    #[test]
+    fn a_declared_law_term_adds_to_the_tolerance_of_its_test_only() {
+        let a = synthetic::base();
+        let mut b = a.clone();
+        let t = b.tests.pure_shear.as_mut().unwrap();
+        t.extra
+            .insert(KEY_LAW_AFFINE.into(), serde_json::json!(3e-5));
+        t.extra
+            .insert(KEY_LAW_RELAXED.into(), serde_json::json!(5e-5));
+        let q = |stage, m| tolerance(&Quantity::Modulus(stage, m), &b, &a);
+        let before = |stage, m| tolerance(&Quantity::Modulus(stage, m), &a, &a).rel;
+        let mu = Modulus::MuPureShear;
+        assert!((q(Stage::Affine, mu).rel - before(Stage::Affine, mu) - 3e-5).abs() < 1e-15);
+        assert!((q(Stage::Relaxed, mu).rel - before(Stage::Relaxed, mu) - 5e-5).abs() < 1e-15);
+        assert!(q(Stage::Affine, mu).reason.contains("known law terms"));
+        assert_eq!(
+            q(Stage::Affine, Modulus::K).rel,
+            before(Stage::Affine, Modulus::K)
+        );
     }
 
     #[test]

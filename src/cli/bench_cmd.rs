@@ -48,6 +48,10 @@ pub struct BenchArgs {
     /// Output directory: bench.csv, bench_state.csv, the cached packing, the codes' run dirs.
     #[arg(long, default_value = "out/bench")]
     pub out: PathBuf,
+    /// Command that starts the MPI rows of LAMMPS and LIGGGHTS (--threads processes), e.g.
+    /// `srun -n 64` (default: `mpirun --allow-run-as-root --oversubscribe --bind-to none -np T`).
+    #[arg(long, value_name = "CMD")]
+    pub launcher: Option<String>,
     /// Executables of self-built codes.
     #[command(flatten)]
     pub executables: Executables,
@@ -164,6 +168,10 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
         check_range("--n", a.n as f64, 20.0, 1e8, "need at least 20 grains")?;
     }
     a.physics.check()?;
+    if let Some(l) = &a.launcher {
+        crate::codes::Launcher::parse(l)?;
+        std::env::set_var(crate::codes::bench::LAUNCHER_VAR, l);
+    }
     let (names, missing) = codes_to_run(&a.codes, &a.executables)?;
     let codes = named(all(), &names);
     let given = match &a.packing {

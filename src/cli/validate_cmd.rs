@@ -51,7 +51,8 @@ pub struct ValidateArgs {
     pub executables: Executables,
     /// Plant a known mistake in one reference code's input (its own code, else the first of
     /// --codes), to see the report catch it: lammps-remap-x, lammps-pxy, yade-ratcheting,
-    /// double-step, loose-relaxation, poisson-0.3, radii-as-diameters (docs/faults.md).
+    /// double-step, loose-relaxation, poisson-0.3, radii-as-diameters, lever-arm (in a second
+    /// crossdem run; works with --codes none) (docs/faults.md).
     #[arg(long, value_name = "FAULT")]
     pub plant: Option<String>,
 }
@@ -72,6 +73,8 @@ fn planted(
         )
     })?;
     let code = match fault.code() {
+        // planted in a second crossdem run, beside the true one: no reference code needed
+        Some(crate::spec::PLANTED_CROSSDEM) => Some(crate::spec::PLANTED_CROSSDEM),
         Some(c) => wanted.iter().find(|w| w.name() == c).map(|w| w.name()),
         None => wanted.first().map(|w| w.name()),
     };

@@ -128,8 +128,20 @@ pub fn mpi_configurations(threads: usize) -> Vec<(usize, usize)> {
     c
 }
 
-/// `mpirun` with what a shared machine and a root account need, or the program alone.
+/// The environment variable `bench --launcher CMD` sets for its run: the command that starts the
+/// MPI rows (e.g. `srun -n 64`), in place of the default `mpirun` line.
+pub const LAUNCHER_VAR: &str = "CROSSDEM_BENCH_LAUNCHER";
+
+/// The MPI rows' command: `$CROSSDEM_BENCH_LAUNCHER` (`bench --launcher`, checked there) before
+/// the program, else `mpirun` with what a shared machine and a root account need; the serial
+/// rows run the program alone.
 pub fn mpi_command(program: &Path, procs: usize) -> Command {
+    let given = std::env::var(LAUNCHER_VAR)
+        .ok()
+        .and_then(|s| super::Launcher::parse(&s).ok());
+    if let (true, Some(l)) = (procs > 1, given) {
+        return l.command(program);
+    }
     if procs > 1 {
         let mut c = Command::new("mpirun");
         c.args([

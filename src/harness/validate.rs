@@ -13,7 +13,7 @@ use crate::progress::{silent, Reporter};
 use crate::protocol::moduli::{run_moduli, ModuliSettings, RelaxChoice};
 use crate::protocol::prepare::{prepare, Method, PrepareJob};
 use crate::protocol::strain_search::{contact_events, run_moduli_auto_strain, secant_line};
-use crate::spec::Fault;
+use crate::spec::{Fault, PLANTED_CROSSDEM};
 use anyhow::Context;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
@@ -296,6 +296,28 @@ pub(crate) fn run_linear(
     )
 }
 
+/// With a fault planted in crossdem (`--plant lever-arm`), crossdem's run with it, at the
+/// validation's strain, as one more run beside the true crossdem (kept in
+/// `crossdem-planted.json`, reused when an earlier run finished it).
+fn planted_crossdem(
+    s: &ValidateSettings,
+    pp: (&Packing, &Path),
+    spec: &TestSpec,
+) -> anyhow::Result<Option<Run>> {
+    let Some((fault, PLANTED_CROSSDEM)) = s.plant else {
+        return Ok(None);
+    };
+    let file = s.out.join(format!("{PLANTED_CROSSDEM}.json"));
+    let mut result = run_crossdem(s, pp, &fault.plant(spec), (false, &file))?;
+    result
+        .extra
+        .insert("planted_fault".into(), serde_json::json!(fault.id()));
+    Ok(Some(Run {
+        label: PLANTED_CROSSDEM.into(),
+        result: with_requested_tol(result, s.tol),
+    }))
+}
+
 /// What the strain search says when it found no strain in reach that keeps every contact: the
 /// strain every code is given, the events there, and which modulus that gives.
 fn strain_notes(ours: &ModuliResult) -> Vec<String> {
@@ -345,17 +367,19 @@ pub fn validate(s: &ValidateSettings) -> anyhow::Result<Outcome> {
     for n in &notes {
         s.progress.line(&format!("validate: {n}"));
     }
-    if s.golden.is_none() && s.wanted.is_empty() {
+    let planted = planted_crossdem(s, pp, &spec)?;
+    if s.golden.is_none() && s.wanted.is_empty() && planted.is_none() {
         return Ok(Outcome::Alone(s.out.join("crossdem.json")));
     }
     let (comparison, errors) = match &s.golden {
         Some(g) => (compare::regression(&ours, g), Vec::new()),
         None => {
             let CodeRuns {
-                runs,
+                mut runs,
                 errors,
                 explained,
             } = run_codes(s, pp, &spec);
+            runs.extend(planted);
             if runs.is_empty() && explained.is_empty() {
                 return Err(anyhow::anyhow!(
                     "no reference code ran ({}); see each code's log.txt under {}",

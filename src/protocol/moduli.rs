@@ -13,9 +13,9 @@ use crate::dynamics::watch::Watch;
 use crate::dynamics::{relax, Control, Damping, RelaxMethod, RelaxSettings};
 use crate::io::Packing;
 use crate::measure::{self, rows, symmetric};
-use crate::physics::{ContactLaw, WithLaw};
+use crate::physics::{ContactLaw, FullRadiusArm, WithLaw};
 use crate::progress::Reporter;
-use crate::spec::TestSpec;
+use crate::spec::{Fault, TestSpec};
 use crate::system::{Contacts, System};
 use nalgebra::Matrix3;
 use rayon::prelude::*;
@@ -170,7 +170,13 @@ struct Moduli3<'a> {
 impl WithLaw for Moduli3<'_> {
     type Out = anyhow::Result<ModuliRun>;
     fn run<L: ContactLaw + Copy + 'static>(self, law: L) -> Self::Out {
-        run_with_law(law, self.packing, self.packing_path, self.s)
+        let (p, path, s) = (self.packing, self.packing_path, self.s);
+        // the planted fault `--plant lever-arm`: the same law with the lever arm r (only the
+        // dynamics use it; the exact solve has its own lever arms, r - delta/2)
+        match s.spec.fault {
+            Some(Fault::LeverArm) if L::FRICTIONAL => run_with_law(FullRadiusArm(law), p, path, s),
+            _ => run_with_law(law, p, path, s),
+        }
     }
 }
 

@@ -1,4 +1,5 @@
-//! `--strain auto` for the moduli command: start from 1e-3 of the mean overlap ratio and halve the
+//! `--strain auto` for the moduli command: start from the law's automatic amplitude
+//! (`survey::auto_strain_law`: for Hertz-Mindlin 1e-3 of the mean overlap ratio) and halve the
 //! strain while any contact opens, closes or slides in any run, down to a floor of
 //! [`MAX_HALVINGS`] halvings. Events that the strain does not cause do not fall with it (in a large
 //! packing a few pairs sit at the edge of touching and close during any relaxation): when the count

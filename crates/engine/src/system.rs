@@ -283,7 +283,7 @@ impl System {
                     let r_star = ri * rj / (ri + rj);
                     let f_n = law.normal_force(delta, r_star);
                     let geo = Geometry { n, delta, r_star };
-                    let half = 0.5 * delta;
+                    let half = law.lever_offset(delta);
                     let (li, lj) = (ri - half, rj - half);
                     let (ft, s) = if advance {
                         let v_rel = vel[j] - vel[i] - (omega[i] * li + omega[j] * lj).cross(&n);

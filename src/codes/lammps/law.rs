@@ -122,3 +122,23 @@ pub(crate) fn stiffest_doc(spec: &TestSpec) -> &'static str {
         Law::Hooke { .. } => "k_n and alpha k_t",
     }
 }
+
+/// LAMMPS's known law terms of one test (`law_term_affine`, `law_term_relaxed`, see
+/// [`crate::compare::tolerance::KEY_LAW_AFFINE`]): pair granular takes the contact-point velocity
+/// with the full radii, v_t = v_j - v_i - (r_i w_i + r_j w_j) x n, where the paper's lever arms
+/// are r - delta/2. A spin w then moves the contact point by (delta/2) w dt per grain more than in
+/// crossdem: relative to the tangential displacement the spin gives, an error delta / (r_i +
+/// r_j), in the tangential forces the law loads through k_t. `overlap` is that ratio weighted
+/// with k_t (`Survey::tangential_overlap_ratio`; 0 without tangential force). The tangential
+/// forces are at most the whole stress change, so:
+/// - affine: only pure shear spins the grains (LAMMPS's frame turns with R, and the grains with
+///   it, so the spin's displacement w x n (r_i + r_j) exceeds the branch vector's w x n |d| by
+///   w x n delta, a tangential displacement e delta against the shear's e |d|): `overlap`;
+///   uniaxial and biaxial have R = I and no spin: 0;
+/// - relaxed: the affine term carried over, plus `overlap` times the part of the response that
+///   the relaxation (where the grains turn) changes, `unrelaxed` = |affine - relaxed| /
+///   |relaxed| of the test's stress change.
+pub fn contact_point_terms(overlap: f64, pure_shear: bool, unrelaxed: f64) -> (f64, f64) {
+    let affine = if pure_shear { overlap } else { 0.0 };
+    (affine, affine + overlap * unrelaxed)
+}

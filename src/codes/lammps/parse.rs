@@ -6,8 +6,11 @@ use super::deform::{Case, LammpsDeformation, Test};
 use super::input;
 use super::output::{self, love_weber, read_contacts, read_log, read_results, Log, Record};
 use crate::codes::{assemble_result, TestSpec};
+use crate::compare::quantity::{max_abs, max_abs_diff};
+use crate::compare::tolerance::{KEY_LAW_AFFINE, KEY_LAW_RELAXED};
 use crate::compare::{ModuliResult, TestResult, Tests};
 use crate::io::Packing;
+use crate::measure::survey::survey_law;
 use crate::measure::{antisymmetric_max, rows, symmetric};
 use crate::spec::Fault;
 use anyhow::anyhow;
@@ -117,7 +120,7 @@ fn test_result(
     log: &Log,
     packing: &Packing,
     reference: &State,
-    test: Test,
+    (test, overlap): (Test, f64),
 ) -> anyhow::Result<TestResult> {
     let spec = files.spec;
     let mut affine = Vec::new();
@@ -165,9 +168,25 @@ fn test_result(
     extra.insert("contacts_closed".into(), json!(closed));
     extra.insert("contacts_slid".into(), json!(slid));
     extra.insert("converged".into(), json!(residual < spec.tol));
+    let (da, dr) = (
+        rows(&((affine[0].0 - affine[1].0) * 0.5)),
+        rows(&((relaxed[0].0 - relaxed[1].0) * 0.5)),
+    );
+    let unrelaxed = max_abs_diff(&da, &dr) / max_abs(&dr);
+    let (law_affine, law_relaxed) = super::law::contact_point_terms(
+        overlap,
+        test == Test::PureShear,
+        if unrelaxed.is_finite() {
+            unrelaxed
+        } else {
+            1.0
+        },
+    );
+    extra.insert(KEY_LAW_AFFINE.into(), json!(law_affine));
+    extra.insert(KEY_LAW_RELAXED.into(), json!(law_relaxed));
     Ok(TestResult {
-        affine_dstress: rows(&((affine[0].0 - affine[1].0) * 0.5)),
-        relaxed_dstress: rows(&((relaxed[0].0 - relaxed[1].0) * 0.5)),
+        affine_dstress: da,
+        relaxed_dstress: dr,
         relax_steps: steps,
         residual,
         extra,
@@ -192,11 +211,13 @@ pub(super) fn parse(
         virial_rel: 0.0,
     };
     let reference = files.state("reference", "state", None)?;
+    let overlap =
+        survey_law(packing, &spec.material, &spec.law, spec.alpha).tangential_overlap_ratio;
     let mut per_test = HashMap::new();
     for test in Test::ALL {
         per_test.insert(
             test,
-            test_result(&mut files, &log, packing, &reference, test)?,
+            test_result(&mut files, &log, packing, &reference, (test, overlap))?,
         );
     }
     let tests = Tests {

@@ -15,6 +15,11 @@ pub struct Survey {
     pub contacts: usize,
     /// Mean delta / (r_i + r_j) over touching pairs.
     pub mean_overlap_ratio: f64,
+    /// Smallest delta / (r_i + r_j) over touching pairs (0 without contacts).
+    pub min_overlap_ratio: f64,
+    /// delta / (r_i + r_j) averaged with the law's tangential stiffness as weight (0 for a
+    /// frictionless law): the relative size of an error delta in a tangential lever arm.
+    pub tangential_overlap_ratio: f64,
     /// Largest contact frequency (translational or rolling) under the law with its alpha.
     pub omega_max: f64,
     /// Stable step limit from the stiffest contact, s.
@@ -46,9 +51,14 @@ impl WithLaw for Surveyed<'_> {
         let mut c = Contacts::new(Hertz::from_material(m));
         sys.compute_forces(&mut c, 0.0, false);
         let mut omega_max: f64 = 0.0;
+        let (mut kt_ratio, mut kt_sum, mut min_ratio) = (0.0, 0.0, f64::INFINITY);
         for t in sys.touching(&c) {
             let kn = law.normal_stiffness(t.delta, t.r_star);
             let kt = law.tangential_stiffness(t.delta, t.r_star);
+            let ratio = t.delta / (sys.radius[t.i] + sys.radius[t.j]);
+            min_ratio = min_ratio.min(ratio);
+            kt_ratio += kt * ratio;
+            kt_sum += kt;
             omega_max = omega_max.max(timestep::contact_omega(
                 kn,
                 kt,
@@ -60,6 +70,12 @@ impl WithLaw for Surveyed<'_> {
         Survey {
             contacts,
             mean_overlap_ratio: measure::mean_overlap_ratio(&sys, &c),
+            min_overlap_ratio: if min_ratio.is_finite() {
+                min_ratio
+            } else {
+                0.0
+            },
+            tangential_overlap_ratio: if kt_sum > 0.0 { kt_ratio / kt_sum } else { 0.0 },
             omega_max,
             dt_crit: if omega_max > 0.0 {
                 timestep::critical_step(omega_max)
@@ -75,4 +91,23 @@ impl WithLaw for Surveyed<'_> {
 /// are the only nonlinearity, and they too scale with the overlap).
 pub fn auto_strain(s: &Survey) -> f64 {
     1e-3 * s.mean_overlap_ratio
+}
+
+/// The automatic strain amplitude under `law`. Hertz-Mindlin: [`auto_strain`] (its
+/// nonlinearity, delta^(3/2) at every contact, is of relative size e / overlap ratio). A linear
+/// law (hooke) is exactly linear while no contact opens, closes or slides, and a contact opens
+/// first where its overlap is smallest: the affine step changes each overlap by e (n . eps n)
+/// (r_i + r_j) with |n . eps n| <= 1 for the three tests, so e = half the smallest overlap ratio
+/// opens none (the other half left to the relaxation's non-affine motion). It is kept between
+/// 1e-4 of the mean overlap ratio, below which a relaxation to imbalance 1e-8 (validate's `--tol`)
+/// leaves an error above 1e-4 of the response (the affine step's force imbalance is about e /
+/// mean overlap ratio, and the relaxation removes all but residual / that of it), and
+/// [`auto_strain`], the Hertz amplitude.
+pub fn auto_strain_law(s: &Survey, law: &Law) -> f64 {
+    match law {
+        Law::HertzMindlin => auto_strain(s),
+        Law::Hooke { .. } => {
+            (0.5 * s.min_overlap_ratio).clamp(1e-4 * s.mean_overlap_ratio, auto_strain(s))
+        }
+    }
 }

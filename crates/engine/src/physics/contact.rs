@@ -52,4 +52,11 @@ pub trait ContactLaw: Sync + Send {
     fn stored_tangential(&self, _hist: &Self::History) -> Vector3<f64> {
         Vector3::zeros()
     }
+    /// What each grain's lever arm (centre to contact point, for the contact-point velocity and
+    /// the torque) is short of its radius at overlap `delta`: delta / 2, the paper's; only the
+    /// planted fault [`super::FullRadiusArm`] changes it.
+    #[inline(always)]
+    fn lever_offset(&self, delta: f64) -> f64 {
+        0.5 * delta
+    }
 }

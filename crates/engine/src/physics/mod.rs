@@ -7,6 +7,7 @@ pub mod hertz;
 pub mod hooke;
 pub mod law;
 pub mod mindlin;
+pub mod planted;
 pub mod timestep;
 
 pub use contact::{ContactLaw, Geometry};
@@ -14,3 +15,4 @@ pub use hertz::Hertz;
 pub use hooke::{Hooke, HookeHistory};
 pub use law::{Law, WithLaw};
 pub use mindlin::HertzMindlin;
+pub use planted::FullRadiusArm;
