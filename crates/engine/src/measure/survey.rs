@@ -111,3 +111,27 @@ pub fn auto_strain_law(s: &Survey, law: &Law) -> f64 {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_linear_laws_strain_is_half_the_smallest_overlap_within_its_bounds() {
+        let at = |min_overlap_ratio: f64| Survey {
+            contacts: 10,
+            mean_overlap_ratio: 1e-3,
+            min_overlap_ratio,
+            tangential_overlap_ratio: 1e-3,
+            omega_max: 1.0,
+            dt_crit: 1.0,
+        };
+        let hooke = Law::Hooke { kn: 1e5, kt: 3e4 };
+        assert_eq!(auto_strain_law(&at(4e-7), &hooke), 2e-7);
+        // a pair at the edge of touching: the relaxation floor, 1e-4 of the mean
+        assert_eq!(auto_strain_law(&at(1e-16), &hooke), 1e-4 * 1e-3);
+        // every overlap large: no more than Hertz's amplitude
+        assert_eq!(auto_strain_law(&at(1e-3), &hooke), 1e-3 * 1e-3);
+        assert_eq!(auto_strain_law(&at(4e-7), &Law::HertzMindlin), 1e-3 * 1e-3);
+    }
+}
