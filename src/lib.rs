@@ -13,6 +13,6 @@ pub mod spec;
 
 pub use crossdem_compare as compare;
 pub use crossdem_engine::{
-    dynamics, lattice, linear, material, measure, parallel, physics, progress, space, system,
-    EngineError,
+    dynamics, lattice, linear, material, measure, parallel, physics, plane, progress, space,
+    system, EngineError,
 };

@@ -561,7 +561,7 @@ pub fn consistency_checks(run: &Run) -> Vec<Check> {
             }
         }
     }
-    let recomputed = crate::schema::Moduli::from_tests(&r.tests, r.strain);
+    let recomputed = crate::schema::Moduli::from_tests_in(&r.tests, r.strain, r.dim());
     for s in Stage::ALL {
         let again = match s {
             Stage::Affine => &recomputed.affine,

@@ -236,7 +236,7 @@ mod tests {
         scale_all_stresses(&mut y, 1.01);
         let mut g = as_code("liggghts");
         g.tests.pure_shear = None;
-        g.moduli = crate::schema::Moduli::from_tests(&g.tests, g.strain);
+        g.moduli = crate::schema::Moduli::from_tests_in(&g.tests, g.strain, g.dim());
         let run = |l: &str, r| Run {
             label: l.into(),
             result: r,

@@ -406,7 +406,7 @@ mod tests {
         let mut r = as_code("lammps");
         r.contacts -= 1;
         r.tests.pure_shear = None;
-        r.moduli = crate::schema::Moduli::from_tests(&r.tests, r.strain);
+        r.moduli = crate::schema::Moduli::from_tests_in(&r.tests, r.strain, r.dim());
         r.unavailable
             .insert("pure_shear".into(), "cannot shear, a test reason".into());
         compare(

@@ -121,9 +121,30 @@ impl ModuliSet {
         biaxial: Option<&Tensor>,
         e: f64,
     ) -> Self {
+        Self::from_dstress_in(uniaxial, pure_shear, biaxial, e, 3)
+    }
+
+    /// [`ModuliSet::from_dstress`] in `dim` dimensions. In 2D (stress in N/m, so moduli in N/m)
+    /// K = (dsigma_xx + dsigma_yy) / (2 e) from the uniaxial test (in the linear limit the
+    /// (dsigma_xx + dsigma_yy) / (2 * 2e) of eps = diag(e, e)) and M = dsigma_xx / e = K + mu;
+    /// the shear moduli are the 3D formulas.
+    pub fn from_dstress_in(
+        uniaxial: Option<&Tensor>,
+        pure_shear: Option<&Tensor>,
+        biaxial: Option<&Tensor>,
+        e: f64,
+        dim: usize,
+    ) -> Self {
+        let bulk = |d: &Tensor| {
+            if dim == 2 {
+                (d[0][0] + d[1][1]) / (2.0 * e)
+            } else {
+                (d[0][0] + d[1][1] + d[2][2]) / (3.0 * e)
+            }
+        };
         ModuliSet {
             m: uniaxial.map(|d| d[0][0] / e),
-            k: uniaxial.map(|d| (d[0][0] + d[1][1] + d[2][2]) / (3.0 * e)),
+            k: uniaxial.map(bulk),
             mu_pure_shear: pure_shear.map(|d| d[0][1] / (2.0 * e)),
             mu_biaxial: biaxial.map(|d| (d[1][1] - d[0][0]) / (4.0 * e)),
         }
@@ -133,6 +154,11 @@ impl ModuliSet {
 impl Moduli {
     /// Affine and relaxed moduli from the tests.
     pub fn from_tests(tests: &Tests, e: f64) -> Self {
+        Self::from_tests_in(tests, e, 3)
+    }
+
+    /// [`Moduli::from_tests`] in `dim` dimensions (see [`ModuliSet::from_dstress_in`]).
+    pub fn from_tests_in(tests: &Tests, e: f64, dim: usize) -> Self {
         let pick = |t: &Option<TestResult>, relaxed: bool| {
             t.as_ref().map(|t| {
                 if relaxed {
@@ -143,11 +169,12 @@ impl Moduli {
             })
         };
         let set = |relaxed: bool| {
-            ModuliSet::from_dstress(
+            ModuliSet::from_dstress_in(
                 pick(&tests.uniaxial, relaxed).as_ref(),
                 pick(&tests.pure_shear, relaxed).as_ref(),
                 pick(&tests.biaxial, relaxed).as_ref(),
                 e,
+                dim,
             )
         };
         Moduli {
@@ -158,6 +185,15 @@ impl Moduli {
 }
 
 impl ModuliResult {
+    /// The dimension of the packing: 2 when `extra` says `"dim": 2` (stress and moduli in N/m),
+    /// 3 otherwise.
+    pub fn dim(&self) -> usize {
+        match self.extra.get("dim").and_then(Value::as_u64) {
+            Some(2) => 2,
+            _ => 3,
+        }
+    }
+
     /// Parse a result from JSON text, checking the schema name.
     pub fn from_json(text: &str) -> Result<Self, String> {
         let r: ModuliResult = serde_json::from_str(text).map_err(|e| e.to_string())?;

@@ -14,9 +14,12 @@ pub struct PrepareArgs {
     /// Number of grains (half r = 0.105 mm, half 0.095 mm).
     #[arg(long, required_unless_present = "print_config")]
     pub n: Option<usize>,
-    /// Target pressure, Pa.
+    /// Target pressure, Pa; with --dim 2 the mean in-plane stress (sigma_xx + sigma_yy)/2, N/m.
     #[arg(long, required_unless_present = "print_config")]
     pub pressure: Option<f64>,
+    /// Dimension: 2 prepares disks (r = 0.14/0.10 mm unless --config sets radii) in a 2D cell.
+    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u8).range(2..=3))]
+    pub dim: u8,
     /// Seed of the random gas.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -46,9 +49,10 @@ pub fn run(a: PrepareArgs) -> anyhow::Result<()> {
         return Ok(());
     }
     let done = prepared(&a, super::progress::Bars::reporter())?;
+    let unit = if a.dim == 2 { "N/m" } else { "Pa" };
     for s in &done.stages {
         println!(
-            "{:<18} {:>9} steps {:>8.1} s  phi {:.4}  p {:.4e} Pa  Z {:.3}{}",
+            "{:<18} {:>9} steps {:>8.1} s  phi {:.4}  p {:.4e} {unit}  Z {:.3}{}",
             s.name,
             s.steps,
             s.wall_s,
@@ -60,7 +64,7 @@ pub fn run(a: PrepareArgs) -> anyhow::Result<()> {
     }
     let m = &done.packing.meta;
     println!(
-        "wrote {}: phi {} Z {} Z_nr {} p {} Pa imbalance {}",
+        "wrote {}: phi {} Z {} Z_nr {} p {} {unit} imbalance {}",
         done.path.display(),
         m["phi"],
         m["z"],
@@ -107,16 +111,22 @@ pub fn prepared(a: &PrepareArgs, progress: crate::progress::Reporter) -> anyhow:
         pressure,
         1e-3,
         1e11,
-        "pressure must be > 0 Pa",
+        "pressure must be > 0 Pa (N/m in 2D)",
     )?;
+    let dim = a.dim as usize;
+    let mut radii = scene.grains.radii;
+    if dim == 2 && radii == crate::material::PAPER_RADII {
+        radii = crate::material::DISK_RADII;
+    }
     let job = PrepareJob {
         n,
         pressure,
+        dim,
         seed: a.seed,
         method: a.method,
         material: scene.material,
-        radii: scene.grains.radii,
-        settings: scene.prepare,
+        radii,
+        settings: scene.prepare.for_dim(dim),
         dir: a.out.clone(),
         progress,
         stop_after: None,

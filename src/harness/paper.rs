@@ -83,6 +83,7 @@ pub fn run_paper(scene: &Scene, out: &Path, progress: &Reporter) -> anyhow::Resu
         let job = PrepareJob {
             n: scene.grains.n,
             pressure: p,
+            dim: 3,
             seed: scene.study.seed,
             method: scene.study.method,
             material: scene.material,

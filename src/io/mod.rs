@@ -9,6 +9,7 @@ pub mod formats;
 pub mod lock;
 pub mod packing;
 pub mod physics;
+pub mod plane;
 pub mod reuse;
 
 pub use atomic::write_atomic;

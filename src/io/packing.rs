@@ -3,7 +3,8 @@
 //! - `NAME.csv`: header `id,x,y,z,r`, metres, ids positive and unique, positions need not be wrapped;
 //! - `NAME.json` beside it: either `"L": [Lx, Ly, Lz]` (orthorhombic cell, corner at the origin) or
 //!   `"h": [[ax,ay,az],[bx,by,bz],[cx,cy,cz]]` (the three cell vectors). Other keys are metadata,
-//!   kept when the packing is rewritten.
+//!   kept when the packing is rewritten;
+//! - a 2D packing's sidecar has `"dim": 2` and `"L": [Lx, Ly]` or a 2x2 `"h"` (see `io::plane`).
 //!
 //! Reading checks everything a simulation relies on and names the file, line and field at fault.
 
@@ -36,7 +37,8 @@ impl PackingFile for Packing {
     fn read(csv_path: &Path) -> Result<Packing, InputError> {
         let (ids, pos, radius) = read_csv(csv_path)?;
         let json_path = sidecar_path(csv_path);
-        let (cell, meta) = read_sidecar(&json_path)?;
+        let r_max = radius.iter().cloned().fold(0.0, f64::max);
+        let (cell, meta) = read_sidecar(&json_path, r_max)?;
         let p = Packing {
             ids,
             pos,
@@ -50,6 +52,9 @@ impl PackingFile for Packing {
             "h"
         };
         check_cell(&p, &json_path, key)?;
+        if p.dim() == 2 {
+            super::plane::check_plane(csv_path, &p.ids, &p.pos)?;
+        }
         Ok(p)
     }
 
@@ -65,7 +70,10 @@ impl PackingFile for Packing {
             );
         }
         let mut obj = Map::new();
-        if self.cell.is_orthorhombic() {
+        if self.dim() == 2 {
+            let (k, v) = super::plane::cell_json(&self.cell);
+            obj.insert(k.into(), v);
+        } else if self.cell.is_orthorhombic() {
             let h = self.cell.matrix();
             obj.insert(
                 "L".into(),
@@ -94,7 +102,7 @@ impl PackingFile for Packing {
 pub(crate) fn check_cell(p: &Packing, path: &Path, key: &str) -> Result<(), InputError> {
     let d = 2.0 * p.max_radius();
     let w = p.cell.perpendicular_widths();
-    for (k, wk) in w.iter().enumerate() {
+    for (k, wk) in w.iter().enumerate().take(p.dim()) {
         if *wk < 2.0 * d {
             return Err(InputError::field(
                 path,
@@ -239,7 +247,7 @@ fn read_csv(path: &Path) -> Result<Columns, InputError> {
     Ok((ids, pos, rad))
 }
 
-fn read_sidecar(path: &Path) -> Result<(Cell, Map<String, Value>), InputError> {
+fn read_sidecar(path: &Path, r_max: f64) -> Result<(Cell, Map<String, Value>), InputError> {
     let text = std::fs::read_to_string(path).map_err(|e| {
         InputError::file(path, format!("cannot read the packing's JSON sidecar: {e}"))
     })?;
@@ -255,6 +263,10 @@ fn read_sidecar(path: &Path) -> Result<(Cell, Map<String, Value>), InputError> {
             "the sidecar must be a JSON object with \"L\" or \"h\"",
         ));
     };
+    if super::plane::sidecar_dim(path, &meta)? == 2 {
+        let cell = super::plane::read_cell(path, &meta, r_max)?;
+        return Ok((cell, without_cell(meta)));
+    }
     let numbers = |key: &str, v: &Value, n: usize| -> Result<Vec<f64>, InputError> {
         let arr = v.as_array().filter(|a| a.len() == n).ok_or_else(|| {
             InputError::field(path, key, format!("must be an array of {n} numbers"))
@@ -309,11 +321,14 @@ fn read_sidecar(path: &Path) -> Result<(Cell, Map<String, Value>), InputError> {
             Cell::from_vectors(v).map_err(|e| InputError::field(path, "h", e))?
         }
     };
-    let meta = meta
-        .into_iter()
+    Ok((cell, without_cell(meta)))
+}
+
+/// The sidecar's keys other than the cell's.
+fn without_cell(meta: Map<String, Value>) -> Map<String, Value> {
+    meta.into_iter()
         .filter(|(k, _)| k != "L" && k != "h")
-        .collect();
-    Ok((cell, meta))
+        .collect()
 }
 
 #[cfg(test)]

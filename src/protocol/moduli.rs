@@ -460,7 +460,11 @@ pub fn crossdem_result<L: ContactLaw>(
     extra.insert("imbalance".into(), json!(snap.imbalance));
     extra.extend(own);
     extra.insert("threads".into(), json!(rayon::current_num_threads()));
-    let moduli = Moduli::from_tests(&tests, spec.strain);
+    let dim = packing.dim();
+    if dim == 2 {
+        extra.insert("dim".into(), json!(2));
+    }
+    let moduli = Moduli::from_tests_in(&tests, spec.strain, dim);
     ModuliResult {
         schema: SCHEMA.into(),
         code: "crossdem".into(),
@@ -538,7 +542,9 @@ fn probe<L: ContactLaw + Copy>(
     let relaxed = symmetric(&measure::stress_tensor(&sys, &c));
     // the affine step's second-order work, 1/2 eps : (sigma_affine - sigma_0) V: what the
     // relaxation has at most to release (stress compression positive, F = I - eps)
-    let work = 0.5 * (affine - base_stress).component_mul(eps).sum() * sys.cell.volume();
+    let work = 0.5
+        * (affine - base_stress).component_mul(eps).sum()
+        * crate::plane::cell_measure(&sys.cell, sys.dim);
     Ok(Probe {
         affine,
         relaxed,

@@ -1,5 +1,6 @@
 //! Crystal packings with known answers: a face-centred cubic crystal of equal spheres, slightly
-//! compressed, whose moduli follow from a lattice sum over its twelve contact directions.
+//! compressed, whose moduli follow from a lattice sum over its twelve contact directions, and its
+//! 2D counterpart, a triangular crystal of equal disks with six.
 
 use crate::packing::Packing;
 use crate::space::Cell;
@@ -43,6 +44,40 @@ pub fn fcc(cells: usize, r: f64, overlap_ratio: f64) -> Packing {
         pos,
         radius: vec![r; n],
         cell: Cell::orthorhombic([l, l, l]).expect("positive edges"),
+        meta,
+    }
+}
+
+/// A 2D triangular crystal (`crate::plane`) of `nx` by `ny` disks of radius `r` (`ny` even, so
+/// the rows close periodically), nearest neighbours at 2 r (1 - `overlap_ratio`): six contacts
+/// per disk, at 0, 60 and 120 degrees.
+pub fn triangular(nx: usize, ny: usize, r: f64, overlap_ratio: f64) -> Packing {
+    assert!(
+        ny % 2 == 0,
+        "a periodic triangular crystal needs an even number of rows"
+    );
+    let a = 2.0 * r * (1.0 - overlap_ratio);
+    let row = a * 3f64.sqrt() / 2.0;
+    let mut pos = Vec::new();
+    for j in 0..ny {
+        for i in 0..nx {
+            let x = (i as f64 + 0.5 * (j % 2) as f64 + 0.25) * a;
+            pos.push(Vector3::new(x, (j as f64 + 0.25) * row, 0.0));
+        }
+    }
+    let n = pos.len();
+    let mut meta = serde_json::Map::new();
+    meta.insert("dim".into(), 2.into());
+    meta.insert(
+        "generator".into(),
+        format!("crossdem triangular {nx}x{ny} r={r:e} overlap_ratio={overlap_ratio:e}").into(),
+    );
+    Packing {
+        ids: (1..=n as u64).collect(),
+        pos,
+        radius: vec![r; n],
+        cell: crate::plane::plane_cell([[nx as f64 * a, 0.0], [0.0, ny as f64 * row]], r)
+            .expect("positive edges"),
         meta,
     }
 }

@@ -16,6 +16,7 @@ pub mod measure;
 pub mod packing;
 pub mod parallel;
 pub mod physics;
+pub mod plane;
 pub mod progress;
 pub mod space;
 pub mod system;

@@ -6,6 +6,11 @@ use serde::{Deserialize, Serialize};
 /// The paper's bidisperse radii, m: half the grains 0.105 mm, half 0.095 mm.
 pub const PAPER_RADII: [f64; 2] = [0.105e-3, 0.095e-3];
 
+/// The radii of a 2D preparation, m: half the disks 0.14 mm, half 0.10 mm, the size ratio 1.4 of
+/// the 50:50 bidisperse disks that do not crystallise (O'Hern et al., PRE 68, 011306, 2003);
+/// the paper's ratio of 1.1 lets disks order into hexagonal patches.
+pub const DISK_RADII: [f64; 2] = [0.14e-3, 0.10e-3];
+
 /// Elastic grain material (SI units). Defaults are the paper's glass: G = 29 GPa, nu = 0.2, with a
 /// glass density of 2500 kg/m^3 (the paper gives none; the static moduli do not depend on it).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

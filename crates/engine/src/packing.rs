@@ -42,8 +42,17 @@ impl Packing {
         self.ids.is_empty()
     }
 
-    /// Solid volume fraction.
+    /// The dimension: 2 when the sidecar says `"dim": 2` (disks' centres in the x-y plane of a
+    /// [`crate::plane`] cell), 3 otherwise.
+    pub fn dim(&self) -> usize {
+        crate::plane::dim_of(&self.meta)
+    }
+
+    /// Solid volume fraction (in 2D the area fraction of the disks, sum pi r^2 / A).
     pub fn phi(&self) -> f64 {
+        if self.dim() == 2 {
+            return crate::plane::disk_fraction(&self.radius, &self.cell);
+        }
         let vs: f64 = self
             .radius
             .iter()

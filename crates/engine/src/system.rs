@@ -37,6 +37,8 @@ pub struct System {
     pub torque: Vec<Vector3<f64>>,
     /// Verlet list.
     pub nl: NeighborList,
+    /// 3, or 2 for disks in the x-y plane (`crate::plane`; z and the spins about x, y frozen).
+    pub dim: usize,
 }
 
 /// A contact law with its per-pair history and the last per-pair forces.
@@ -139,6 +141,7 @@ impl System {
             force: vec![Vector3::zeros(); n],
             torque: vec![Vector3::zeros(); n],
             nl,
+            dim: p.dim(),
         }
     }
 
@@ -153,7 +156,10 @@ impl System {
     }
 
     /// The current state as a packing (positions wrapped into the cell), with metadata.
-    pub fn to_packing(&self, meta: serde_json::Map<String, serde_json::Value>) -> Packing {
+    pub fn to_packing(&self, mut meta: serde_json::Map<String, serde_json::Value>) -> Packing {
+        if self.dim == 2 {
+            meta.insert("dim".into(), 2.into());
+        }
         Packing {
             ids: self.ids.clone(),
             pos: self.pos.iter().map(|x| self.cell.wrap(x)).collect(),

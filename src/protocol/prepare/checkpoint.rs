@@ -133,6 +133,9 @@ pub fn write(
     let mut meta = Map::new();
     meta.insert("job".into(), fingerprint.into());
     meta.insert("fire".into(), serde_json::to_value(progress)?);
+    if packing.dim() == 2 {
+        meta.insert("dim".into(), 2.into());
+    }
     if progress.relaxing.is_some() {
         let path = vel_path(dir, index);
         write_atomic(&path, vel_csv(vel).as_bytes())

@@ -4,7 +4,7 @@
 
 use super::progress::show;
 use super::state::{
-    guard, over_budget, scale, time_step, watch, Watch, CHECK_EVERY, SHARED_STEP_PRESSURE,
+    guard, over_budget, scale, shared_step_pressure, time_step, watch, Watch, CHECK_EVERY,
 };
 use super::PrepareJob;
 use crate::dynamics::verlet::{half_kick, kick_drift};
@@ -27,6 +27,7 @@ fn strained_step(
         scale(sys, s)?;
     }
     sys.compute_forces(c, dt, true);
+    crate::dynamics::plane::freeze(sys);
     half_kick::<Hertz>(sys, dt, damping);
     Ok(())
 }
@@ -105,7 +106,7 @@ pub(super) fn relax_below_rcp(
     c: &mut Contacts<Hertz>,
 ) -> anyhow::Result<u64> {
     let s = &job.settings;
-    damped_stage(job, sys, c, SHARED_STEP_PRESSURE, |w, steps, _| {
+    damped_stage(job, sys, c, shared_step_pressure(job), |w, steps, _| {
         let zero = w.pressure < s.zero_pressure * job.pressure;
         let done = zero || w.imbalance < s.tol_imbalance || steps >= s.max_steps;
         Ok((!done).then_some(0.0))

@@ -173,7 +173,7 @@ fn steer(
     fire.dt_max = FIRE_DT_MAX * step_for(job, dt_crit, job.pressure);
     fire.dt = fire.dt.min(fire.dt_max);
     if steps.is_multiple_of(PRESSURE_EVERY * CHECK_EVERY) {
-        let p = measure::stress_tensor(at.sys, at.contacts).trace() / 3.0;
+        let p = crate::plane::mean_normal(&measure::stress_tensor(at.sys, at.contacts), at.sys.dim);
         if p < job.settings.zero_pressure * job.pressure {
             return Control::Stop;
         }
@@ -287,6 +287,9 @@ pub(super) fn fire_steps(
 /// Mean overlap ratio delta / (r_i + r_j) expected at the target pressure (Z = 6, phi = 0.64).
 fn target_overlap_ratio(job: &PrepareJob) -> f64 {
     let r = 0.5 * (job.radii[0] + job.radii[1]);
+    if job.dim == 2 {
+        return super::plane::target_overlap_ratio(job, r);
+    }
     let f = 4.0 / 3.0 * std::f64::consts::PI * r * r * job.pressure / (6.0 * 0.64);
     let delta = (f / (4.0 / 3.0 * job.material.e_star() * (0.5 * r).sqrt())).powf(2.0 / 3.0);
     delta / (2.0 * r)

@@ -12,6 +12,9 @@ use serde_json::Map;
 
 /// Stage 0: random non-overlapping positions (random sequential addition on a bin grid).
 pub(super) fn gas(job: &PrepareJob) -> anyhow::Result<System> {
+    if job.dim == 2 {
+        return super::plane::gas(job);
+    }
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(job.seed);
     let radius: Vec<f64> = (0..job.n).map(|i| job.radii[i % 2]).collect();
     let vs: f64 = radius

@@ -29,6 +29,7 @@ pub mod checkpoint;
 mod damped;
 mod fire;
 mod gas;
+mod plane;
 mod progress;
 mod record;
 mod settings;
@@ -126,7 +127,7 @@ pub fn prepare(job: &PrepareJob) -> anyhow::Result<Option<Prepared>> {
 
 fn prepare_here(job: &PrepareJob) -> anyhow::Result<Option<Prepared>> {
     job.settings
-        .validate()
+        .validate_in(job.dim)
         .map_err(|(k, m)| anyhow!("{k}: {m}"))?;
     let mut stages: Vec<StageRecord> = Vec::new();
     let mut current: Option<Packing> = None;
@@ -208,7 +209,7 @@ fn run_stage(job: &PrepareJob, stage: Stage, prev: &Packing) -> anyhow::Result<(
             job,
             &mut sys,
             &mut c,
-            (s.gas_rate, state::SHARED_STEP_PRESSURE),
+            (s.gas_rate, state::shared_step_pressure(job)),
             |st| st.phi >= s.phi_stop,
         )
         .map(|n| (n, 0.0))?,

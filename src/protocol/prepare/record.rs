@@ -98,6 +98,10 @@ pub(super) fn final_packing(
     meta.insert("seed".into(), json!(job.seed));
     meta.insert("radii".into(), json!(job.radii));
     meta.insert("material".into(), json!(job.material));
+    if job.dim == 2 {
+        // 2D: pressure and stress in N/m, phi the disks' area fraction
+        meta.insert("dim".into(), json!(2));
+    }
     meta.insert("target_pressure".into(), json!(job.pressure));
     meta.insert("settings".into(), json!(s));
     meta.insert("phi".into(), json!(snap.phi));

@@ -96,8 +96,33 @@ impl Default for PrepareSettings {
 }
 
 impl PrepareSettings {
-    /// Check ranges; the error is (key, message).
+    /// Check ranges in 3D; the error is (key, message).
     pub fn validate(&self) -> Result<(), (String, String)> {
+        self.validate_in(3)
+    }
+
+    /// The settings of a 2D preparation: these with the packing fractions still at their 3D
+    /// defaults replaced by the 2D ones (gas 0.4, stop 0.80 below jamming near 0.84 for the
+    /// bidisperse disks, limit 0.95).
+    pub fn for_dim(mut self, dim: usize) -> Self {
+        let d = PrepareSettings::default();
+        if dim == 2 {
+            let two = |v: &mut f64, was: f64, now: f64| {
+                if *v == was {
+                    *v = now;
+                }
+            };
+            two(&mut self.phi_gas, d.phi_gas, 0.4);
+            two(&mut self.phi_stop, d.phi_stop, 0.80);
+            two(&mut self.phi_max, d.phi_max, 0.95);
+        }
+        self
+    }
+
+    /// Check ranges in `dim` dimensions (packing fractions of disks in 2D); the error is (key,
+    /// message).
+    pub fn validate_in(&self, dim: usize) -> Result<(), (String, String)> {
+        let (rcp, top) = if dim == 2 { (0.84, 0.99) } else { (0.64, 0.9) };
         let check = |k: &str, v: f64, lo: f64, hi: f64| {
             if v.is_finite() && v > lo && v < hi {
                 Ok(())
@@ -106,8 +131,8 @@ impl PrepareSettings {
             }
         };
         check("phi_gas", self.phi_gas, 0.0, 0.45)?;
-        check("phi_stop", self.phi_stop, self.phi_gas, 0.64)?;
-        check("phi_max", self.phi_max, 0.64, 0.9)?;
+        check("phi_stop", self.phi_stop, self.phi_gas, rcp)?;
+        check("phi_max", self.phi_max, rcp, top)?;
         check("gas_rate", self.gas_rate, 0.0, 1e6)?;
         check("jam_rate", self.jam_rate, 0.0, 1e6)?;
         check("handoff", self.handoff, 0.0, 1.0)?;
@@ -132,8 +157,10 @@ impl PrepareSettings {
 pub struct PrepareJob {
     /// Number of grains.
     pub n: usize,
-    /// Target pressure, Pa.
+    /// Target pressure, Pa (in 2D the mean in-plane stress, N/m).
     pub pressure: f64,
+    /// 3, or 2 for disks in the x-y plane of a 2D cell (`crate::plane`).
+    pub dim: usize,
     /// Seed of the gas.
     pub seed: u64,
     /// Method of the last stage.
@@ -162,6 +189,7 @@ impl PrepareJob {
         PrepareJob {
             n,
             pressure,
+            dim: 3,
             seed,
             method,
             material: Material::default(),
@@ -192,6 +220,9 @@ pub(super) fn fingerprint(job: &PrepareJob, stage: Stage) -> String {
     });
     if !stage.is_shared() {
         v["pressure"] = json!(job.pressure);
+    }
+    if job.dim == 2 {
+        v["dim"] = json!(2);
     }
     if stage == Stage::Target {
         v["method"] = json!(job.method);

@@ -53,7 +53,7 @@ pub(super) fn watch(sys: &System, c: &Contacts<Hertz>) -> Watch {
     let ke = measure::kinetic_energy(sys, false) / sys.len() as f64;
     Watch {
         phi: measure::packing_fraction(sys),
-        pressure: stress.trace() / 3.0,
+        pressure: crate::plane::mean_normal(&stress, sys.dim),
         z: 2.0 * nc as f64 / sys.len() as f64,
         overlap_ratio: measure::mean_overlap_ratio(sys, c),
         imbalance: measure::imbalance(sys, c),
@@ -73,11 +73,17 @@ pub(super) fn time_step(job: &PrepareJob, sys: &System, c: &Contacts<Hertz>, p: 
 
 /// The stable time step for a current stable limit `dt_crit` (see `time_step`).
 pub(super) fn step_for(job: &PrepareJob, dt_crit: f64, p: f64) -> f64 {
+    let p = super::plane::pressure_for_step(job, p);
     job.settings.dt_factor * dt_crit.min(estimated_dt_crit_for(p, &job.material, job.radii))
 }
 
+/// The pressure the shared stages size their time step for, in the job's units (Pa; N/m in 2D).
+pub(super) fn shared_step_pressure(job: &PrepareJob) -> f64 {
+    super::plane::from_step_pressure(job, SHARED_STEP_PRESSURE)
+}
+
 /// The pressure the shared stages size their time step for (they do not know the target), Pa.
-pub(super) const SHARED_STEP_PRESSURE: f64 = 1e6;
+const SHARED_STEP_PRESSURE: f64 = 1e6;
 
 /// The stable limit at the target pressure: mean contact force f = (4/3) pi r^2 p / (Z phi) with
 /// Z = 6, phi = 0.64 (from p = Z phi f d / (6 V_grain)), times four for the stiffest contact.
@@ -93,7 +99,10 @@ pub fn estimated_dt_crit_for(p: f64, m: &Material, radii: [f64; 2]) -> f64 {
 
 /// Isotropic affine scaling by linear strain `s` (compression positive): x -> (1 - s) x, cell too.
 pub(super) fn scale(sys: &mut System, s: f64) -> anyhow::Result<()> {
-    let f = Matrix3::identity() * (1.0 - s);
+    let mut f = Matrix3::identity() * (1.0 - s);
+    if sys.dim == 2 {
+        f[(2, 2)] = 1.0;
+    }
     sys.pos.par_iter_mut().for_each(|x| *x = f * *x);
     Ok(sys.cell.deform(&f)?)
 }

@@ -97,6 +97,7 @@ impl Fire {
         let dt = self.dt;
         kick_drift::<L>(sys, dt, Damping::None);
         sys.compute_forces(c, dt, true);
+        super::plane::freeze(sys);
         half_kick::<L>(sys, dt, Damping::None);
     }
 }

@@ -2,6 +2,7 @@
 //! frictional laws only) rotations.
 
 pub mod fire;
+pub mod plane;
 pub mod relax;
 pub mod verlet;
 pub mod watch;

@@ -101,6 +101,7 @@ pub fn verlet_step<L: ContactLaw>(
 ) {
     kick_drift::<L>(sys, dt, damping);
     sys.compute_forces(c, dt, true);
+    super::plane::freeze(sys);
     half_kick::<L>(sys, dt, damping);
 }
 

@@ -136,8 +136,19 @@ pub struct Dofs {
 /// fewer than 2 with), pin the translation of one grain in each connected cluster, drop
 /// rotations without friction, and find rotation directions no contact resists.
 pub fn number_dofs(n: usize, cs: &[Contact], frictional: bool) -> Dofs {
+    number_dofs_keeping(n, cs, frictional, if frictional { 2 } else { 4 })
+}
+
+/// [`number_dofs`] with rattlers the grains left with fewer than `min_contacts` contacts (3
+/// without friction in 2D).
+pub fn number_dofs_keeping(
+    n: usize,
+    cs: &[Contact],
+    frictional: bool,
+    min_contacts: usize,
+) -> Dofs {
     let pairs: Vec<(usize, usize)> = cs.iter().map(|c| (c.i, c.j)).collect();
-    let rattler = rattlers(n, &pairs, if frictional { 2 } else { 4 });
+    let rattler = rattlers(n, &pairs, min_contacts);
     // clusters of non-rattlers by union-find
     let mut parent: Vec<usize> = (0..n).collect();
     fn root(p: &mut [usize], mut x: usize) -> usize {

@@ -10,6 +10,7 @@
 
 pub mod assemble;
 pub mod pcg;
+pub mod plane;
 pub mod solve;
 
 use crate::measure;
@@ -85,8 +86,11 @@ pub fn shear(c: &Voigt6) -> f64 {
 }
 
 /// The exact stiffness of a state whose forces are current (tangential springs taken at zero
-/// force, no sliding).
+/// force, no sliding); a 2D state's by [`plane::stiffness_2d`].
 pub fn stiffness<L: ContactLaw>(sys: &System, c: &Contacts<L>) -> Result<Stiffness, EngineError> {
+    if sys.dim == 2 {
+        return plane::stiffness_2d(sys, c);
+    }
     let t0 = Instant::now();
     let cs = contacts(sys, c);
     let dofs = number_dofs(sys.len(), &cs, L::FRICTIONAL);

@@ -13,13 +13,17 @@ use crate::physics::ContactLaw;
 use crate::system::{Contacts, System};
 use nalgebra::Matrix3;
 
-/// The full (not symmetrised) Love-Weber stress tensor, Pa, compression positive.
+/// The full (not symmetrised) Love-Weber stress tensor, Pa (in 2D over the cell's area, N/m),
+/// compression positive.
 pub fn stress_tensor<L: ContactLaw>(sys: &System, c: &Contacts<L>) -> Matrix3<f64> {
     let mut s = Matrix3::zeros();
     for (k, f) in c.pair_force.iter().enumerate() {
         if f.norm_squared() > 0.0 {
             s += (-f) * sys.separation(k).transpose();
         }
+    }
+    if sys.dim == 2 {
+        return s / crate::plane::area(&sys.cell);
     }
     s / sys.cell.volume()
 }
@@ -83,7 +87,12 @@ pub fn rattlers(n: usize, pairs: &[(usize, usize)], min_contacts: usize) -> Vec<
 
 /// Coordination numbers from a contact list: (Z, Z without rattlers, number of rattlers).
 pub fn coordination(n: usize, pairs: &[(usize, usize)]) -> (f64, f64, usize) {
-    let rat = rattlers(n, pairs, 4);
+    coordination_in(n, pairs, 3)
+}
+
+/// [`coordination`] in `dim` dimensions: a rattler keeps fewer than dim + 1 contacts.
+pub fn coordination_in(n: usize, pairs: &[(usize, usize)], dim: usize) -> (f64, f64, usize) {
+    let rat = rattlers(n, pairs, dim + 1);
     let nr = rat.iter().filter(|r| **r).count();
     let kept = pairs.iter().filter(|(i, j)| !rat[*i] && !rat[*j]).count();
     let z = 2.0 * pairs.len() as f64 / n as f64;
@@ -154,8 +163,11 @@ pub fn normal_elastic_energy<L: ContactLaw>(sys: &System, c: &Contacts<L>) -> (f
     (e, k)
 }
 
-/// Solid volume fraction.
+/// Solid volume fraction (in 2D the disks' area fraction).
 pub fn packing_fraction(sys: &System) -> f64 {
+    if sys.dim == 2 {
+        return crate::plane::disk_fraction(&sys.radius, &sys.cell);
+    }
     sys.radius
         .iter()
         .map(|r| 4.0 / 3.0 * std::f64::consts::PI * r.powi(3))
@@ -192,7 +204,7 @@ pub struct Snapshot {
     pub phi: f64,
     /// Full Love-Weber stress.
     pub stress: Matrix3<f64>,
-    /// tr(sigma)/3 of the symmetric stress.
+    /// tr(sigma)/3 of the symmetric stress (2D: (sigma_xx + sigma_yy)/2, N/m).
     pub pressure: f64,
     /// Force-imbalance ratio.
     pub imbalance: f64,
@@ -201,7 +213,7 @@ pub struct Snapshot {
 /// Measure a state whose forces are current.
 pub fn snapshot<L: ContactLaw>(sys: &System, c: &Contacts<L>) -> Snapshot {
     let pairs = contact_pairs(sys, c);
-    let (z, z_nr, nr) = coordination(sys.len(), &pairs);
+    let (z, z_nr, nr) = coordination_in(sys.len(), &pairs, sys.dim);
     let stress = stress_tensor(sys, c);
     Snapshot {
         contacts: pairs.len(),
@@ -209,7 +221,7 @@ pub fn snapshot<L: ContactLaw>(sys: &System, c: &Contacts<L>) -> Snapshot {
         z_no_rattlers: z_nr,
         rattlers: nr,
         phi: packing_fraction(sys),
-        pressure: stress.trace() / 3.0,
+        pressure: crate::plane::mean_normal(&stress, sys.dim),
         stress,
         imbalance: imbalance(sys, c),
     }
