@@ -1,8 +1,14 @@
 //! Two dimensions (`crossdem::plane`): the 2D sidecar read and written, bad 2D input refused; a
 //! triangular crystal of equal Hertz disks against its analytic affine moduli (exact and
 //! dynamical); a packing prepared with `dim = 2` isostatic near jamming (Z without rattlers
-//! within 0.1 of 4) with its exact and dynamical moduli agreeing as in 3D.
+//! within 0.1 of 4) with its exact and dynamical moduli agreeing as in 3D, and the real LAMMPS
+//! (`dimension 2`, `fix enforce2d`) agreeing with crossdem on it; LIGGGHTS and YADE refuse it.
+//! LAMMPS must be installed: the test fails, not skips, without it.
 
+mod common;
+
+use crossdem::codes::lammps::Lammps;
+use crossdem::codes::{by_name, run_code, Launcher};
 use crossdem::compare::{ModuliResult, ModuliSet};
 use crossdem::io::{Packing, PackingFile};
 use crossdem::lattice::triangular;
@@ -220,4 +226,69 @@ fn exact_and_dynamical_2d_moduli_agree_as_in_3d() {
             assert!(ex.moduli.relaxed.k.unwrap() < ex.moduli.affine.k.unwrap());
         }
     })
+}
+
+#[test]
+fn lammps_in_2d_agrees_with_crossdem_and_the_other_codes_refuse_2d() {
+    common::require(&Lammps);
+    let p = prepared();
+    let d = tempfile::tempdir().unwrap();
+    let path = d.path().join("disks.csv");
+    p.write(&path).unwrap();
+    for alpha in [0.0, 1.0] {
+        let spec = TestSpec::for_packing(p, Material::default(), alpha, 0.3, None);
+        let dir = d.path().join(format!("lammps{alpha}"));
+        let l = run_code(
+            &Lammps,
+            p,
+            &path,
+            &spec,
+            &dir,
+            std::time::Duration::from_secs(600),
+            &Launcher::default(),
+        )
+        .expect("LAMMPS runs");
+        let settings = ModuliSettings::new(spec, RelaxChoice::Exact);
+        let c = run_moduli(p, &path, &settings).unwrap().result;
+        assert_eq!(l.extra["dim"], 2);
+        assert_eq!((l.contacts, l.rattlers), (c.contacts, c.rattlers));
+        let dp = (l.pressure / c.pressure - 1.0).abs();
+        assert!(
+            dp < 1e-9,
+            "pressure {:e} vs {:e} N/m",
+            l.pressure,
+            c.pressure
+        );
+        let (ml, mc) = (&l.moduli.relaxed, &c.moduli.relaxed);
+        for (name, a, b) in [
+            ("K", ml.k, mc.k),
+            ("mu_pure_shear", ml.mu_pure_shear, mc.mu_pure_shear),
+            ("mu_biaxial", ml.mu_biaxial, mc.mu_biaxial),
+        ] {
+            let (a, b) = (a.unwrap(), b.unwrap());
+            eprintln!("2D alpha {alpha}: LAMMPS {name} {a:e} N/m, crossdem exact {b:e}");
+            assert!(
+                (a / b - 1.0).abs() < 0.01,
+                "alpha {alpha}: {name} {a:e} vs {b:e}"
+            );
+        }
+    }
+    for code in ["liggghts", "yade"] {
+        let spec = TestSpec::for_packing(p, Material::default(), 1.0, 0.3, None);
+        let e = run_code(
+            by_name(code).unwrap(),
+            p,
+            &path,
+            &spec,
+            &d.path().join(code),
+            std::time::Duration::from_secs(60),
+            &Launcher::default(),
+        )
+        .unwrap_err();
+        let msg = format!("{e:#}");
+        assert!(
+            msg.contains("field `dim`") && msg.contains("2D"),
+            "{code}: {msg}"
+        );
+    }
 }

@@ -69,6 +69,24 @@ pub fn atom_lines(
     }
 }
 
+/// Refuse a 2D packing (`"dim": 2`) for a code whose deck is 3D only, naming the packing's sidecar
+/// and its `dim` field, with what the code would need (`docs/codes/`).
+pub fn refuse_2d(
+    code: &str,
+    packing: &Packing,
+    packing_path: &Path,
+    why: &str,
+) -> Result<(), InputError> {
+    if packing.dim() != 2 {
+        return Ok(());
+    }
+    Err(InputError::field(
+        &crate::io::packing::sidecar_path(packing_path),
+        "dim",
+        format!("{code} is not run on 2D packings: {why}; 2D cross-validation is with LAMMPS"),
+    ))
+}
+
 /// The command that runs `code`'s program with `args`, under `launcher` when given (a code
 /// without an MPI path passes `None`).
 pub fn launch(code: &dyn ReferenceCode, launcher: Option<&Launcher>, args: &[&str]) -> Command {

@@ -5,7 +5,7 @@ use super::{ReferenceCode, TestSpec};
 use crate::compare::verdict::record_verdict;
 use crate::compare::{Moduli, ModuliResult, Tests, SCHEMA};
 use crate::io::{InputError, Packing};
-use crate::measure::coordination;
+use crate::measure::coordination_in;
 use anyhow::{bail, Context};
 use serde_json::{Map, Value};
 use std::path::{Path, PathBuf};
@@ -283,8 +283,9 @@ pub fn assemble_result(
     unavailable: Map<String, Value>,
     extra: Map<String, Value>,
 ) -> ModuliResult {
-    let (z, z_nr, rattlers) = coordination(packing.len(), contact_pairs);
-    let moduli = Moduli::from_tests(&tests, spec.strain);
+    let dim = packing.dim();
+    let (z, z_nr, rattlers) = coordination_in(packing.len(), contact_pairs, dim);
+    let moduli = Moduli::from_tests_in(&tests, spec.strain, dim);
     let reached = reached_tolerance(&tests, &extra, spec.tol);
     let mut r = ModuliResult {
         schema: SCHEMA.into(),
@@ -297,7 +298,11 @@ pub fn assemble_result(
         z_no_rattlers: z_nr,
         rattlers,
         phi: packing.phi(),
-        pressure: (stress[0][0] + stress[1][1] + stress[2][2]) / 3.0,
+        pressure: if dim == 2 {
+            (stress[0][0] + stress[1][1]) / 2.0
+        } else {
+            (stress[0][0] + stress[1][1] + stress[2][2]) / 3.0
+        },
         stress,
         alpha: spec.alpha,
         friction: spec.friction,
@@ -309,6 +314,9 @@ pub fn assemble_result(
         extra,
     };
     spec.record(&mut r.extra);
+    if dim == 2 {
+        r.extra.insert("dim".into(), 2.into());
+    }
     record_verdict(&mut r, reached, Vec::new());
     r
 }

@@ -53,7 +53,7 @@ pub fn fcc(cells: usize, r: f64, overlap_ratio: f64) -> Packing {
 /// per disk, at 0, 60 and 120 degrees.
 pub fn triangular(nx: usize, ny: usize, r: f64, overlap_ratio: f64) -> Packing {
     assert!(
-        ny % 2 == 0,
+        ny.is_multiple_of(2),
         "a periodic triangular crystal needs an even number of rows"
     );
     let a = 2.0 * r * (1.0 - overlap_ratio);

@@ -58,7 +58,17 @@ pub fn data_file(p: &Packing, source: &str, density: f64) -> String {
     let _ = writeln!(s, "{} atoms\n1 atom types\n", p.len());
     let _ = writeln!(s, "0 {} xlo xhi", num(h[(0, 0)]));
     let _ = writeln!(s, "0 {} ylo yhi", num(h[(1, 1)]));
-    let _ = writeln!(s, "0 {} zlo zhi", num(h[(2, 2)]));
+    if p.dim() == 2 {
+        // LAMMPS' 2D box straddles z = 0, where the grains are
+        let _ = writeln!(
+            s,
+            "{} {} zlo zhi",
+            num(-0.5 * h[(2, 2)]),
+            num(0.5 * h[(2, 2)])
+        );
+    } else {
+        let _ = writeln!(s, "0 {} zlo zhi", num(h[(2, 2)]));
+    }
     let _ = writeln!(
         s,
         "{} {} {} xy xz yz\n",
@@ -71,6 +81,13 @@ pub fn data_file(p: &Packing, source: &str, density: f64) -> String {
     s
 }
 
+/// The end of a 2D `setup.lmp`: z and the spins about x and y held at zero.
+const ENFORCE_2D: &str = "
+# 2D: disks in the x-y plane (spheres' masses 4/3 pi r^3 rho and inertias 2/5 m r^2, as crossdem's):
+# fix enforce2d zeroes f_z, v_z and the torques and spins about x and y every step.
+fix             plane all enforce2d
+";
+
 /// `setup.lmp`: read again after every `clear`.
 pub fn setup_file(p: &Packing, spec: &TestSpec) -> String {
     let rmean = p.radius.iter().sum::<f64>() / p.len() as f64;
@@ -80,7 +97,7 @@ pub fn setup_file(p: &Packing, spec: &TestSpec) -> String {
 # the packing, the contact law, the time step and the measurements.
 
 units           si
-atom_style      sphere
+{dimension}atom_style      sphere
 boundary        p p p
 newton          off
 comm_modify     vel yes
@@ -117,7 +134,13 @@ thermo_style    custom step v_imbalance &
                 c_virial[1] c_virial[2] c_virial[3] c_virial[4] c_virial[5] c_virial[6]
 thermo_modify   format float %.17g
 thermo          {check}
-",
+{enforce}",
+        dimension = if p.dim() == 2 {
+            "dimension       2\n"
+        } else {
+            ""
+        },
+        enforce = if p.dim() == 2 { ENFORCE_2D } else { "" },
         law = setup_doc(spec),
         pair = pair_lines(spec),
         skin = num(spec.skin),
@@ -245,7 +268,9 @@ pub fn case_file(case: &Case, p: &Packing, spec: &TestSpec, overlap: f64) -> Str
     if remap_x {
         let _ = writeln!(s, "velocity        all set 0 0 0 units box");
     } else {
-        let _ = writeln!(s, "velocity        all set v_vx v_vy v_vz units box");
+        // 2D: LAMMPS takes no z velocity (v_z is zero)
+        let vz = if p.dim() == 2 { "NULL" } else { "v_vz" };
+        let _ = writeln!(s, "velocity        all set v_vx v_vy {vz} units box");
     }
     let _ = writeln!(
         s,
@@ -254,6 +279,18 @@ pub fn case_file(case: &Case, p: &Packing, spec: &TestSpec, overlap: f64) -> Str
         num(w.y),
         num(w.z)
     );
+    if p.dim() == 2 {
+        let _ = writeln!(
+            s,
+            "fix             cell all deform 1 &
+                x final 0 {} y final 0 {} xy final {} remap {}",
+            num(c[(0, 0)]),
+            num(c[(1, 1)]),
+            num(c[(0, 1)]),
+            if remap_x { "x" } else { "v" }
+        );
+        return s;
+    }
     let _ = writeln!(
         s,
         "fix             cell all deform 1 &

@@ -18,6 +18,10 @@ use crate::io::Packing;
 use std::path::Path;
 use std::process::Command;
 
+/// Why the LIGGGHTS deck does not take a 2D packing.
+const NO_2D: &str = "LIGGGHTS has LAMMPS's `dimension 2` and `fix enforce2d`, but crossdem's \
+    LIGGGHTS deck (its cell deformation in z and the 3D box) has not been made or checked for 2D";
+
 /// The input script of a run directory.
 pub const INPUT: &str = "in.moduli";
 /// The packing as a LIGGGHTS data file.
@@ -99,6 +103,7 @@ impl ReferenceCode for Liggghts {
         spec: &TestSpec,
         dir: &Path,
     ) -> anyhow::Result<()> {
+        super::refuse_2d(self.name(), packing, packing_path, NO_2D)?;
         emit::write_run_dir(packing, packing_path, spec, dir)
     }
     fn command(&self, _dir: &Path, launcher: &crate::codes::Launcher) -> Command {

@@ -19,6 +19,11 @@ use anyhow::Context;
 use std::path::Path;
 use std::process::Command;
 
+/// Why the YADE deck does not take a 2D packing.
+const NO_2D: &str = "YADE has no 2D mode (its periodic cell is 3D); disks would need every body's \
+    `state.blockedDOFs = 'zXY'` and the stress over the cell's thickness, which crossdem's YADE \
+    script does not do yet";
+
 /// The input file name inside a run directory.
 pub const INPUT: &str = "moduli.py";
 
@@ -42,6 +47,7 @@ impl ReferenceCode for Yade {
         spec: &TestSpec,
         dir: &Path,
     ) -> anyhow::Result<()> {
+        super::refuse_2d(self.name(), packing, packing_path, NO_2D)?;
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
         packing
             .write(&dir.join("packing.csv"))
