@@ -17,6 +17,10 @@ use crate::compare::ModuliResult;
 use std::path::Path;
 use std::process::Command;
 
+/// Why the LIGGGHTS deck does not take a 2D packing.
+const NO_2D: &str = "LIGGGHTS has LAMMPS's `dimension 2` and `fix enforce2d`, but crossdem's \
+    LIGGGHTS deck (its cell deformation in z and the 3D box) has not been made or checked for 2D";
+
 /// The input script of a run directory.
 pub const INPUT: &str = "in.moduli";
 /// The packing as a LIGGGHTS data file.
@@ -89,6 +93,7 @@ impl ReferenceCode for Liggghts {
         &NAMES
     }
     fn emit(&self, job: &Job, dir: &Path) -> anyhow::Result<()> {
+        super::refuse_2d(self.name(), job.packing, job.packing_path, NO_2D)?;
         emit::write_run_dir(job.packing, job.packing_path, job.spec, dir)
     }
     fn command(&self, _dir: &Path, launcher: &crate::codes::Launcher) -> Command {
