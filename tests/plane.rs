@@ -273,6 +273,22 @@ fn lammps_in_2d_agrees_with_crossdem_and_the_other_codes_refuse_2d() {
             );
         }
     }
+    // validate: crossdem against LAMMPS passes; LIGGGHTS and YADE are listed as not run
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_crossdem"))
+        .args(["validate", "--packing"])
+        .arg(&path)
+        .arg("--out")
+        .arg(d.path().join("validate"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(0), "{err}");
+    for code in ["liggghts", "yade"] {
+        assert!(
+            err.contains(&format!("{code} is not run on 2D packings")),
+            "{err}"
+        );
+    }
     for code in ["liggghts", "yade"] {
         let spec = TestSpec::for_packing(p, Material::default(), 1.0, 0.3, None);
         let e = run_code(

@@ -532,7 +532,12 @@ pub fn consistency_checks(run: &Run) -> Vec<Check> {
         causes: Vec::new(),
     };
     const SYM: &str = "the schema stores the symmetric part; 1e-12 admits round-off";
-    let trace = (r.stress[0][0] + r.stress[1][1] + r.stress[2][2]) / 3.0;
+    // the mean normal stress: tr(sigma)/3, or (sigma_xx + sigma_yy)/2 of a 2D result (N/m)
+    let trace = if r.dim() == 2 {
+        (r.stress[0][0] + r.stress[1][1]) / 2.0
+    } else {
+        (r.stress[0][0] + r.stress[1][1] + r.stress[2][2]) / 3.0
+    };
     let mut v = vec![
         make(
             "consistency.stress.symmetry".into(),
@@ -542,7 +547,7 @@ pub fn consistency_checks(run: &Run) -> Vec<Check> {
         make(
             "consistency.pressure".into(),
             relative(r.pressure - trace, trace).abs(),
-            "pressure = tr(sigma)/3; 1e-12 admits round-off",
+            "pressure = tr(sigma)/3 (2D: (sigma_xx + sigma_yy)/2); 1e-12 admits round-off",
         ),
         make(
             "consistency.z".into(),

@@ -99,6 +99,23 @@ struct Inputs {
     packing: Option<(Packing, PathBuf)>,
 }
 
+/// Leave out, and list as not run, the codes whose decks do not take a 2D packing.
+fn skip_2d(
+    wanted: Vec<&'static dyn ReferenceCode>,
+    mut missing: Vec<String>,
+    packing: Option<&Packing>,
+) -> (Vec<&'static dyn ReferenceCode>, Vec<String>) {
+    if packing.map(|p| p.dim()) != Some(2) {
+        return (wanted, missing);
+    }
+    let (kept, left): (Vec<_>, Vec<_>) = wanted.into_iter().partition(|c| c.no_2d().is_none());
+    missing.extend(
+        left.iter()
+            .map(|c| codes::not_2d(*c, c.no_2d().unwrap_or(""))),
+    );
+    (kept, missing)
+}
+
 /// Read and check every input: flags, codes, the golden result and the packing.
 fn inputs(a: &ValidateArgs) -> anyhow::Result<Inputs> {
     a.physics.check()?;
@@ -139,6 +156,7 @@ fn inputs(a: &ValidateArgs) -> anyhow::Result<Inputs> {
         Some(p) => Some((a.format.read(&p)?, p)),
         None => None,
     };
+    let (wanted, missing) = skip_2d(wanted, missing, packing.as_ref().map(|(p, _)| p));
     Ok(Inputs {
         wanted,
         missing,

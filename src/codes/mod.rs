@@ -69,22 +69,29 @@ pub fn atom_lines(
     }
 }
 
-/// Refuse a 2D packing (`"dim": 2`) for a code whose deck is 3D only, naming the packing's sidecar
-/// and its `dim` field, with what the code would need (`docs/codes/`).
+/// Refuse a 2D packing (`"dim": 2`) for a code whose deck is 3D only ([`ReferenceCode::no_2d`]),
+/// naming the packing's sidecar and its `dim` field, with what the code would need.
 pub fn refuse_2d(
-    code: &str,
+    code: &dyn ReferenceCode,
     packing: &Packing,
     packing_path: &Path,
-    why: &str,
 ) -> Result<(), InputError> {
-    if packing.dim() != 2 {
-        return Ok(());
+    match code.no_2d().filter(|_| packing.dim() == 2) {
+        None => Ok(()),
+        Some(why) => Err(InputError::field(
+            &crate::io::packing::sidecar_path(packing_path),
+            "dim",
+            not_2d(code, why),
+        )),
     }
-    Err(InputError::field(
-        &crate::io::packing::sidecar_path(packing_path),
-        "dim",
-        format!("{code} is not run on 2D packings: {why}; 2D cross-validation is with LAMMPS"),
-    ))
+}
+
+/// The line saying that `code` is not run on 2D packings, and why.
+pub fn not_2d(code: &dyn ReferenceCode, why: &str) -> String {
+    format!(
+        "{} is not run on 2D packings: {why}; 2D cross-validation is with LAMMPS",
+        code.name()
+    )
 }
 
 /// The command that runs `code`'s program with `args`, under `launcher` when given (a code
@@ -108,6 +115,10 @@ pub trait ReferenceCode: Sync {
     fn program(&self) -> &'static str;
     /// The Debian package that installs it.
     fn apt_package(&self) -> &'static str;
+    /// Why its deck does not take a 2D packing (`"dim": 2`), or None when it does.
+    fn no_2d(&self) -> Option<&'static str> {
+        None
+    }
     /// Write a self-contained run directory for `packing` (read from `packing_path`) into `dir`.
     fn emit(
         &self,

@@ -96,6 +96,10 @@ impl ReferenceCode for Liggghts {
     fn apt_package(&self) -> &'static str {
         "liggghts"
     }
+    fn no_2d(&self) -> Option<&'static str> {
+        Some(NO_2D)
+    }
+
     fn emit(
         &self,
         packing: &Packing,
@@ -103,7 +107,7 @@ impl ReferenceCode for Liggghts {
         spec: &TestSpec,
         dir: &Path,
     ) -> anyhow::Result<()> {
-        super::refuse_2d(self.name(), packing, packing_path, NO_2D)?;
+        super::refuse_2d(self, packing, packing_path)?;
         emit::write_run_dir(packing, packing_path, spec, dir)
     }
     fn command(&self, _dir: &Path, launcher: &crate::codes::Launcher) -> Command {

@@ -40,6 +40,10 @@ impl ReferenceCode for Yade {
     fn apt_package(&self) -> &'static str {
         "yade"
     }
+    fn no_2d(&self) -> Option<&'static str> {
+        Some(NO_2D)
+    }
+
     fn emit(
         &self,
         packing: &Packing,
@@ -47,7 +51,7 @@ impl ReferenceCode for Yade {
         spec: &TestSpec,
         dir: &Path,
     ) -> anyhow::Result<()> {
-        super::refuse_2d(self.name(), packing, packing_path, NO_2D)?;
+        super::refuse_2d(self, packing, packing_path)?;
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
         packing
             .write(&dir.join("packing.csv"))
