@@ -92,8 +92,11 @@ impl ReferenceCode for Liggghts {
     fn names(&self) -> &'static Names {
         &NAMES
     }
+    fn no_2d(&self) -> Option<&'static str> {
+        Some(NO_2D)
+    }
     fn emit(&self, job: &Job, dir: &Path) -> anyhow::Result<()> {
-        super::refuse_2d(self.name(), job.packing, job.packing_path, NO_2D)?;
+        super::refuse_2d(self, job.packing, job.packing_path)?;
         emit::write_run_dir(job.packing, job.packing_path, job.spec, dir)
     }
     fn command(&self, _dir: &Path, launcher: &crate::codes::Launcher) -> Command {

@@ -37,9 +37,12 @@ impl ReferenceCode for Yade {
     fn names(&self) -> &'static Names {
         &NAMES
     }
+    fn no_2d(&self) -> Option<&'static str> {
+        Some(NO_2D)
+    }
     fn emit(&self, job: &Job, dir: &Path) -> anyhow::Result<()> {
         let (packing, spec) = (job.packing, job.spec);
-        super::refuse_2d(self.name(), packing, job.packing_path, NO_2D)?;
+        super::refuse_2d(self, packing, job.packing_path)?;
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
         packing
             .write(&dir.join("packing.csv"))
