@@ -56,7 +56,12 @@ fn jammed(n: usize, law: Option<Law>, seed: u64) -> Packing {
 /// FIRE leaves some marginal pairs at |gap| ~ 1e-16 of the diameters, which the codes' rounding
 /// counts as touching or not (a contact-count failure of the packing, not of the law).
 fn clean(n: usize, law: Option<Law>) -> Packing {
-    (1..=20)
+    clean_from(n, law, 1)
+}
+
+/// [`clean`] over the seeds from `first` on.
+fn clean_from(n: usize, law: Option<Law>, first: u64) -> Packing {
+    (first..first + 20)
         .map(|seed| jammed(n, law, seed))
         .find(|p| {
             let l = p.cell.matrix()[(0, 0)];
@@ -278,14 +283,13 @@ fn validate_hooke(p: &Packing) -> Value {
     r
 }
 
-/// The second packing of the hooke tolerances (docs/codes/lammps.md): 500 grains, the first clean
-/// one of [`jammed`]'s seeds, so that every tolerance is checked on a packing other than the
-/// 250-grain test's. Not in CI (500 grains, four codes: several minutes loaded); run with
-/// `--ignored`.
+/// The second packing of the hooke tolerances (docs/codes/lammps.md): 250 grains from seeds 101
+/// on, so that every tolerance is checked on a packing other than the first test's. Not in CI
+/// (four codes once more, two minutes loaded); run with `--ignored`.
 #[test]
-#[ignore = "the second hooke packing, 500 grains with all codes: run by hand"]
-fn validate_with_the_law_hooke_passes_on_500_grains() {
-    validate_hooke(&clean(500, Some(hooke())));
+#[ignore = "the second hooke packing: run by hand"]
+fn validate_with_the_law_hooke_passes_on_a_second_packing() {
+    validate_hooke(&clean_from(250, Some(hooke()), 101));
 }
 
 #[test]
