@@ -211,8 +211,12 @@ pub(super) fn parse(
         virial_rel: 0.0,
     };
     let reference = files.state("reference", "state", None)?;
-    let overlap =
-        survey_law(packing, &spec.material, &spec.law, spec.alpha).tangential_overlap_ratio;
+    // no tangential force (alpha = 0 or friction = 0: linear_nohistory 0 0), no contact-point term
+    let overlap = if input::frictionless(spec) {
+        0.0
+    } else {
+        survey_law(packing, &spec.material, &spec.law, spec.alpha).tangential_overlap_ratio
+    };
     let mut per_test = HashMap::new();
     for test in Test::ALL {
         per_test.insert(
