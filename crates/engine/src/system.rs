@@ -9,7 +9,10 @@ use crate::physics::{ContactLaw, Geometry};
 use crate::space::{Cell, NeighborList};
 use crate::EngineError;
 use nalgebra::{Matrix3, Vector3};
+use pairs::PairGeometry;
 use rayon::prelude::*;
+
+mod pairs;
 
 /// Grains in a periodic cell with their kinematics. Angular quantities are only touched by
 /// frictional laws.
@@ -49,7 +52,8 @@ pub struct Contacts<L: ContactLaw> {
     /// Force on grain i per pair (zero when not touching).
     pub pair_force: Vec<Vector3<f64>>,
     /// Per pair, `n x F_t`: the torque on either grain per metre of its lever arm (empty for a
-    /// frictionless law).
+    /// frictionless law; between [`System::affine_strain`] and the next force evaluation, the
+    /// affine displacement of the pair's contact points).
     pub pair_arm: Vec<Vector3<f64>>,
     /// Per pair, half the overlap: each grain's lever arm is its radius less this (empty for a
     /// frictionless law).
@@ -252,122 +256,21 @@ impl System {
         advance: bool,
     ) {
         self.refresh_neighbors(contacts);
-        let h = *self.cell.matrix();
-        let (pos, vel, omega, radius) = (&self.pos, &self.vel, &self.omega, &self.radius);
-        let law = &contacts.law;
-        let pairs = &self.nl.pairs;
-        let slid: usize = if L::FRICTIONAL {
-            contacts
-                .hist
-                .par_iter_mut()
-                .zip(contacts.pair_force.par_iter_mut())
-                .zip(contacts.pair_arm.par_iter_mut())
-                .zip(contacts.pair_half_overlap.par_iter_mut())
-                .enumerate()
-                .map(|(k, (((hist, f), arm), hd))| {
-                    let p = &pairs[k];
-                    let (i, j) = (p.i as usize, p.j as usize);
-                    let d = pos[j] + h * image(p.image) - pos[i];
-                    let (ri, rj) = (radius[i], radius[j]);
-                    let dist2 = d.norm_squared();
-                    if dist2 >= (ri + rj) * (ri + rj) {
-                        *hist = L::History::default();
-                        *f = Vector3::zeros();
-                        *arm = Vector3::zeros();
-                        *hd = 0.0;
-                        return 0;
-                    }
-                    let dist = dist2.sqrt();
-                    let n = d / dist;
-                    let delta = ri + rj - dist;
-                    let r_star = ri * rj / (ri + rj);
-                    let f_n = law.normal_force(delta, r_star);
-                    let geo = Geometry { n, delta, r_star };
-                    let half = 0.5 * delta;
-                    let (li, lj) = (ri - half, rj - half);
-                    let (ft, s) = if advance {
-                        let v_rel = vel[j] - vel[i] - (omega[i] * li + omega[j] * lj).cross(&n);
-                        let twist = 0.5 * (omega[i] + omega[j]).dot(&n) * dt;
-                        law.tangential(hist, &geo, &(v_rel * dt), twist, f_n)
-                    } else {
-                        (law.stored_tangential(hist), false)
-                    };
-                    *f = ft - n * f_n;
-                    *arm = n.cross(&ft);
-                    *hd = half;
-                    s as usize
-                })
-                .sum()
+        let at = PairGeometry::new(self);
+        contacts.slid = if L::FRICTIONAL {
+            pairs::frictional(&at, contacts, (&self.vel, &self.omega), dt, advance)
         } else {
-            contacts
-                .pair_force
-                .par_iter_mut()
-                .enumerate()
-                .for_each(|(k, f)| {
-                    let p = &pairs[k];
-                    let (i, j) = (p.i as usize, p.j as usize);
-                    let d = pos[j] + h * image(p.image) - pos[i];
-                    let (ri, rj) = (radius[i], radius[j]);
-                    let dist2 = d.norm_squared();
-                    if dist2 >= (ri + rj) * (ri + rj) {
-                        *f = Vector3::zeros();
-                        return;
-                    }
-                    let dist = dist2.sqrt();
-                    let delta = ri + rj - dist;
-                    let r_star = ri * rj / (ri + rj);
-                    *f = d * (-law.normal_force(delta, r_star) / dist);
-                });
+            pairs::frictionless(&at, contacts);
             0
         };
-        contacts.slid = slid;
-        self.gather(contacts);
-    }
-
-    /// Sum per-pair forces (and torques) into grains in adjacency order.
-    fn gather<L: ContactLaw>(&mut self, contacts: &Contacts<L>) {
-        let (offsets, adj) = (&self.nl.offsets, &self.nl.adjacency);
-        let pf = &contacts.pair_force;
-        let sum_forces = |g: usize| {
-            let mut s = Vector3::zeros();
-            for &e in &adj[offsets[g] as usize..offsets[g + 1] as usize] {
-                let f = &pf[(e >> 1) as usize];
-                if e & 1 == 0 {
-                    s += f;
-                } else {
-                    s -= f;
-                }
-            }
-            s
-        };
-        if L::FRICTIONAL {
-            let (arm, half) = (&contacts.pair_arm, &contacts.pair_half_overlap);
-            let radius = &self.radius;
-            self.force
-                .par_iter_mut()
-                .zip(self.torque.par_iter_mut())
-                .enumerate()
-                .for_each(|(g, (f, t))| {
-                    let (mut sf, mut st) = (Vector3::zeros(), Vector3::zeros());
-                    let r = radius[g];
-                    for &e in &adj[offsets[g] as usize..offsets[g + 1] as usize] {
-                        let k = (e >> 1) as usize;
-                        if e & 1 == 0 {
-                            sf += pf[k];
-                        } else {
-                            sf -= pf[k];
-                        }
-                        st += arm[k] * (r - half[k]);
-                    }
-                    *f = sf;
-                    *t = st;
-                });
-        } else {
-            self.force
-                .par_iter_mut()
-                .enumerate()
-                .for_each(|(g, out)| *out = sum_forces(g));
-        }
+        let nl = &self.nl;
+        pairs::gather(
+            contacts,
+            nl,
+            &self.radius,
+            &mut self.force,
+            &mut self.torque,
+        );
     }
 
     /// Apply an affine strain (compression positive): grains and cell follow F = I - eps, no spin.
@@ -382,14 +285,16 @@ impl System {
         let f = Cell::deformation_gradient(eps);
         self.refresh_neighbors(contacts);
         if L::FRICTIONAL {
-            // relative displacement of the contact points: du = (F - I) d = -eps d
-            let seps: Vec<Vector3<f64>> = (0..self.nl.pairs.len())
-                .map(|k| -(eps * self.separation(k)))
-                .collect();
+            // relative displacement of the contact points: du = (F - I) d = -eps d, kept in
+            // `pair_arm` (rewritten by the next force evaluation) rather than in a vector of its own
+            for k in 0..self.nl.pairs.len() {
+                contacts.pair_arm[k] = -(eps * self.separation(k));
+            }
             self.pos.iter_mut().for_each(|x| *x = f * *x);
             self.cell.deform(&f)?;
             let h = *self.cell.matrix();
             let (pos, radius, law) = (&self.pos, &self.radius, &contacts.law);
+            let seps = &contacts.pair_arm;
             for (k, p) in self.nl.pairs.iter().enumerate() {
                 let (i, j) = (p.i as usize, p.j as usize);
                 let d = pos[j] + h * image(p.image) - pos[i];

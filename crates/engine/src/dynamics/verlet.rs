@@ -46,50 +46,34 @@ fn damped(f: &Vector3<f64>, v: &Vector3<f64>, m: f64, d: Damping) -> Vector3<f64
 
 /// Half a kick: v += dt/2 F_damped / m (and the same for spins with a frictional law).
 pub fn half_kick<L: ContactLaw>(sys: &mut System, dt: f64, damping: Damping) {
-    let (force, mass) = (&sys.force, &sys.mass);
-    if L::FRICTIONAL {
-        let (torque, inertia) = (&sys.torque, &sys.inertia);
-        sys.vel
-            .par_iter_mut()
-            .zip(sys.omega.par_iter_mut())
-            .enumerate()
-            .for_each(|(i, (v, w))| {
-                *v += damped(&force[i], v, mass[i], damping) * (0.5 * dt / mass[i]);
-                *w += damped(&torque[i], w, inertia[i], damping) * (0.5 * dt / inertia[i]);
-            });
-    } else {
-        sys.vel.par_iter_mut().enumerate().for_each(|(i, v)| {
-            *v += damped(&force[i], v, mass[i], damping) * (0.5 * dt / mass[i]);
-        });
-    }
+    kick::<L, false>(sys, dt, damping);
 }
 
 /// Half a kick then a drift, in one pass over the grains: v += dt/2 F_damped / m, x += dt v
 /// (and the half kick of the spins with a frictional law).
 pub fn kick_drift<L: ContactLaw>(sys: &mut System, dt: f64, damping: Damping) {
+    kick::<L, true>(sys, dt, damping);
+}
+
+/// The one pass of [`half_kick`] and [`kick_drift`]: spins only with a frictional law, the drift
+/// only with `DRIFT`.
+fn kick<L: ContactLaw, const DRIFT: bool>(sys: &mut System, dt: f64, damping: Damping) {
     let (force, mass) = (&sys.force, &sys.mass);
-    if L::FRICTIONAL {
-        let (torque, inertia) = (&sys.torque, &sys.inertia);
-        sys.vel
-            .par_iter_mut()
-            .zip(sys.pos.par_iter_mut())
-            .zip(sys.omega.par_iter_mut())
-            .enumerate()
-            .for_each(|(i, ((v, x), w))| {
-                *v += damped(&force[i], v, mass[i], damping) * (0.5 * dt / mass[i]);
+    let (torque, inertia) = (&sys.torque, &sys.inertia);
+    sys.vel
+        .par_iter_mut()
+        .zip(sys.pos.par_iter_mut())
+        .zip(sys.omega.par_iter_mut())
+        .enumerate()
+        .for_each(|(i, ((v, x), w))| {
+            *v += damped(&force[i], v, mass[i], damping) * (0.5 * dt / mass[i]);
+            if DRIFT {
                 *x += *v * dt;
+            }
+            if L::FRICTIONAL {
                 *w += damped(&torque[i], w, inertia[i], damping) * (0.5 * dt / inertia[i]);
-            });
-    } else {
-        sys.vel
-            .par_iter_mut()
-            .zip(sys.pos.par_iter_mut())
-            .enumerate()
-            .for_each(|(i, (v, x))| {
-                *v += damped(&force[i], v, mass[i], damping) * (0.5 * dt / mass[i]);
-                *x += *v * dt;
-            });
-    }
+            }
+        });
 }
 
 /// One velocity-Verlet step at fixed cell; forces must be current on entry and are on exit.

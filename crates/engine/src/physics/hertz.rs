@@ -30,6 +30,7 @@ impl ContactLaw for Hertz {
     fn normal_force(&self, delta: f64, r_star: f64) -> f64 {
         Hertz::force(self.e_star, delta, r_star)
     }
+    #[inline]
     fn normal_stiffness(&self, delta: f64, r_star: f64) -> f64 {
         2.0 * self.e_star * (r_star * delta).sqrt()
     }

@@ -48,6 +48,7 @@ impl ContactLaw for Hooke {
     fn normal_force(&self, delta: f64, _: f64) -> f64 {
         self.kn * delta
     }
+    #[inline]
     fn normal_stiffness(&self, _: f64, _: f64) -> f64 {
         self.kn
     }
@@ -61,6 +62,7 @@ impl ContactLaw for HookeHistory {
     fn normal_force(&self, delta: f64, _: f64) -> f64 {
         self.kn * delta
     }
+    #[inline]
     fn normal_stiffness(&self, _: f64, _: f64) -> f64 {
         self.kn
     }
@@ -79,9 +81,11 @@ impl ContactLaw for HookeHistory {
     ) -> (Vector3<f64>, bool) {
         spring_step(ft, geo, du, twist, self.kt, self.friction_cap(f_n))
     }
+    #[inline]
     fn friction_cap(&self, f_n: f64) -> f64 {
         self.friction * f_n
     }
+    #[inline]
     fn stored_tangential(&self, ft: &Vector3<f64>) -> Vector3<f64> {
         *ft
     }

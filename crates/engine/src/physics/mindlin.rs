@@ -39,6 +39,7 @@ impl ContactLaw for HertzMindlin {
     fn normal_force(&self, delta: f64, r_star: f64) -> f64 {
         Hertz::force(self.e_star, delta, r_star)
     }
+    #[inline]
     fn normal_stiffness(&self, delta: f64, r_star: f64) -> f64 {
         2.0 * self.e_star * (r_star * delta).sqrt()
     }
@@ -58,9 +59,11 @@ impl ContactLaw for HertzMindlin {
         let k_t = self.tangential_stiffness(geo.delta, geo.r_star);
         spring_step(ft, geo, du, twist, k_t, self.friction_cap(f_n))
     }
+    #[inline]
     fn friction_cap(&self, f_n: f64) -> f64 {
         self.friction * f_n
     }
+    #[inline]
     fn stored_tangential(&self, ft: &Vector3<f64>) -> Vector3<f64> {
         *ft
     }

@@ -1,0 +1,294 @@
+//! The pair loop and the ordered gather of [`super::System::compute_forces`].
+//!
+//! Both run over fixed chunks (a plain loop inside each parallel work item), and the image shift
+//! `h n` of a pair is looked up among the 27 computed once per force evaluation: the same bits as
+//! computing `h n` per pair, without the matrix product per pair. Each pair's force depends on that
+//! pair only and each grain sums its pairs in adjacency order, so the result is the same on any
+//! number of threads.
+
+use super::{image, Contacts, System};
+use crate::physics::{ContactLaw, Geometry};
+use crate::space::{NeighborList, Pair};
+use nalgebra::Vector3;
+use rayon::prelude::*;
+
+/// Pairs per parallel work item of the pair loop.
+const PAIR_CHUNK: usize = 1024;
+/// Grains per parallel work item of the gather.
+const GRAIN_CHUNK: usize = 256;
+
+/// A list pair closer than contact: its grains, `d = x_j + h n - x_i`, |d|^2 and the radii.
+pub(super) struct Near {
+    pub i: usize,
+    pub j: usize,
+    pub d: Vector3<f64>,
+    pub dist2: f64,
+    pub ri: f64,
+    pub rj: f64,
+}
+
+/// What the pair loop reads to find a pair's separation: positions, radii, the pairs, and the
+/// 27 image shifts `h n` (n in {-1, 0, 1}^3, the images a build gives), each computed exactly as
+/// `h * n` for a pair would be.
+pub(super) struct PairGeometry<'a> {
+    pos: &'a [Vector3<f64>],
+    radius: &'a [f64],
+    pairs: &'a [Pair],
+    shifts: [Vector3<f64>; 27],
+}
+
+impl<'a> PairGeometry<'a> {
+    pub fn new(sys: &'a System) -> Self {
+        let h = *sys.cell.matrix();
+        let shifts = std::array::from_fn(|s| {
+            let n = [s % 3, s / 3 % 3, s / 9].map(|a| a as i8 - 1);
+            h * image(n)
+        });
+        PairGeometry {
+            pos: &sys.pos,
+            radius: &sys.radius,
+            pairs: &sys.nl.pairs,
+            shifts,
+        }
+    }
+
+    /// The separation `x_j + h n - x_i` of a list pair.
+    #[inline(always)]
+    pub fn separation(&self, p: &Pair) -> Vector3<f64> {
+        let [a, b, c] = p.image.map(|a| (a + 1) as usize);
+        self.pos[p.j as usize] + self.shifts[a + 3 * b + 9 * c] - self.pos[p.i as usize]
+    }
+
+    /// Pair `k` when it touches (|d| < r_i + r_j).
+    #[inline(always)]
+    pub fn touching(&self, k: usize) -> Option<Near> {
+        let p = &self.pairs[k];
+        let (i, j) = (p.i as usize, p.j as usize);
+        let d = self.separation(p);
+        let (ri, rj) = (self.radius[i], self.radius[j]);
+        let dist2 = d.norm_squared();
+        (dist2 < (ri + rj) * (ri + rj)).then_some(Near {
+            i,
+            j,
+            d,
+            dist2,
+            ri,
+            rj,
+        })
+    }
+}
+
+/// The frictional pair loop: per pair the force on i, `n x F_t` and the half overlap (zero for
+/// pairs apart, whose history is cleared); with `advance` the tangential springs move by the
+/// relative contact-point velocity times `dt`. Returns how many contacts slid.
+pub(super) fn frictional<L: ContactLaw>(
+    at: &PairGeometry<'_>,
+    c: &mut Contacts<L>,
+    (vel, omega): (&[Vector3<f64>], &[Vector3<f64>]),
+    dt: f64,
+    advance: bool,
+) -> usize {
+    let law = &c.law;
+    c.hist
+        .par_chunks_mut(PAIR_CHUNK)
+        .zip(c.pair_force.par_chunks_mut(PAIR_CHUNK))
+        .zip(c.pair_arm.par_chunks_mut(PAIR_CHUNK))
+        .zip(c.pair_half_overlap.par_chunks_mut(PAIR_CHUNK))
+        .enumerate()
+        .map(|(chunk, (((hist, f), arm), hd))| {
+            let mut slid = 0;
+            for m in 0..hist.len() {
+                let Some(g) = at.touching(chunk * PAIR_CHUNK + m) else {
+                    hist[m] = L::History::default();
+                    f[m] = Vector3::zeros();
+                    arm[m] = Vector3::zeros();
+                    hd[m] = 0.0;
+                    continue;
+                };
+                let (i, j, ri, rj) = (g.i, g.j, g.ri, g.rj);
+                let dist = g.dist2.sqrt();
+                let n = g.d / dist;
+                let delta = ri + rj - dist;
+                let r_star = ri * rj / (ri + rj);
+                let f_n = law.normal_force(delta, r_star);
+                let geo = Geometry { n, delta, r_star };
+                let half = 0.5 * delta;
+                let (li, lj) = (ri - half, rj - half);
+                let (ft, s) = if advance {
+                    let v_rel = vel[j] - vel[i] - (omega[i] * li + omega[j] * lj).cross(&n);
+                    let twist = 0.5 * (omega[i] + omega[j]).dot(&n) * dt;
+                    law.tangential(&mut hist[m], &geo, &(v_rel * dt), twist, f_n)
+                } else {
+                    (law.stored_tangential(&hist[m]), false)
+                };
+                f[m] = ft - n * f_n;
+                arm[m] = n.cross(&ft);
+                hd[m] = half;
+                slid += s as usize;
+            }
+            slid
+        })
+        .sum()
+}
+
+/// The frictionless pair loop: per pair the normal force on i (zero for pairs apart).
+pub(super) fn frictionless<L: ContactLaw>(at: &PairGeometry<'_>, c: &mut Contacts<L>) {
+    let law = &c.law;
+    c.pair_force
+        .par_chunks_mut(PAIR_CHUNK)
+        .enumerate()
+        .for_each(|(chunk, f)| {
+            for (m, f) in f.iter_mut().enumerate() {
+                *f = match at.touching(chunk * PAIR_CHUNK + m) {
+                    Some(g) => {
+                        let dist = g.dist2.sqrt();
+                        let delta = g.ri + g.rj - dist;
+                        let r_star = g.ri * g.rj / (g.ri + g.rj);
+                        g.d * (-law.normal_force(delta, r_star) / dist)
+                    }
+                    None => Vector3::zeros(),
+                };
+            }
+        });
+}
+
+/// Sum per-pair forces (and, for a frictional law, torques: each grain's lever is its radius
+/// less the half overlap) into grains in adjacency order.
+pub(super) fn gather<L: ContactLaw>(
+    c: &Contacts<L>,
+    nl: &NeighborList,
+    radius: &[f64],
+    force: &mut [Vector3<f64>],
+    torque: &mut [Vector3<f64>],
+) {
+    let (offsets, adj, pf) = (&nl.offsets, &nl.adjacency, &c.pair_force);
+    let entries = |g: usize| &adj[offsets[g] as usize..offsets[g + 1] as usize];
+    let sum_force = |sf: &mut Vector3<f64>, e: u32| {
+        let f = &pf[(e >> 1) as usize];
+        if e & 1 == 0 {
+            *sf += f;
+        } else {
+            *sf -= f;
+        }
+    };
+    if L::FRICTIONAL {
+        let (arm, half) = (&c.pair_arm, &c.pair_half_overlap);
+        force
+            .par_chunks_mut(GRAIN_CHUNK)
+            .zip(torque.par_chunks_mut(GRAIN_CHUNK))
+            .enumerate()
+            .for_each(|(chunk, (f, t))| {
+                for m in 0..f.len() {
+                    let g = chunk * GRAIN_CHUNK + m;
+                    let (mut sf, mut st) = (Vector3::zeros(), Vector3::zeros());
+                    let r = radius[g];
+                    for &e in entries(g) {
+                        sum_force(&mut sf, e);
+                        let k = (e >> 1) as usize;
+                        st += arm[k] * (r - half[k]);
+                    }
+                    f[m] = sf;
+                    t[m] = st;
+                }
+            });
+    } else {
+        force
+            .par_chunks_mut(GRAIN_CHUNK)
+            .enumerate()
+            .for_each(|(chunk, f)| {
+                for (m, out) in f.iter_mut().enumerate() {
+                    let mut sf = Vector3::zeros();
+                    for &e in entries(chunk * GRAIN_CHUNK + m) {
+                        sum_force(&mut sf, e);
+                    }
+                    *out = sf;
+                }
+            });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::material::Material;
+    use crate::packing::Packing;
+    use crate::physics::HertzMindlin;
+    use crate::space::Cell;
+    use rand::{Rng, SeedableRng};
+
+    /// 600 grains of radius 0.5 at random in a sheared cell (many overlapping, many pairs across
+    /// each face), with random velocities and spins.
+    fn sheared() -> System {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let cell =
+            Cell::from_vectors([[7.0, 0.0, 0.0], [0.9, 7.0, 0.0], [-0.6, 0.4, 7.0]]).unwrap();
+        let n = 600;
+        let p = Packing {
+            ids: (1..=n as u64).collect(),
+            pos: (0..n)
+                .map(|_| cell.to_cart(&Vector3::new(rng.gen(), rng.gen(), rng.gen())))
+                .collect(),
+            radius: (0..n).map(|_| rng.gen_range(0.45..0.55)).collect(),
+            cell,
+            meta: Default::default(),
+        };
+        let mut sys = System::from_packing(&p, &Material::default(), 0.1);
+        for g in 0..n {
+            sys.vel[g] = Vector3::from_fn(|_, _| rng.gen_range(-1.0..1.0));
+            sys.omega[g] = Vector3::from_fn(|_, _| rng.gen_range(-1.0..1.0));
+        }
+        sys
+    }
+
+    #[test]
+    fn the_looked_up_image_shift_gives_the_bits_of_the_matrix_product() {
+        let sys = sheared();
+        let at = PairGeometry::new(&sys);
+        let across = sys.nl.pairs.iter().filter(|p| p.image != [0; 3]).count();
+        assert!(across > 100 && sys.nl.pairs.len() > PAIR_CHUNK, "{across}");
+        for (k, p) in sys.nl.pairs.iter().enumerate() {
+            assert_eq!(at.separation(p), sys.separation(k), "pair {k}");
+        }
+    }
+
+    #[test]
+    fn chunked_forces_and_torques_are_the_sums_over_each_grains_pairs_on_any_thread_count() {
+        let law = HertzMindlin::from_material(&Material::default(), 1.0, 0.3);
+        let run = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            pool.install(|| {
+                let mut sys = sheared();
+                let mut c = Contacts::new(law);
+                sys.compute_forces(&mut c, 1e-3, true);
+                sys.compute_forces(&mut c, 1e-3, true);
+                (sys, c)
+            })
+        };
+        let (sys, c) = run(1);
+        let (sys2, c2) = run(3);
+        assert_eq!((&sys.force, &sys.torque), (&sys2.force, &sys2.torque));
+        assert_eq!(c.hist, c2.hist);
+        // each grain's force is the sum of its pairs' forces, each pair's torque n x F_t times the
+        // lever r - delta / 2 (an independent sum over the pair list, to rounding)
+        let mut want = vec![(Vector3::zeros(), Vector3::zeros()); sys.len()];
+        let mut touching = 0;
+        for t in sys.touching(&c) {
+            touching += 1;
+            let (f, ft) = (c.pair_force[t.k], c.hist[t.k]);
+            let n = t.normal();
+            want[t.i].0 += f;
+            want[t.j].0 -= f;
+            want[t.i].1 += n.cross(&ft) * (sys.radius[t.i] - 0.5 * t.delta);
+            want[t.j].1 += n.cross(&ft) * (sys.radius[t.j] - 0.5 * t.delta);
+        }
+        assert!(touching > 500, "{touching}");
+        let scale = c.pair_force.iter().map(|f| f.norm()).fold(0.0, f64::max);
+        for (g, (f, t)) in want.iter().enumerate() {
+            assert!((sys.force[g] - f).norm() <= 1e-12 * scale, "grain {g}");
+            assert!((sys.torque[g] - t).norm() <= 1e-12 * scale, "grain {g}");
+        }
+    }
+}
