@@ -361,3 +361,50 @@ fn prepared_packings_at_three_pressures_agree_exact_fire_damped() {
         }
     })
 }
+
+#[test]
+fn nested_dissection_and_minimum_degree_factors_give_the_same_field() {
+    use linear::solve::{solve_ordered, Method, Ordering};
+    pooled(|| {
+        // the same equations factored in two orders, frictionless and frictional
+        for frictional in [false, true] {
+            let p = jammed(true);
+            let m = Material::default();
+            let mut sys = System::from_packing(p, &m, 0.1 * p.max_radius());
+            let (cs, dofs) = if frictional {
+                let mut c = Contacts::new(HertzMindlin::from_material(&m, 1.0, 0.3));
+                sys.compute_forces(&mut c, 0.0, false);
+                let cs = assemble::contacts(&sys, &c);
+                let dofs = assemble::number_dofs(sys.len(), &cs, true);
+                (cs, dofs)
+            } else {
+                let mut c = Contacts::new(Hertz::from_material(&m));
+                sys.compute_forces(&mut c, 0.0, false);
+                let cs = assemble::contacts(&sys, &c);
+                let dofs = assemble::number_dofs(sys.len(), &cs, false);
+                (cs, dofs)
+            };
+            let layout = linear::order::layout(&sys.cell, &sys.pos);
+            let perm = linear::order::nested_dissection(&layout, &cs, &dofs);
+            let mut seen = perm.clone();
+            seen.sort();
+            assert_eq!(seen, (0..dofs.len).collect::<Vec<_>>(), "a permutation");
+            let amd = solve_ordered(&cs, &dofs, Method::Cholesky, Ordering::Amd).expect("amd");
+            let nd = solve_ordered(&cs, &dofs, Method::Cholesky, Ordering::Dissection(&layout))
+                .expect("nd");
+            eprintln!(
+                "friction {frictional}: factor entries amd {} nd {}, residuals {:e} {:e}",
+                amd.factor_entries, nd.factor_entries, amd.residual, nd.residual
+            );
+            assert!(nd.residual < 1e-12 && amd.residual < 1e-12);
+            for k in 0..6 {
+                let size = amd.q[k].iter().fold(0.0f64, |s, x| s.max(x.abs()));
+                let diff = amd.q[k]
+                    .iter()
+                    .zip(&nd.q[k])
+                    .fold(0.0f64, |s, (a, b)| s.max((a - b).abs()));
+                assert!(diff <= 1e-10 * size, "strain {k}: {diff:e} of {size:e}");
+            }
+        }
+    })
+}

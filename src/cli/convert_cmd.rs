@@ -60,6 +60,28 @@ pub struct ConvertArgs {
     /// The file written (a CSV gets its JSON sidecar beside it).
     #[arg(long)]
     pub out: PathBuf,
+    /// Write the cell repeated NX,NY,NZ times along its vectors (a static packing tiles into a
+    /// static one of the same stress: a large scene from a small prepared one).
+    #[arg(long, value_name = "NX,NY,NZ")]
+    pub tile: Option<String>,
+}
+
+/// The `--tile` flag's three counts.
+fn parse_tile(s: &str) -> Result<[usize; 3], InputError> {
+    let bad = || {
+        InputError::flag(
+            "--tile",
+            format!("expected three positive integers NX,NY,NZ, got {s:?}"),
+        )
+    };
+    let n: Vec<usize> = s
+        .split(',')
+        .map(|x| x.trim().parse::<usize>().map_err(|_| bad()))
+        .collect::<Result<_, _>>()?;
+    match n[..] {
+        [a, b, c] if a > 0 && b > 0 && c > 0 => Ok([a, b, c]),
+        _ => Err(bad()),
+    }
 }
 
 /// Read the input in any format and write it in another.
@@ -76,7 +98,11 @@ pub fn convert(a: ConvertArgs) -> anyhow::Result<()> {
             )
         })?,
     };
-    let packing = a.format.read(&a.input)?;
+    let tiles = a.tile.as_deref().map(parse_tile).transpose()?;
+    let mut packing = a.format.read(&a.input)?;
+    if let Some(n) = tiles {
+        packing = packing.tiled(n)?;
+    }
     write_any(&packing, &a.out, to)?;
     eprintln!(
         "wrote {} ({}, {} grains)",
@@ -85,4 +111,18 @@ pub fn convert(a: ConvertArgs) -> anyhow::Result<()> {
         packing.len()
     );
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::parse_tile;
+
+    #[test]
+    fn tile_counts_are_three_positive_integers() {
+        assert_eq!(parse_tile("2,3, 1").unwrap(), [2, 3, 1]);
+        for bad in ["2,2", "2,2,2,2", "0,1,1", "a,1,1", "-1,1,1", ""] {
+            let e = parse_tile(bad).unwrap_err().to_string();
+            assert!(e.contains("--tile"), "{bad}: {e}");
+        }
+    }
 }

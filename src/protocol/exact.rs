@@ -51,6 +51,7 @@ pub fn stiffness_json(st: &Stiffness) -> Value {
         "free_rotations": st.free_rotations,
         "solver": st.method,
         "refinements": st.refinements,
+        "factor_entries": st.factor_entries,
         "factor_s": st.factor_s,
         "wall_s": st.wall_s,
     })

@@ -19,5 +19,6 @@ pub mod physics;
 pub mod progress;
 pub mod space;
 pub mod system;
+pub mod tile;
 
 pub use error::EngineError;

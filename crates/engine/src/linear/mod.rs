@@ -9,6 +9,7 @@
 //! dynamical tests.
 
 pub mod assemble;
+pub mod order;
 pub mod pcg;
 pub mod solve;
 
@@ -48,6 +49,8 @@ pub struct Stiffness {
     pub free_rotations: usize,
     /// How the equations were solved.
     pub method: solve::Method,
+    /// Entries of the Cholesky factor (0 for conjugate gradients).
+    pub factor_entries: usize,
     /// Refinement steps (Cholesky) or iterations (conjugate gradients) of the solve.
     pub refinements: usize,
     /// Seconds to assemble and factorize (Cholesky) or assemble and iterate (CG).
@@ -90,7 +93,9 @@ pub fn stiffness<L: ContactLaw>(sys: &System, c: &Contacts<L>) -> Result<Stiffne
     let t0 = Instant::now();
     let cs = contacts(sys, c);
     let dofs = number_dofs(sys.len(), &cs, L::FRICTIONAL);
-    let sol = solve::solve(&cs, &dofs, solve::Method::auto(&dofs))?;
+    let layout = order::layout(&sys.cell, &sys.pos);
+    let ordering = solve::Ordering::auto(&dofs, &layout);
+    let sol = solve::solve_ordered(&cs, &dofs, solve::Method::auto(&dofs), ordering)?;
     let sigma = measure::stress_tensor(sys, c);
     let volume = sys.cell.volume();
     let zero = vec![0.0; dofs.len];
@@ -128,6 +133,7 @@ pub fn stiffness<L: ContactLaw>(sys: &System, c: &Contacts<L>) -> Result<Stiffne
         free_rotations: dofs.free_rotations,
         method: sol.method,
         refinements: sol.refinements,
+        factor_entries: sol.factor_entries,
         factor_s: sol.factor_s,
         wall_s: t0.elapsed().as_secs_f64(),
     })

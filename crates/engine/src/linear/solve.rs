@@ -1,15 +1,22 @@
 //! The constrained solve H q = f(eps) for the six unit strains over the unknowns left after
-//! removing the null space: sparse Cholesky (faer, AMD ordering) followed by iterative refinement
-//! against the matrix-free generalized force, or block-Jacobi preconditioned conjugate gradients
-//! (see [`super::pcg`]), which is much faster with friction (6 unknowns per grain fill a Cholesky
+//! removing the null space: sparse Cholesky (faer; the unknowns in approximate-minimum-degree
+//! order, or by geometric nested dissection over the grains, [`super::order`], which fills the
+//! factor far less at N = 10^4 and beyond) followed by iterative refinement against the
+//! matrix-free generalized force, or block-Jacobi preconditioned conjugate gradients (see
+//! [`super::pcg`]), which is much faster with friction (6 unknowns per grain fill a Cholesky
 //! factor heavily while the frictional network is well conditioned).
 
 use super::assemble::{generalized_force, hessian_lower, voigt_strain, Contact, Dofs};
 use crate::EngineError;
-use faer::linalg::solvers::Solve;
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::perm::PermRef;
+use faer::prelude::Reborrow;
+use faer::sparse::linalg::cholesky::{
+    factorize_symbolic_cholesky, LltRef, SymbolicCholesky, SymmetricOrdering,
+};
 use faer::sparse::SparseColMat;
-use faer::{Mat, Side};
-use nalgebra::Matrix3;
+use faer::{get_global_parallelism, Conj, Mat, MatMut, Side};
+use nalgebra::{Matrix3, Vector3};
 
 /// How the linear system is solved.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
@@ -33,6 +40,31 @@ impl Method {
     }
 }
 
+/// How the Cholesky factor orders the unknowns (conjugate gradients ignore it).
+#[derive(Debug, Clone, Copy)]
+pub enum Ordering<'a> {
+    /// faer's approximate minimum degree over the unknowns.
+    Amd,
+    /// Nested dissection over the grains at these positions (one per grain, coordinates on a
+    /// common scale: see [`super::order::layout`]).
+    Dissection(&'a [Vector3<f64>]),
+}
+
+/// Unknowns from which [`Ordering::auto`] orders by nested dissection.
+pub const DISSECTION_MIN: usize = 20_000;
+
+impl<'a> Ordering<'a> {
+    /// Nested dissection over `layout` for systems of [`DISSECTION_MIN`] unknowns or more,
+    /// minimum degree below (where its factor is small and its bits are the established ones).
+    pub fn auto(dofs: &Dofs, layout: &'a [Vector3<f64>]) -> Ordering<'a> {
+        if dofs.len >= DISSECTION_MIN {
+            Ordering::Dissection(layout)
+        } else {
+            Ordering::Amd
+        }
+    }
+}
+
 /// Relative residual conjugate gradients stop at.
 const PCG_TOL: f64 = 1e-12;
 
@@ -52,6 +84,8 @@ pub struct Solution {
     /// Entries of the assembled lower triangle (Cholesky: nonzeros after summing duplicates; CG:
     /// the per-contact entries as assembled, duplicates counted).
     pub nnz: usize,
+    /// Entries of the Cholesky factor (0 for CG).
+    pub factor_entries: usize,
     /// Seconds to assemble and factorize (Cholesky) or to assemble and iterate (CG).
     pub factor_s: f64,
 }
@@ -71,8 +105,105 @@ fn norm(v: &[f64]) -> f64 {
     v.iter().map(|x| x * x).sum::<f64>().sqrt()
 }
 
-/// Solve for the non-affine response to the six unit strains.
+/// Solve for the non-affine response to the six unit strains (Cholesky in minimum-degree order).
 pub fn solve(cs: &[Contact], dofs: &Dofs, method: Method) -> Result<Solution, EngineError> {
+    solve_ordered(cs, dofs, method, Ordering::Amd)
+}
+
+/// A sparse Cholesky factor L L^T of H (its symbolic structure and values).
+struct Factor {
+    symbolic: SymbolicCholesky<usize>,
+    values: Vec<f64>,
+}
+
+impl Factor {
+    /// Factor the lower triangle `h` with the unknowns in `ordering`.
+    fn new(
+        h: &SparseColMat<usize, f64>,
+        cs: &[Contact],
+        dofs: &Dofs,
+        ordering: Ordering,
+    ) -> Result<Factor, EngineError> {
+        let not_pd = |e: &dyn std::fmt::Debug| {
+            EngineError::Solve(format!(
+                "the stiffness matrix is not positive definite after removing rattlers, free \
+                 rotations and global translation ({e:?}): the packing has a floppy mode or is \
+                 not in equilibrium"
+            ))
+        };
+        let n = h.nrows();
+        let (fwd, inv) = match ordering {
+            Ordering::Amd => (Vec::new(), Vec::new()),
+            Ordering::Dissection(pos) => {
+                let fwd = super::order::nested_dissection(pos, cs, dofs);
+                let mut inv = vec![0usize; n];
+                for (new, &old) in fwd.iter().enumerate() {
+                    inv[old] = new;
+                }
+                (fwd, inv)
+            }
+        };
+        let ord = match ordering {
+            Ordering::Amd => SymmetricOrdering::Amd,
+            Ordering::Dissection(_) => {
+                SymmetricOrdering::Custom(PermRef::new_checked(&fwd, &inv, n))
+            }
+        };
+        let symbolic =
+            factorize_symbolic_cholesky(h.symbolic(), Side::Lower, ord, Default::default())
+                .map_err(|e| {
+                    EngineError::Solve(format!("cannot order the stiffness matrix: {e:?}"))
+                })?;
+        let mut values = Vec::new();
+        values
+            .try_reserve_exact(symbolic.len_val())
+            .map_err(|_| not_pd(&"out of memory for the factor"))?;
+        values.resize(symbolic.len_val(), 0.0);
+        let par = get_global_parallelism();
+        let mut mem = MemBuffer::try_new(
+            symbolic.factorize_numeric_llt_scratch::<f64>(par, Default::default()),
+        )
+        .map_err(|e| not_pd(&e))?;
+        symbolic
+            .factorize_numeric_llt(
+                &mut values,
+                h.rb(),
+                Side::Lower,
+                Default::default(),
+                par,
+                MemStack::new(&mut mem),
+                Default::default(),
+            )
+            .map_err(|e| not_pd(&e))?;
+        Ok(Factor { symbolic, values })
+    }
+
+    /// Overwrite `b` with H^-1 b.
+    fn solve_in_place(&self, b: MatMut<'_, f64>) {
+        let par = get_global_parallelism();
+        let mut mem = MemBuffer::new(self.symbolic.solve_in_place_scratch::<f64>(b.ncols(), par));
+        LltRef::new(&self.symbolic, &self.values).solve_in_place_with_conj(
+            Conj::No,
+            b,
+            par,
+            MemStack::new(&mut mem),
+        );
+    }
+
+    /// Entries of the factor.
+    fn len(&self) -> usize {
+        self.values.len()
+    }
+}
+
+/// Solve for the non-affine response to the six unit strains, the Cholesky factor's unknowns in
+/// `ordering`.
+pub fn solve_ordered(
+    cs: &[Contact],
+    dofs: &Dofs,
+    method: Method,
+    ordering: Ordering,
+) -> Result<Solution, EngineError> {
     let t0 = std::time::Instant::now();
     let n = dofs.len;
     let eps: [Matrix3<f64>; 6] = std::array::from_fn(voigt_strain);
@@ -93,6 +224,7 @@ pub fn solve(cs: &[Contact], dofs: &Dofs, method: Method) -> Result<Solution, En
             method,
             refinements: 0,
             nnz: 0,
+            factor_entries: 0,
             factor_s: t0.elapsed().as_secs_f64(),
         });
     }
@@ -117,6 +249,7 @@ pub fn solve(cs: &[Contact], dofs: &Dofs, method: Method) -> Result<Solution, En
             method,
             refinements: sol.iterations,
             nnz: trip.len(),
+            factor_entries: 0,
             factor_s: t0.elapsed().as_secs_f64(),
         });
     }
@@ -124,13 +257,8 @@ pub fn solve(cs: &[Contact], dofs: &Dofs, method: Method) -> Result<Solution, En
         .map_err(|e| EngineError::Solve(format!("cannot assemble the stiffness matrix: {e:?}")))?;
     let nnz = h.compute_nnz();
     drop(trip);
-    let llt = h.sp_cholesky(Side::Lower).map_err(|e| {
-        EngineError::Solve(format!(
-            "the stiffness matrix is not positive definite after removing rattlers, free \
-             rotations and global translation ({e:?}): the packing has a floppy mode or is not \
-             in equilibrium"
-        ))
-    })?;
+    let llt = Factor::new(&h, cs, dofs, ordering)?;
+    drop(h);
     let factor_s = t0.elapsed().as_secs_f64();
     let mut b = Mat::<f64>::from_fn(n, 6, |i, k| rhs[k][i]);
     llt.solve_in_place(b.as_mut());
@@ -157,6 +285,7 @@ pub fn solve(cs: &[Contact], dofs: &Dofs, method: Method) -> Result<Solution, En
         method,
         refinements,
         nnz,
+        factor_entries: llt.len(),
         factor_s,
     })
 }
