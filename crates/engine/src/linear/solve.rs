@@ -154,16 +154,22 @@ impl Factor {
                 .map_err(|e| {
                     EngineError::Solve(format!("cannot order the stiffness matrix: {e:?}"))
                 })?;
+        let oom = || {
+            EngineError::Solve(format!(
+                "out of memory for the Cholesky factor of {n} unknowns ({} entries)",
+                symbolic.len_val()
+            ))
+        };
         let mut values = Vec::new();
         values
             .try_reserve_exact(symbolic.len_val())
-            .map_err(|_| not_pd(&"out of memory for the factor"))?;
+            .map_err(|_| oom())?;
         values.resize(symbolic.len_val(), 0.0);
         let par = get_global_parallelism();
         let mut mem = MemBuffer::try_new(
             symbolic.factorize_numeric_llt_scratch::<f64>(par, Default::default()),
         )
-        .map_err(|e| not_pd(&e))?;
+        .map_err(|_| oom())?;
         symbolic
             .factorize_numeric_llt(
                 &mut values,
