@@ -20,5 +20,6 @@ pub mod plane;
 pub mod progress;
 pub mod space;
 pub mod system;
+pub mod tile;
 
 pub use error::EngineError;
