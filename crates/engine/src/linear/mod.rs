@@ -50,7 +50,8 @@ pub struct Stiffness {
     pub free_rotations: usize,
     /// How the equations were solved.
     pub method: solve::Method,
-    /// Entries of the Cholesky factor (0 for conjugate gradients).
+    /// Entries of the Cholesky factor (0 for conjugate gradients and for the 2D solve, which does
+    /// not count them).
     pub factor_entries: usize,
     /// Refinement steps (Cholesky) or iterations (conjugate gradients) of the solve.
     pub refinements: usize,

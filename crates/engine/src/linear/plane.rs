@@ -174,6 +174,7 @@ pub fn stiffness_2d<L: ContactLaw>(
         residual,
         unknowns: n,
         nnz,
+        factor_entries: 0,
         contacts: cs.len(),
         rattlers: dofs.rattler.iter().filter(|r| **r).count(),
         rattler_contacts: cs.iter().filter(|c| !active(c, &dofs)).count(),
