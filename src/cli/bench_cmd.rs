@@ -56,9 +56,10 @@ pub struct BenchArgs {
     pub physics: PhysicsArgs,
 }
 
-/// The default packing: `DIR/prepared_nN_p1e6/packing.csv`, prepared (or resumed) when missing.
+/// The default packing: `DIR/prepared_nN_p1e6_minimize/packing.csv`, prepared (or resumed) by
+/// `prepare --method minimize` when missing.
 fn default_packing(n: usize, out: &Path) -> anyhow::Result<Packing> {
-    let dir = out.join(format!("prepared_n{n}_p1e6"));
+    let dir = out.join(format!("prepared_n{n}_p1e6_minimize"));
     let path = dir.join("packing.csv");
     if path.is_file() {
         return Ok(Packing::read(&path)?);
@@ -67,7 +68,7 @@ fn default_packing(n: usize, out: &Path) -> anyhow::Result<Packing> {
         "bench: preparing a packing of {n} grains at {DEFAULT_PRESSURE:e} Pa in {} (cached)...",
         dir.display()
     );
-    let job = PrepareJob::paper(n, DEFAULT_PRESSURE, 1, Method::Servo, dir);
+    let job = PrepareJob::paper(n, DEFAULT_PRESSURE, 1, Method::Minimize, dir);
     let done = prepare(&job)?.ok_or_else(|| anyhow::anyhow!("the preparation stopped early"))?;
     Ok(done.packing)
 }

@@ -8,8 +8,9 @@
 //! 3. `compress_past_rcp`: compression at a slower rate until the (dynamic) pressure first reaches
 //!    a fraction of the target;
 //! 4. `servo` (the paper's: the strain rate follows the pressure error, damped dynamics, until
-//!    static equilibrium) or `fire` (quasi-static cell scaling steps, each relaxed by FIRE at fixed
-//!    cell, approaching the target from below).
+//!    static equilibrium), `fire` (quasi-static cell scaling steps, each relaxed by FIRE at fixed
+//!    cell, approaching the target from below) or `minimize` (FIRE 2.0 on the grains and the cell
+//!    strain under the target pressure, then Newton steps with the exact solver's Hessian).
 //!
 //! Each stage ends with the grains at rest and writes its state atomically to `DIR/stages/`; the
 //! next stage starts from that file, so a killed run resumes at the last finished stage and gives
@@ -21,7 +22,7 @@
 //!
 //! This file runs the stages and resumes them; `settings` holds the job and its fingerprints,
 //! `gas` the first stage, `damped` the damped stages (compressions, relaxation, servo), `fire`
-//! the FIRE stage, `checkpoint` its checkpoints, `record` the stage records and the final
+//! the FIRE stage, `minimize` the minimisation stage, `checkpoint` the FIRE stage's checkpoints, `record` the stage records and the final
 //! packing's metadata, `state` what every stage shares (loading, watching, time step, guards),
 //! `progress` what it reports as it runs.
 
@@ -29,6 +30,7 @@ pub mod checkpoint;
 mod damped;
 mod fire;
 mod gas;
+mod minimize;
 mod progress;
 mod record;
 mod settings;
@@ -138,13 +140,18 @@ fn prepare_here(job: &PrepareJob) -> anyhow::Result<Option<Prepared>> {
             Some(x) => x,
             None => {
                 let t0 = Instant::now();
-                let (sys, steps, earlier_s) = match current.as_ref() {
-                    None => (gas::gas(job)?, 0, 0.0),
+                let (sys, steps, earlier_s, detail) = match current.as_ref() {
+                    None => (gas::gas(job)?, 0, 0.0, None),
                     Some(prev) => run_stage(job, stage, prev)?,
                 };
                 let wall_s = earlier_s + t0.elapsed().as_secs_f64();
-                let (p, rec) =
-                    record::finish_stage(job, &sys, name, steps, wall_s, &fingerprint, &path)?;
+                let (p, rec) = record::finish_stage(
+                    job,
+                    &sys,
+                    (name, steps, wall_s, detail),
+                    &fingerprint,
+                    &path,
+                )?;
                 if stage == Stage::Target {
                     checkpoint::remove_all(&job.dir);
                 }
@@ -196,9 +203,12 @@ fn finished(
     Ok(Some((p, rec)))
 }
 
-/// Run a stage after the gas from the previous stage's packing; returns the state, the steps and
-/// the wall time of earlier, interrupted runs of the stage (resumed from a checkpoint), s.
-fn run_stage(job: &PrepareJob, stage: Stage, prev: &Packing) -> anyhow::Result<(System, u64, f64)> {
+/// What a stage run returns: the state, the steps, the wall time of earlier, interrupted runs of
+/// the stage (resumed from a checkpoint), s, and what the stage chose and did (`minimize`).
+type StageRun = (System, u64, f64, Option<Value>);
+
+/// Run a stage after the gas from the previous stage's packing.
+fn run_stage(job: &PrepareJob, stage: Stage, prev: &Packing) -> anyhow::Result<StageRun> {
     let (mut sys, mut c, _) = state::loaded(job, prev);
     progress::start_stage(job, stage.index(), stage.name(job.method));
     let s = &job.settings;
@@ -221,7 +231,12 @@ fn run_stage(job: &PrepareJob, stage: Stage, prev: &Packing) -> anyhow::Result<(
         }
         (Stage::Target, Method::Servo) => (damped::servo(job, &mut sys, &mut c)?, 0.0),
         (Stage::Target, Method::Fire) => fire::fire_steps(job, &mut sys, &mut c)?,
+        (Stage::Target, Method::Minimize) => {
+            let (steps, detail) = minimize::minimize(job, &mut sys, &mut c)?;
+            job.progress.finish();
+            return Ok((sys, steps, 0.0, Some(serde_json::to_value(detail)?)));
+        }
     };
     job.progress.finish();
-    Ok((sys, steps, earlier_s))
+    Ok((sys, steps, earlier_s, None))
 }

@@ -1,5 +1,5 @@
 //! What a preparation reports as it runs, through the job's reporter: a task per stage (its steps
-//! and watched state) and, in the FIRE stage, lines.
+//! and watched state) and, in the FIRE and minimize stages, lines.
 
 use super::state::Watch;
 use super::PrepareJob;
@@ -21,9 +21,13 @@ pub(super) fn show(job: &PrepareJob, steps: u64, w: &Watch) {
     );
 }
 
-/// A line about the FIRE stage, so a long stage shows where it stands even where no progress
+/// A line about the last stage, so a long stage shows where it stands even where no progress
 /// bar is drawn.
 pub(super) fn say(job: &PrepareJob, what: String) {
-    let line = format!("prepare p={:.3e} Pa stage 4/4 fire: {what}", job.pressure);
+    let line = format!(
+        "prepare p={:.3e} Pa stage 4/4 {}: {what}",
+        job.pressure,
+        job.method.name()
+    );
     job.progress.line(&line);
 }

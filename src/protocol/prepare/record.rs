@@ -30,18 +30,21 @@ pub struct StageRecord {
     pub imbalance: Option<f64>,
     /// Whether this run read it from a finished stage file instead of running it.
     pub resumed: bool,
+    /// What the stage chose and did, where it says (`minimize`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub detail: Option<serde_json::Value>,
 }
 
-/// Stop the grains, re-evaluate forces, write the stage file and read it back.
+/// Stop the grains, re-evaluate forces, write the stage file and read it back; `run` is the
+/// stage's name, steps, wall time (s) and detail.
 pub(super) fn finish_stage(
     job: &PrepareJob,
     sys: &System,
-    name: &str,
-    steps: u64,
-    wall_s: f64,
+    run: (&str, u64, f64, Option<serde_json::Value>),
     fingerprint: &str,
     path: &Path,
 ) -> anyhow::Result<(Packing, StageRecord)> {
+    let (name, steps, wall_s, detail) = run;
     let mut sys = sys.clone();
     let mut c = law(job);
     sys.vel.iter_mut().for_each(|v| v.fill(0.0));
@@ -56,6 +59,7 @@ pub(super) fn finish_stage(
         z: snap.z,
         imbalance: Some(snap.imbalance).filter(|x| x.is_finite()),
         resumed: false,
+        detail,
     };
     let mut meta = Map::new();
     meta.insert("job".into(), fingerprint.into());
@@ -108,6 +112,9 @@ pub(super) fn final_packing(
     meta.insert("pressure".into(), json!(snap.pressure));
     meta.insert("stress".into(), json!(measure::rows(&snap.stress)));
     meta.insert("imbalance".into(), json!(snap.imbalance));
+    if let Some(d) = stages.last().and_then(|s| s.detail.clone()) {
+        meta.insert(job.method.name().into(), d);
+    }
     meta.insert("stages".into(), json!(stages));
     meta.insert(
         "steps_total".into(),

@@ -17,6 +17,8 @@ pub enum Method {
     Servo,
     /// Quasi-static cell scaling steps, FIRE at fixed cell after each.
     Fire,
+    /// FIRE 2.0 on grains and cell strain under the target pressure, then Newton steps.
+    Minimize,
 }
 
 impl Method {
@@ -25,6 +27,7 @@ impl Method {
         match self {
             Method::Servo => "servo",
             Method::Fire => "fire",
+            Method::Minimize => "minimize",
         }
     }
 }

@@ -1,0 +1,220 @@
+//! Newton's method for a frictionless packing at a target pressure: the unknowns are the grains'
+//! translations and the isotropic cell strain, the equations force balance and p = P.
+//!
+//! Linearised about the current state (forces f0, pressure p0), translations u and an isotropic
+//! strain e (compression positive, F = (1 - e) I) give forces f0 - H u + e g and pressure
+//! p0 + b(u) + e a, with H the Hessian the exact solver assembles ([`crate::linear::assemble`]:
+//! rattlers left out, one grain pinned per cluster), g its coupling to the unit isotropic strain,
+//! a the affine pressure change and b the pressure change of a displacement. One sparse Cholesky
+//! factor of H solves H u1 = f0 and H u2 = g; the step is u = u1 + e u2 with e from the pressure
+//! equation. Where H is not positive definite (an indefinite or singular Hessian: a contact
+//! about to open, a floppy mode) the factor is taken of H + s D, D the diagonal of H, with the
+//! shift s raised tenfold from 1e-8 until it exists. Rattlers, outside H, step along their net
+//! force over the summed normal stiffness of their contacts. A backtracking line search on the merit
+//! imbalance + |p / P - 1| keeps the step that lowers it (full, half, quarter, ...); a step that
+//! lowers it at none of them is undone and reported, so the caller can relax further by FIRE
+//! and try again.
+
+use crate::linear::assemble::{
+    contacts, generalized_force, hessian_lower, number_dofs, stress_change,
+};
+use crate::measure::{imbalance, stress_tensor};
+use crate::physics::ContactLaw;
+use crate::system::{Contacts, System};
+use crate::EngineError;
+use faer::linalg::solvers::Solve;
+use faer::sparse::{SparseColMat, Triplet};
+use faer::{Mat, Side};
+use nalgebra::{Matrix3, Vector3};
+
+/// The merit a Newton step lowers: imbalance plus the relative pressure error.
+pub fn merit<L: ContactLaw>(sys: &System, c: &Contacts<L>, target: f64) -> f64 {
+    imbalance(sys, c) + (stress_tensor(sys, c).trace() / (3.0 * target) - 1.0).abs()
+}
+
+/// What one Newton step did.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct NewtonStep {
+    /// Merit before the step.
+    pub merit_before: f64,
+    /// Merit after it (equal to `merit_before` when no step length lowered it).
+    pub merit_after: f64,
+    /// Step length taken (1 for the full step, 0 when the step was undone).
+    pub length: f64,
+    /// Shift of the diagonal that made the factor exist (0: none needed).
+    pub shift: f64,
+    /// Unknown translations (three per grain that is neither a rattler nor pinned).
+    pub unknowns: usize,
+    /// Isotropic strain of the full step (compression positive).
+    pub strain: f64,
+}
+
+/// Halvings of the step the line search tries after the full step.
+const HALVINGS: u32 = 6;
+
+/// One Newton step towards force balance at pressure `target` (Pa); forces must be current and
+/// are on return. A frictionless law only (rotations are not unknowns).
+pub fn newton_step<L: ContactLaw>(
+    sys: &mut System,
+    c: &mut Contacts<L>,
+    target: f64,
+) -> Result<NewtonStep, EngineError> {
+    if L::FRICTIONAL {
+        return Err(EngineError::Solve(
+            "the Newton finish is for frictionless packings".into(),
+        ));
+    }
+    let merit_before = merit(sys, c, target);
+    let cs = contacts(sys, c);
+    let dofs = number_dofs(sys.len(), &cs, false);
+    let n = dofs.len;
+    let mut f0 = vec![0.0; n];
+    for (g, t) in dofs.trans.iter().enumerate() {
+        if let Some(t) = *t {
+            f0[t..t + 3].copy_from_slice(sys.force[g].as_slice());
+        }
+    }
+    let iso = Matrix3::identity();
+    let zero = vec![0.0; n];
+    let g = generalized_force(&cs, &dofs, &zero, &iso);
+    let (u, shift) = factor_and_solve(n, hessian_lower(&cs, &dofs), [&f0, &g])?;
+    let sigma = stress_tensor(sys, c);
+    let volume = sys.cell.volume();
+    let p_of = |q: &[f64], e: &Matrix3<f64>| {
+        stress_change(&cs, &dofs, q, e, &sigma, volume, false).trace() / 3.0
+    };
+    let p0 = sigma.trace() / 3.0;
+    let from_u1 = p_of(&u[0], &Matrix3::zeros());
+    let per_strain = p_of(&u[1], &iso);
+    let strain = if per_strain != 0.0 {
+        (target - p0 - from_u1) / per_strain
+    } else {
+        0.0
+    };
+    // a rattler steps along its net force over the summed normal stiffness of its contacts
+    // (exactly out of a single linear contact), so its contacts open as the others balance
+    let mut k_sum = vec![0.0; sys.len()];
+    for ct in &cs {
+        let k = ct.n.dot(&(ct.k_normal * ct.n));
+        k_sum[ct.i] += k;
+        k_sum[ct.j] += k;
+    }
+    let step: Vec<Vector3<f64>> = (0..sys.len())
+        .map(|i| match dofs.trans[i] {
+            Some(t) => Vector3::from_fn(|a, _| u[0][t + a] + strain * u[1][t + a]),
+            None if dofs.rattler[i] && k_sum[i] > 0.0 => sys.force[i] / k_sum[i],
+            None => Vector3::zeros(),
+        })
+        .collect();
+    let (pos0, cell0) = (sys.pos.clone(), sys.cell);
+    let mut length = 1.0;
+    for _ in 0..=HALVINGS {
+        for (x, (x0, d)) in sys.pos.iter_mut().zip(pos0.iter().zip(&step)) {
+            *x = (x0 + d * length) * (1.0 - strain * length);
+        }
+        sys.cell = cell0;
+        sys.cell.deform(&(iso * (1.0 - strain * length)))?;
+        sys.compute_forces(c, 0.0, false);
+        let merit_after = merit(sys, c, target);
+        if merit_after < merit_before {
+            return Ok(NewtonStep {
+                merit_before,
+                merit_after,
+                length,
+                shift,
+                unknowns: n,
+                strain,
+            });
+        }
+        length *= 0.5;
+    }
+    sys.pos = pos0;
+    sys.cell = cell0;
+    sys.compute_forces(c, 0.0, false);
+    Ok(NewtonStep {
+        merit_before,
+        merit_after: merit_before,
+        length: 0.0,
+        shift,
+        unknowns: n,
+        strain,
+    })
+}
+
+/// Solve H x = b for both right-hand sides with one sparse Cholesky factor of H (lower triangle
+/// as triplets), shifting the diagonal by s D where the factor does not exist; returns the
+/// solutions and the shift s.
+fn factor_and_solve(
+    n: usize,
+    lower: Vec<Triplet<usize, usize, f64>>,
+    rhs: [&[f64]; 2],
+) -> Result<([Vec<f64>; 2], f64), EngineError> {
+    if n == 0 {
+        return Ok(([Vec::new(), Vec::new()], 0.0));
+    }
+    let mut diag = vec![0.0; n];
+    for t in lower.iter().filter(|t| t.row == t.col) {
+        diag[t.row] += t.val;
+    }
+    let mut shift = 0.0;
+    loop {
+        let mut trip = lower.clone();
+        if shift > 0.0 {
+            trip.extend((0..n).map(|i| Triplet::new(i, i, shift * diag[i].abs().max(1e-300))));
+        }
+        let h = SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &trip).map_err(|e| {
+            EngineError::Solve(format!("cannot assemble the stiffness matrix: {e:?}"))
+        })?;
+        if let Ok(llt) = h.sp_cholesky(Side::Lower) {
+            let mut b = Mat::<f64>::from_fn(n, 2, |i, k| rhs[k][i]);
+            llt.solve_in_place(b.as_mut());
+            let x = std::array::from_fn(|k| (0..n).map(|i| b[(i, k)]).collect());
+            return Ok((x, shift));
+        }
+        shift = if shift == 0.0 { 1e-8 } else { shift * 10.0 };
+        if shift > 1.0 {
+            return Err(EngineError::Solve(
+                "the stiffness matrix has no Cholesky factor even shifted by its diagonal".into(),
+            ));
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::lattice::fcc;
+    use crate::material::Material;
+    use crate::physics::Hertz;
+
+    #[test]
+    fn newton_balances_a_shaken_crystal_at_twice_its_pressure_quadratically() {
+        let mut p = fcc(2, 1e-4, 1e-3);
+        for (i, x) in p.pos.iter_mut().enumerate() {
+            x.x += 2e-8 * (1.3 * i as f64).sin();
+            x.y += 2e-8 * (0.7 * i as f64).cos();
+        }
+        let m = Material::default();
+        let mut sys = System::from_packing(&p, &m, 1e-5);
+        let mut c = Contacts::new(Hertz::from_material(&m));
+        sys.compute_forces(&mut c, 0.0, false);
+        let target = 2.0 * stress_tensor(&sys, &c).trace() / 3.0;
+        let mut merits = vec![merit(&sys, &c, target)];
+        while *merits.last().unwrap() > 1e-13 {
+            let s = newton_step(&mut sys, &mut c, target).unwrap();
+            assert_eq!((s.length, s.shift), (1.0, 0.0), "{s:?}");
+            merits.push(s.merit_after);
+            assert!(merits.len() < 8, "merits {merits:?}");
+        }
+        // quadratic: each merit below the previous one's square (on the scale of 1) times 10
+        for w in merits.windows(2).skip(1) {
+            assert!(
+                w[1] < 10.0 * w[0] * w[0] || w[1] < 1e-13,
+                "merits {merits:?}"
+            );
+        }
+        let p_now = stress_tensor(&sys, &c).trace() / 3.0;
+        assert!((p_now / target - 1.0).abs() < 1e-12);
+        assert!(imbalance(&sys, &c) < 1e-13);
+    }
+}
