@@ -199,8 +199,9 @@ mod tests {
         let mut c = Contacts::new(Hertz::from_material(&m));
         sys.compute_forces(&mut c, 0.0, false);
         let target = 2.0 * stress_tensor(&sys, &c).trace() / 3.0;
+        // the rounding floor here is eps L / delta ~ 6e-13: go to 1e-11
         let mut merits = vec![merit(&sys, &c, target)];
-        while *merits.last().unwrap() > 1e-13 {
+        while *merits.last().unwrap() > 1e-11 {
             let s = newton_step(&mut sys, &mut c, target).unwrap();
             assert_eq!((s.length, s.shift), (1.0, 0.0), "{s:?}");
             merits.push(s.merit_after);
@@ -214,7 +215,7 @@ mod tests {
             );
         }
         let p_now = stress_tensor(&sys, &c).trace() / 3.0;
-        assert!((p_now / target - 1.0).abs() < 1e-12);
-        assert!(imbalance(&sys, &c) < 1e-13);
+        assert!((p_now / target - 1.0).abs() < 1e-11);
+        assert!(imbalance(&sys, &c) < 1e-11);
     }
 }
