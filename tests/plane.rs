@@ -17,6 +17,7 @@ use crossdem::material::{Material, DISK_RADII};
 use crossdem::measure::survey::{auto_strain, survey};
 use crossdem::physics::{ContactLaw, Hertz, HertzMindlin};
 use crossdem::plane::plane_cell;
+use crossdem::protocol::emt::emt_2d;
 use crossdem::protocol::moduli::{run_moduli, ModuliSettings, RelaxChoice};
 use crossdem::protocol::prepare::{prepare, Method, PrepareJob};
 use crossdem::spec::TestSpec;
@@ -160,6 +161,32 @@ fn a_triangular_crystal_has_the_analytic_2d_moduli() {
             close(set.m.unwrap(), k + mu, 1e-4, "dynamical M = K + mu");
         }
     })
+}
+
+/// 2D EMT (`protocol::emt::emt_2d`) on a triangular crystal of equal disks (Z = 6,
+/// phi = pi / (2 sqrt 3) at contact), fed the crystal's measured pressure, is the analytic lattice
+/// sum without its prestress terms, sqrt(3)/2 k_n and sqrt(3)/4 (k_n + alpha k_t), to within the
+/// overlap ratio (1e-4: the contact length 2 r - delta against EMT's 2 r, the f / l terms).
+#[test]
+fn two_d_emt_is_the_triangular_lattice_sum_without_prestress() {
+    let (r, ratio) = (1e-4, 1e-4);
+    let p = triangular(6, 6, r, ratio);
+    let m = Material::default();
+    let mut sys = System::from_packing(&p, &m, 0.1 * r);
+    let mut c = Contacts::new(Hertz::from_material(&m));
+    sys.compute_forces(&mut c, 0.0, false);
+    let pressure = crossdem::plane::mean_normal(&crossdem::measure::stress_tensor(&sys, &c), 2);
+    let phi = std::f64::consts::PI / (2.0 * 3f64.sqrt());
+    for alpha in [0.0, 1.0] {
+        let law = HertzMindlin::from_material(&m, alpha, 0.3);
+        let (delta, r_star) = (2.0 * r * ratio, 0.5 * r);
+        let kn = law.normal_stiffness(delta, r_star);
+        let kt = law.tangential_stiffness(delta, r_star);
+        let (k, mu) = triangular_moduli(kn, kt, 0.0, 1.0);
+        let (ek, emu) = emt_2d(&m, alpha, phi, 6.0, pressure, r);
+        close(ek, k, 5e-4, "2D EMT K");
+        close(emu, mu, 5e-4, "2D EMT mu");
+    }
 }
 
 /// 200 disks prepared by FIRE at 20 N/m (mean overlap ratio about 2e-4), static to 1e-10.

@@ -1,5 +1,6 @@
 //! `crossdem paper`: the paper's whole study from a scene (`--quick`, `--full` or `--config`).
 
+use crate::harness::paper_2d::{write_figures_2d, write_report_2d, HEADLINE};
 use crate::harness::paper_ensemble::run_ensemble;
 use crate::harness::paper_experiment::read_experiment;
 use crate::harness::paper_figures::write_study_figures;
@@ -21,6 +22,10 @@ pub struct PaperArgs {
     /// Scene TOML: any of the tables and keys --print-config shows, the rest at the --quick values.
     #[arg(long)]
     pub config: Option<PathBuf>,
+    /// 2: the study in 2D (with --quick or alone: N = 400 bidisperse disks, 2 to 2000 N/m, alpha
+    /// scan {0, 0.5, 1} at 2 N/m; pressures and moduli in N/m).
+    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u8).range(2..=3), conflicts_with_all = ["full", "config"])]
+    pub dim: u8,
     /// Output folder (a study found there is resumed).
     #[arg(long, default_value = "paper")]
     pub out: PathBuf,
@@ -42,6 +47,7 @@ pub fn run(a: PaperArgs) -> anyhow::Result<()> {
     let mut scene = match (&a.config, a.full) {
         (Some(p), _) => Scene::read(p)?,
         (None, true) => Scene::full(),
+        (None, false) if a.dim == 2 => Scene::quick_2d(),
         (None, false) => Scene::quick(),
     };
     if let Some(s) = a.seed {
@@ -66,14 +72,17 @@ pub fn run(a: PaperArgs) -> anyhow::Result<()> {
     };
     let _lock = crate::io::lock::lock_folder(&a.out)?;
     let e = run_ensemble(&scene, &a.out, &super::progress::Bars::reporter())?;
-    let figures = write_study_figures(&scene, &e, exp.as_ref(), &a.out)?;
-    write_study_report(&scene, &e, exp.as_ref(), &figures, &a.out.join("report.md"))?;
-    crate::compare::html::write_markdown(
-        &a.out.join("report.md"),
-        &figures,
-        "Headline numbers against the paper",
-        &a.out.join("report.html"),
-    )?;
+    let report = a.out.join("report.md");
+    let (figures, headline) = if scene.grains.dim == 2 {
+        let f = write_figures_2d(&scene, &e, &a.out)?;
+        write_report_2d(&scene, &e, &f, &report)?;
+        (f, HEADLINE)
+    } else {
+        let f = write_study_figures(&scene, &e, exp.as_ref(), &a.out)?;
+        write_study_report(&scene, &e, exp.as_ref(), &f, &report)?;
+        (f, "Headline numbers against the paper")
+    };
+    crate::compare::html::write_markdown(&report, &figures, headline, &a.out.join("report.html"))?;
     println!(
         "wrote {} ({}results_ensemble.csv, figures, report.md, report.html) in {:.1} s",
         a.out.display(),

@@ -4,6 +4,7 @@
 
 pub mod bench;
 pub mod paper;
+pub mod paper_2d;
 pub mod paper_ensemble;
 pub mod paper_experiment;
 pub mod paper_figures;

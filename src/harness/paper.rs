@@ -11,7 +11,7 @@ use crate::io::dump::{write_contacts, write_grains, DumpContact};
 use crate::io::{reuse, write_atomic, Packing, PackingFile};
 use crate::physics::Hertz;
 use crate::progress::Reporter;
-use crate::protocol::emt::{emt, emt_paper};
+use crate::protocol::emt::{emt, emt_2d, emt_paper};
 use crate::protocol::moduli::{run_moduli, ModuliSettings, RelaxChoice, SeriesPoint, TestKind};
 use crate::protocol::prepare::{
     prepare, stage_names, stage_path, PrepareJob, StageRecord, SHARED_STAGES,
@@ -67,6 +67,35 @@ pub fn mu_iso(mu_ps: f64, mu_b: f64) -> f64 {
     (3.0 * mu_ps + 2.0 * mu_b) / 5.0
 }
 
+/// The isotropic shear modulus of a scene's packings: [`mu_iso`] in 3D; in 2D the mean of the
+/// two in-plane modes, (mu_ps + mu_b)/2.
+pub fn mu_avg(scene: &Scene, mu_ps: f64, mu_b: f64) -> f64 {
+    if scene.grains.dim == 2 {
+        0.5 * (mu_ps + mu_b)
+    } else {
+        mu_iso(mu_ps, mu_b)
+    }
+}
+
+/// The EMT moduli of a row's packing at `alpha`: the paper's (Z = 6, phi = 0.64) and the
+/// modified one (the measured Z and phi); in 2D [`emt_2d`] at the isostatic Z = 4, phi = 0.84,
+/// and at the measured Z and phi.
+pub fn emt_pair(scene: &Scene, alpha: f64, m: &ModuliResult) -> [(f64, f64); 2] {
+    let mat = &scene.material;
+    if scene.grains.dim == 2 {
+        let r = 0.5 * (scene.grains.radii[0] + scene.grains.radii[1]);
+        [
+            emt_2d(mat, alpha, 0.84, 4.0, m.pressure, r),
+            emt_2d(mat, alpha, m.phi, m.z, m.pressure, r),
+        ]
+    } else {
+        [
+            emt_paper(mat, alpha, m.pressure),
+            emt(mat, alpha, m.phi, m.z, m.pressure),
+        ]
+    }
+}
+
 /// Run the study into `out`.
 pub fn run_paper(scene: &Scene, out: &Path, progress: &Reporter) -> anyhow::Result<PaperResult> {
     let t0 = Instant::now();
@@ -83,12 +112,12 @@ pub fn run_paper(scene: &Scene, out: &Path, progress: &Reporter) -> anyhow::Resu
         let job = PrepareJob {
             n: scene.grains.n,
             pressure: p,
-            dim: 3,
+            dim: scene.grains.dim,
             seed: scene.study.seed,
             method: scene.study.method,
             material: scene.material,
             radii: scene.grains.radii,
-            settings: scene.prepare.clone(),
+            settings: scene.prepare.clone().for_dim(scene.grains.dim),
             dir: dir.clone(),
             progress: progress.clone(),
             stop_after: None,
@@ -297,16 +326,26 @@ pub const RESULTS_COLUMNS: [&str; 21] = [
 ];
 
 /// One pressure's row of `results.csv`, in [`RESULTS_COLUMNS`]' order. The sound speeds take mu
-/// as the five-mode isotropic average [`mu_iso`], as K/mu does.
+/// as the isotropic average [`mu_avg`], as K/mu does; in 2D they are not computed (NaN), and
+/// the EMT columns are [`emt_pair`]'s.
 pub fn results_row(scene: &Scene, row: &PressureRow) -> [f64; 21] {
     let m = &row.moduli;
     let [a, l] = moduli_of(m);
-    let (ek, emu) = emt_paper(&scene.material, 1.0, m.pressure);
-    let (mk, mmu) = emt(&scene.material, 1.0, m.phi, m.z, m.pressure);
-    let (mua, mur) = (mu_iso(a[1], a[2]), mu_iso(l[1], l[2]));
+    let [(ek, emu), (mk, mmu)] = emt_pair(scene, 1.0, m);
+    let (mua, mur) = (mu_avg(scene, a[1], a[2]), mu_avg(scene, l[1], l[2]));
     let rho = scene.material.density;
-    let (vpa, vsa) = sound_speeds(a[0], mua, m.phi, rho);
-    let (vpr, vsr) = sound_speeds(l[0], mur, m.phi, rho);
+    let nan = (f64::NAN, f64::NAN);
+    let plane = scene.grains.dim == 2;
+    let (vpa, vsa) = if plane {
+        nan
+    } else {
+        sound_speeds(a[0], mua, m.phi, rho)
+    };
+    let (vpr, vsr) = if plane {
+        nan
+    } else {
+        sound_speeds(l[0], mur, m.phi, rho)
+    };
     [
         m.pressure,
         m.phi,
@@ -348,7 +387,7 @@ fn write_alpha_csv(scene: &Scene, r: &PaperResult, path: &Path) -> anyhow::Resul
     let mut s = String::from("alpha,k_aff,k_rel,mu_b_aff,mu_b_rel,emt_k,emt_mu\n");
     for row in &r.alpha {
         let [a, l] = moduli_of(&row.moduli);
-        let (ek, emu) = emt_paper(&scene.material, row.alpha, row.moduli.pressure);
+        let (ek, emu) = emt_pair(scene, row.alpha, &row.moduli)[0];
         let _ = writeln!(
             s,
             "{},{:e},{:e},{:e},{:e},{:e},{:e}",

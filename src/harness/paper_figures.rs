@@ -22,7 +22,7 @@ const RED_: RGBColor = colour(3);
 const PA: Unit = Unit::Si("Pa");
 
 /// Points (x, mean) with their error bars (the standard errors).
-fn stat_series(name: &str, x: &[f64], s: &[Stat], mark: Mark, c: RGBColor) -> Series {
+pub(crate) fn stat_series(name: &str, x: &[f64], s: &[Stat], mark: Mark, c: RGBColor) -> Series {
     let pts = x.iter().zip(s).map(|(x, s)| (*x, s.mean)).collect();
     Series::new(name, pts, mark, c).with_err(s.iter().map(|s| s.sem).collect())
 }
@@ -56,7 +56,7 @@ pub fn write_study_figures(
 }
 
 /// The measured pressures (mean over the seeds) and a grid of 41 pressures across them.
-fn pressures(e: &Ensemble) -> (Vec<f64>, Vec<f64>) {
+pub(crate) fn pressures(e: &Ensemble) -> (Vec<f64>, Vec<f64>) {
     let p: Vec<f64> = e
         .by_pressure(|r| r.moduli.pressure)
         .iter()
@@ -307,7 +307,7 @@ fn size_figures(e: &Ensemble) -> Vec<(&'static str, Chart)> {
     ]
 }
 
-fn read_series(path: &Path) -> anyhow::Result<Vec<(f64, f64)>> {
+pub(crate) fn read_series(path: &Path) -> anyhow::Result<Vec<(f64, f64)>> {
     let text =
         std::fs::read_to_string(path).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
     let mut v = Vec::new();

@@ -37,10 +37,10 @@ fn mean_sd(v: &[f64]) -> (f64, f64) {
     (m, sd)
 }
 
-fn fit_line(name: &str, f: Option<PowerFit>) -> String {
+pub(crate) fn fit_line(name: &str, f: Option<PowerFit>, unit: &str) -> String {
     match f {
         Some(f) => format!(
-            "- {name}: Z0 = {:.3}, p0 = {:.4e} Pa, beta = {:.3} (rms residual {:.3e})\n",
+            "- {name}: Z0 = {:.3}, p0 = {:.4e} {unit}, beta = {:.3} (rms residual {:.3e})\n",
             f.z0, f.p0, f.beta, f.rms
         ),
         None => format!("- {name}: fewer than three pressures, no fit\n"),
@@ -60,22 +60,10 @@ pub fn write_study_report(
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "# crossdem paper: Makse, Gland, Johnson & Schwartz, PRL 83, 5070 (1999)\n\n\
-         N = {}, radii {:?} m, G = {:e} Pa, nu = {}, preparation `{}`, seed {}{}, friction {} in \
-         the moduli tests, strain 1e-3 x mean overlap ratio, relaxation by local damping (alpha > 0) or FIRE (alpha = 0) to imbalance {:e}. \
-         Wall time of this run: {:.1} s (work reused from an earlier run is not counted).\n\n\
+        "# crossdem paper: Makse, Gland, Johnson & Schwartz, PRL 83, 5070 (1999)\n\n{}\
          Units: Pa; compression positive. mu is the five-mode isotropic average \
          (3 mu_pure_shear + 2 mu_biaxial)/5; both tests are listed in `results.csv`.\n",
-        scene.grains.n,
-        scene.grains.radii,
-        m.shear_modulus,
-        m.poisson,
-        scene.study.method.name(),
-        e.seeds[0],
-        seeds_note(e),
-        scene.moduli.friction,
-        scene.moduli.tol,
-        e.wall_s
+        setup_line(scene, e)
     );
     let _ = writeln!(
         s,
@@ -128,8 +116,8 @@ pub fn write_study_report(
     let _ = write!(
         s,
         "**Z(p)**, fitted as Z - Z0 = (p/p0)^beta:\n\n{}{}",
-        fit_line("Z (all grains)", fit_z(&p, &z)),
-        fit_line("Z without rattlers", fit_z(&p, &znr))
+        fit_line("Z (all grains)", fit_z(&p, &z), "Pa"),
+        fit_line("Z without rattlers", fit_z(&p, &znr), "Pa")
     );
     let _ = writeln!(
         s,
@@ -240,8 +228,29 @@ fn emt_and_preparation_sections(m: &Material, r: &PaperResult) -> String {
     s
 }
 
+/// The report's sentence on the run's set-up (grains, material, preparation, seeds, the moduli
+/// tests, the wall time), with the blank line after it.
+pub(crate) fn setup_line(scene: &Scene, e: &Ensemble) -> String {
+    let m = &scene.material;
+    format!(
+        "N = {}, radii {:?} m, G = {:e} Pa, nu = {}, preparation `{}`, seed {}{}, friction {} in \
+         the moduli tests, strain 1e-3 x mean overlap ratio, relaxation by local damping (alpha > 0) or FIRE (alpha = 0) to imbalance {:e}. \
+         Wall time of this run: {:.1} s (work reused from an earlier run is not counted).\n\n",
+        scene.grains.n,
+        scene.grains.radii,
+        m.shear_modulus,
+        m.poisson,
+        scene.study.method.name(),
+        e.seeds[0],
+        seeds_note(e),
+        scene.moduli.friction,
+        scene.moduli.tol,
+        e.wall_s
+    )
+}
+
 /// The report's list of files.
-fn files_section(e: &Ensemble, figures: &[PathBuf]) -> String {
+pub(crate) fn files_section(e: &Ensemble, figures: &[PathBuf]) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
@@ -266,7 +275,7 @@ fn files_section(e: &Ensemble, figures: &[PathBuf]) -> String {
 }
 
 /// After the seed in the report's first line: the other seeds, where there are some.
-fn seeds_note(e: &Ensemble) -> String {
+pub(crate) fn seeds_note(e: &Ensemble) -> String {
     if e.seeds.len() < 2 {
         return String::new();
     }
@@ -278,7 +287,7 @@ fn seeds_note(e: &Ensemble) -> String {
     )
 }
 
-fn list(v: &[f64]) -> String {
+pub(crate) fn list(v: &[f64]) -> String {
     let s: Vec<String> = v.iter().map(|x| format!("{x:.3}")).collect();
     s.join(", ")
 }

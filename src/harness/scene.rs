@@ -6,7 +6,7 @@
 use crate::io::physics::{self, LawPatch, Origin, PhysicsPatch};
 use crate::io::InputError;
 use crate::material::Material;
-use crate::material::PAPER_RADII;
+use crate::material::{DISK_RADII, PAPER_RADII};
 use crate::protocol::prepare::{Method, PrepareSettings};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -19,6 +19,14 @@ pub struct Grains {
     pub n: usize,
     /// The two radii, m (half the grains each).
     pub radii: [f64; 2],
+    /// Dimension: 3 (spheres, pressures in Pa) or 2 (disks in the plane, pressures and moduli in
+    /// N/m); written only when 2.
+    #[serde(skip_serializing_if = "is_three")]
+    pub dim: usize,
+}
+
+fn is_three(d: &usize) -> bool {
+    *d == 3
 }
 
 /// What the study runs.
@@ -89,6 +97,7 @@ impl Default for Grains {
         Grains {
             n: 1000,
             radii: PAPER_RADII,
+            dim: 3,
         }
     }
 }
@@ -146,6 +155,22 @@ impl Scene {
         s.grains.n = 10_000;
         s.study.pressures = vec![1e5, 3e5, 1e6, 3e6, 1e7, 3e7, 1e8];
         s.study.alpha = vec![0.0, 0.1, 0.25, 0.5, 0.75, 1.0];
+        s
+    }
+
+    /// `paper --quick --dim 2`: N = 400 bidisperse disks (0.14/0.10 mm), 2, 20, 200, 2000 N/m, alpha
+    /// in {0, 0.5, 1} at 2 N/m, the preparation's packing fractions at their 2D values.
+    pub fn quick_2d() -> Scene {
+        let mut s = Scene::quick();
+        s.grains = Grains {
+            n: 400,
+            radii: DISK_RADII,
+            dim: 2,
+        };
+        s.study.pressures = vec![2.0, 20.0, 200.0, 2000.0];
+        s.study.alpha = vec![0.0, 0.5, 1.0];
+        s.study.alpha_pressure = 2.0;
+        s.prepare = s.prepare.for_dim(2);
         s
     }
 
@@ -228,6 +253,12 @@ impl Scene {
         if self.grains.n < 20 {
             return bad("grains.n", format!("must be >= 20, got {}", self.grains.n));
         }
+        if !(self.grains.dim == 2 || self.grains.dim == 3) {
+            return bad(
+                "grains.dim",
+                format!("must be 2 or 3, got {}", self.grains.dim),
+            );
+        }
         if self
             .grains
             .radii
@@ -268,7 +299,7 @@ impl Scene {
             return bad("study.sizes", format!("must be >= 20 grains each, got {n}"));
         }
         self.prepare
-            .validate()
+            .validate_in(self.grains.dim)
             .map_err(|(k, m)| (format!("prepare.{k}"), m))?;
         let m = &self.moduli;
         if !(m.friction.is_finite() && m.friction >= 0.0) {
@@ -339,7 +370,7 @@ mod tests {
 
     #[test]
     fn defaults_round_trip_and_validate() {
-        for s in [Scene::quick(), Scene::full()] {
+        for s in [Scene::quick(), Scene::full(), Scene::quick_2d()] {
             s.validate().unwrap();
             let back: Scene = toml::from_str(&s.to_toml()).unwrap();
             assert_eq!(back, s);
@@ -370,6 +401,10 @@ mod tests {
         let mut s = Scene::quick();
         s.study.alpha_pressure = 5.0;
         assert_eq!(s.validate().unwrap_err().0, "study.alpha_pressure");
+        let mut s = Scene::quick();
+        s.grains.dim = 4;
+        assert_eq!(s.validate().unwrap_err().0, "grains.dim");
+        assert!(!Scene::quick().to_toml().contains("dim"));
     }
 
     #[test]

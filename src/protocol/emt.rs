@@ -16,6 +16,23 @@ pub fn emt(m: &Material, alpha: f64, phi: f64, z: f64, p: f64) -> (f64, f64) {
     (k, mu)
 }
 
+/// EMT of a 2D packing of Hertz-Mindlin disks (moduli in N/m at the mean in-plane stress `p`,
+/// N/m): the affine response of an isotropic network of Z contacts per disk of radius `r`,
+/// K = Z phi k_n / (2 pi), mu = Z phi (k_n + alpha k_t) / (4 pi), prestress left out, with
+/// k_n = 2 E* sqrt(R* delta) at the overlap delta that carries the mean contact force
+/// f = 2 pi r p / (Z phi) (R* = r/2) and k_t / k_n = C_t / C_n. So K/mu = 2 C_n / (C_n + alpha C_t),
+/// 2 (2 - nu) / (4 - 3 nu) at alpha = 1. On a triangular crystal (Z = 6, phi = pi / (2 sqrt 3))
+/// it is the lattice sum sqrt(3)/2 k_n, sqrt(3)/4 (k_n + k_t) without the prestress terms.
+pub fn emt_2d(m: &Material, alpha: f64, phi: f64, z: f64, p: f64, r: f64) -> (f64, f64) {
+    let pi = std::f64::consts::PI;
+    let (e_star, r_star) = (m.e_star(), 0.5 * r);
+    let f = 2.0 * pi * r * p / (z * phi);
+    let delta = (0.75 * f / (e_star * r_star.sqrt())).powf(2.0 / 3.0);
+    let kn = 2.0 * e_star * (r_star * delta).sqrt();
+    let kt = alpha * m.c_t() / m.c_n() * kn;
+    (z * phi * kn / (2.0 * pi), z * phi * (kn + kt) / (4.0 * pi))
+}
+
 /// The paper's EMT: Z = 6 and phi = 0.64, independent of pressure.
 pub fn emt_paper(m: &Material, alpha: f64, p: f64) -> (f64, f64) {
     emt(m, alpha, 0.64, 6.0, p)
