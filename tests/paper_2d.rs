@@ -49,7 +49,7 @@ fn the_quick_2d_study_is_isostatic_at_low_pressure_and_near_2d_emt() {
     let res = rows(&out.join("results.csv"));
     assert_eq!(res.len(), 4);
     let low = res.iter().min_by(|a, b| a["p"].total_cmp(&b["p"])).unwrap();
-    assert!((low["p"] - 2.0).abs() < 0.02, "p {} N/m", low["p"]);
+    assert!((low["p"] - 1.0).abs() < 0.01, "p {} N/m", low["p"]);
     assert!(
         (low["z_nr"] - 4.0).abs() < 0.1,
         "Z without rattlers {} at {} N/m",

@@ -22,8 +22,8 @@ pub struct PaperArgs {
     /// Scene TOML: any of the tables and keys --print-config shows, the rest at the --quick values.
     #[arg(long)]
     pub config: Option<PathBuf>,
-    /// 2: the study in 2D (with --quick or alone: N = 400 bidisperse disks, 2 to 2000 N/m, alpha
-    /// scan {0, 0.5, 1} at 2 N/m; pressures and moduli in N/m).
+    /// 2: the study in 2D (with --quick or alone: N = 400 bidisperse disks, 1 to 1000 N/m, alpha
+    /// scan {0, 0.5, 1} at 1 N/m; pressures and moduli in N/m).
     #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u8).range(2..=3), conflicts_with_all = ["full", "config"])]
     pub dim: u8,
     /// Output folder (a study found there is resumed).

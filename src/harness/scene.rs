@@ -158,8 +158,8 @@ impl Scene {
         s
     }
 
-    /// `paper --quick --dim 2`: N = 400 bidisperse disks (0.14/0.10 mm), 2, 20, 200, 2000 N/m, alpha
-    /// in {0, 0.5, 1} at 2 N/m, the preparation's packing fractions at their 2D values.
+    /// `paper --quick --dim 2`: N = 400 bidisperse disks (0.14/0.10 mm), 1, 10, 100, 1000 N/m, alpha
+    /// in {0, 0.5, 1} at 1 N/m, the preparation's packing fractions at their 2D values.
     pub fn quick_2d() -> Scene {
         let mut s = Scene::quick();
         s.grains = Grains {
@@ -167,9 +167,9 @@ impl Scene {
             radii: DISK_RADII,
             dim: 2,
         };
-        s.study.pressures = vec![2.0, 20.0, 200.0, 2000.0];
+        s.study.pressures = vec![1.0, 10.0, 100.0, 1000.0];
         s.study.alpha = vec![0.0, 0.5, 1.0];
-        s.study.alpha_pressure = 2.0;
+        s.study.alpha_pressure = 1.0;
         s.prepare = s.prepare.for_dim(2);
         s
     }
