@@ -253,13 +253,14 @@ pub(super) fn fire_steps(
             job,
             format!(
                 "scaling step {}, {} FIRE steps (+{n}), {beat}, FIRE step up to {:.3} x the \
-                 stable limit, {:.0} s: phi {:.5} p {:.4e} Pa Z {:.3} imbalance {:.1e}",
+                 stable limit, {:.0} s: phi {:.5} p {:.4e} {} Z {:.3} imbalance {:.1e}",
                 at.scalings,
                 at.steps,
                 run.step_over_limit,
                 at.wall_s,
                 w.phi,
                 w.pressure,
+                super::progress::unit(job),
                 w.z,
                 w.imbalance
             ),

@@ -4,9 +4,22 @@
 use super::state::Watch;
 use super::PrepareJob;
 
+/// The unit of the job's pressure: Pa, or N/m in 2D.
+pub(super) fn unit(job: &PrepareJob) -> &'static str {
+    if job.dim == 2 {
+        "N/m"
+    } else {
+        "Pa"
+    }
+}
+
 /// Begin the report of stage `k`.
 pub(super) fn start_stage(job: &PrepareJob, k: usize, name: &str) {
-    let head = format!("prepare p={:.3e} Pa stage {k}/4 {name}", job.pressure);
+    let head = format!(
+        "prepare p={:.3e} {} stage {k}/4 {name}",
+        job.pressure,
+        unit(job)
+    );
     job.progress.start(&head, None, "steps");
 }
 
@@ -15,8 +28,12 @@ pub(super) fn show(job: &PrepareJob, steps: u64, w: &Watch) {
     job.progress.set(
         steps,
         &format!(
-            "phi {:.4} p {:.3e} Pa Z {:.2} imbalance {:.1e}",
-            w.phi, w.pressure, w.z, w.imbalance
+            "phi {:.4} p {:.3e} {} Z {:.2} imbalance {:.1e}",
+            w.phi,
+            w.pressure,
+            unit(job),
+            w.z,
+            w.imbalance
         ),
     );
 }
@@ -24,6 +41,10 @@ pub(super) fn show(job: &PrepareJob, steps: u64, w: &Watch) {
 /// A line about the FIRE stage, so a long stage shows where it stands even where no progress
 /// bar is drawn.
 pub(super) fn say(job: &PrepareJob, what: String) {
-    let line = format!("prepare p={:.3e} Pa stage 4/4 fire: {what}", job.pressure);
+    let line = format!(
+        "prepare p={:.3e} {} stage 4/4 fire: {what}",
+        job.pressure,
+        unit(job)
+    );
     job.progress.line(&line);
 }
