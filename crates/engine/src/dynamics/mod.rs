@@ -4,8 +4,8 @@
 
 pub mod box_fire;
 pub mod fire;
-pub mod plane;
 pub mod newton;
+pub mod plane;
 pub mod relax;
 pub mod verlet;
 pub mod watch;
