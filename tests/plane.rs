@@ -251,6 +251,10 @@ fn exact_and_dynamical_2d_moduli_agree_as_in_3d() {
             assert!(a < 1e-5, "alpha {alpha}: affine differs by {a:e}");
             // relaxation softens: the relaxed bulk modulus is below the affine one
             assert!(ex.moduli.relaxed.k.unwrap() < ex.moduli.affine.k.unwrap());
+            // the exact result's "stiffness" block gives the same 2D moduli (N/m) at unit strain
+            let block = &ex.extra["stiffness"]["relaxed"];
+            let k = block["moduli"]["K"].as_f64().expect("stiffness K");
+            close(k, ex.moduli.relaxed.k.unwrap(), 1e-9, "stiffness block K");
         }
     })
 }

@@ -4,7 +4,7 @@
 
 use crate::compare::{ModuliSet, TestResult, Tests};
 use crate::io::Packing;
-use crate::linear::{apply, bulk, shear, stiffness, Stiffness, Voigt6};
+use crate::linear::{apply, bulk, plane, shear, stiffness, Stiffness, Voigt6};
 use crate::measure::{self, rows};
 use crate::physics::ContactLaw;
 use crate::protocol::moduli::{
@@ -14,31 +14,46 @@ use serde_json::{json, Map, Value};
 use std::path::Path;
 use std::time::Instant;
 
-/// The paper's four moduli of a stiffness (its tests at unit strain).
-pub fn paper_moduli(c: &Voigt6) -> ModuliSet {
+/// The paper's four moduli of a stiffness (its tests at unit strain) in `dim` dimensions (2 or
+/// 3: the 2D definitions of `ModuliSet::from_dstress_in`).
+pub fn paper_moduli(c: &Voigt6, dim: usize) -> ModuliSet {
     let d = |t: TestKind| rows(&apply(c, &t.strain(1.0)));
-    ModuliSet::from_dstress(
+    ModuliSet::from_dstress_in(
         Some(&d(TestKind::Uniaxial)),
         Some(&d(TestKind::PureShear)),
         Some(&d(TestKind::Biaxial)),
         1.0,
+        dim,
     )
 }
 
-/// The `"stiffness"` block of the result JSON.
-pub fn stiffness_json(st: &Stiffness) -> Value {
+/// The `"stiffness"` block of the result JSON for a `dim`-dimensional packing (2D: N/m, the
+/// in-plane bulk and orientation-averaged shear moduli).
+pub fn stiffness_json(st: &Stiffness, dim: usize) -> Value {
     let set = |c: &Voigt6| {
+        let (k, g) = if dim == 2 {
+            (plane::bulk_2d(c), plane::shear_2d(c))
+        } else {
+            (bulk(c), shear(c))
+        };
         json!({
             "C": c,
-            "moduli": paper_moduli(c),
-            "K": bulk(c),
-            "G": shear(c),
+            "moduli": paper_moduli(c, dim),
+            "K": k,
+            "G": g,
         })
+    };
+    let convention = if dim == 2 {
+        "dsigma_V = C eps_V, eps_V = (e_xx, e_yy, e_zz, e_yz, e_xz, e_xy) tensor strain, only the \
+            xx, yy, xy rows and columns in 2D, compression positive, N/m; K = (C_11 + C_12 + C_21 + \
+            C_22) / 4, G = (C_11 + C_22 - C_12 - C_21) / 8 + C_66 / 4"
+    } else {
+        "dsigma_V = C eps_V, eps_V = (e_xx, e_yy, e_zz, e_yz, e_xz, e_xy) tensor strain, \
+            compression positive, Pa; K = sum_ab C_aabb / 9, G = (C_ijij - 3K) / 10"
     };
     json!({
         "voigt_order": ["xx", "yy", "zz", "yz", "xz", "xy"],
-        "convention": "dsigma_V = C eps_V, eps_V = (e_xx, e_yy, e_zz, e_yz, e_xz, e_xy) tensor \
-            strain, compression positive, Pa; K = sum_ab C_aabb / 9, G = (C_ijij - 3K) / 10",
+        "convention": convention,
         "affine": set(&st.affine),
         "relaxed": set(&st.relaxed),
         "residual": st.residual,
@@ -87,7 +102,7 @@ pub fn run_exact<L: ContactLaw>(
         biaxial: test(TestKind::Biaxial),
     };
     let mut extra = Map::new();
-    extra.insert("stiffness".into(), stiffness_json(&st));
+    extra.insert("stiffness".into(), stiffness_json(&st, packing.dim()));
     Ok(ModuliRun {
         result: crossdem_result::<L>(
             (packing, packing_path),
