@@ -10,7 +10,8 @@ use super::assemble::{
     active, contacts, generalized_force, hessian_lower, number_dofs_keeping, stress_change,
     voigt_strain, voigt_stress, Dofs,
 };
-use super::{solve::Method, Stiffness, Voigt6};
+use super::solve::{norm, worst_scaled, Method};
+use super::{Stiffness, Voigt6};
 use crate::measure;
 use crate::physics::ContactLaw;
 use crate::system::{Contacts, System};
@@ -62,10 +63,6 @@ fn affine_load(cs: &[super::assemble::Contact], eps: &nalgebra::Matrix3<f64>) ->
         (c.k_normal * a + c.tangent_projector() * a * c.k_t).norm_squared()
     };
     cs.iter().map(each).sum::<f64>().sqrt()
-}
-
-fn norm(v: &[f64]) -> f64 {
-    v.iter().map(|x| x * x).sum::<f64>().sqrt()
 }
 
 /// The exact stiffness of a 2D state whose forces are current, by sparse Cholesky over the
@@ -126,11 +123,7 @@ pub fn stiffness_2d<L: ContactLaw>(
             let r: Vec<Vec<f64>> = (0..3)
                 .map(|k| reduce(&generalized_force(&cs, &dofs, &expand(&q[k]), &eps[k])))
                 .collect();
-            let worst = r
-                .iter()
-                .zip(&scale)
-                .map(|(r, s)| if *s > 0.0 { norm(r) / s } else { 0.0 })
-                .fold(0.0, f64::max);
+            let worst = worst_scaled(&r, &scale);
             (r, worst)
         };
         let mut r = rhs.clone();

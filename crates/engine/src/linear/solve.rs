@@ -101,8 +101,17 @@ fn load_scale(cs: &[Contact], eps: &Matrix3<f64>) -> f64 {
         .sqrt()
 }
 
-fn norm(v: &[f64]) -> f64 {
+/// The Euclidean norm of a vector of unknowns.
+pub(super) fn norm(v: &[f64]) -> f64 {
     v.iter().map(|x| x * x).sum::<f64>().sqrt()
+}
+
+/// The largest residual norm relative to its right-hand side's scale (a zero scale counts 0).
+pub(super) fn worst_scaled(r: &[Vec<f64>], scale: &[f64]) -> f64 {
+    r.iter()
+        .zip(scale)
+        .map(|(r, s)| if *s > 0.0 { norm(r) / s } else { 0.0 })
+        .fold(0.0, f64::max)
 }
 
 /// Solve for the non-affine response to the six unit strains (Cholesky in minimum-degree order).
@@ -239,11 +248,7 @@ pub fn solve_ordered(
         let r: Vec<Vec<f64>> = (0..6)
             .map(|k| generalized_force(cs, dofs, &q[k], &eps[k]))
             .collect();
-        let worst = r
-            .iter()
-            .zip(&scale)
-            .map(|(r, s)| if *s > 0.0 { norm(r) / s } else { 0.0 })
-            .fold(0.0, f64::max);
+        let worst = worst_scaled(&r, &scale);
         (r, worst)
     };
     if method == Method::Pcg {
