@@ -192,7 +192,7 @@ fn fcc_affine_equals_lattice_sum_and_relaxed_equals_affine() {
     let run = run_moduli(&p, std::path::Path::new("fcc"), &s).unwrap();
     assert_eq!(run.result.contacts, 6 * p.len());
     let law = mindlin(1.0, 0.3);
-    let lattice = LatticeSum::new(&p, law.e_star, law.kt_coef);
+    let lattice = LatticeSum::new(&p, law.normal.e_star, law.tangential.kt_coef);
     for t in TestKind::ALL {
         let tr = match t {
             TestKind::Uniaxial => run.result.tests.uniaxial.as_ref(),

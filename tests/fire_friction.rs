@@ -68,11 +68,7 @@ fn uniaxial_fire(dt_max: impl Fn(&TestSpec) -> f64) -> (Option<String>, f64) {
     let p = packing();
     let spec = TestSpec::for_packing(p, Material::default(), 1.0, 0.3, None);
     let m = spec.material;
-    let law = HertzMindlin {
-        e_star: m.e_star(),
-        kt_coef: 8.0 * m.g_star(),
-        friction: 0.3,
-    };
+    let law = HertzMindlin::from_material(&m, 1.0, 0.3);
     let mut sys = System::from_packing(p, &m, spec.skin);
     let mut c = Contacts::new(law);
     sys.compute_forces(&mut c, spec.dt, false);

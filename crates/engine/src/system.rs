@@ -353,12 +353,7 @@ mod tests {
     }
 
     fn mindlin() -> HertzMindlin {
-        let m = Material::default();
-        HertzMindlin {
-            e_star: m.e_star(),
-            kt_coef: 8.0 * m.g_star(),
-            friction: 0.3,
-        }
+        HertzMindlin::from_material(&Material::default(), 1.0, 0.3)
     }
 
     #[test]
@@ -397,7 +392,7 @@ mod tests {
         sys.vel[1] = Vector3::new(0.0, v, 0.0);
         sys.compute_forces(&mut c, dt, true);
         let r_star = R[0] * R[1] / (R[0] + R[1]);
-        let k_t = law.kt_coef * (r_star * delta).sqrt();
+        let k_t = law.tangential.kt_coef * (r_star * delta).sqrt();
         let ft = k_t * v * dt;
         assert!(
             (sys.force[0].y / ft - 1.0).abs() < 1e-12,

@@ -3,7 +3,7 @@
 use super::ContactLaw;
 use crate::material::Material;
 
-/// Hertz normal force only; no history, no torques.
+/// Hertz normal force only; no history, no torques (the normal part of [`super::HertzMindlin`]).
 #[derive(Debug, Clone, Copy)]
 pub struct Hertz {
     /// E* = G / (1 - nu), Pa.
@@ -15,12 +15,6 @@ impl Hertz {
     pub fn from_material(m: &Material) -> Self {
         Hertz { e_star: m.e_star() }
     }
-
-    /// The normal force magnitude (shared with [`super::HertzMindlin`]).
-    #[inline(always)]
-    pub fn force(e_star: f64, delta: f64, r_star: f64) -> f64 {
-        4.0 / 3.0 * e_star * (r_star * delta).sqrt() * delta
-    }
 }
 
 impl ContactLaw for Hertz {
@@ -28,7 +22,7 @@ impl ContactLaw for Hertz {
     const FRICTIONAL: bool = false;
     #[inline(always)]
     fn normal_force(&self, delta: f64, r_star: f64) -> f64 {
-        Hertz::force(self.e_star, delta, r_star)
+        4.0 / 3.0 * self.e_star * (r_star * delta).sqrt() * delta
     }
     #[inline]
     fn normal_stiffness(&self, delta: f64, r_star: f64) -> f64 {

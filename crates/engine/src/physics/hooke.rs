@@ -1,15 +1,12 @@
 //! The linear spring law `hooke` (LAMMPS `gran/hooke/history`, LIGGGHTS `hooke/stiffness`, YADE
 //! `FrictPhys` with `Law2_ScGeom_FrictPhys_CundallStrack`): F_n = k_n delta, and an incremental
-//! tangential spring dF_t = alpha k_t d(xi) with Coulomb cap |F_t| <= mu_f F_n, carried into the
-//! current tangent plane and turned with the pair's mean spin exactly as in
-//! [`super::HertzMindlin`] (the same lever arms, the same transport). alpha scales k_t as it
-//! scales the Mindlin stiffness: alpha = 1 is the given k_t, alpha = 0 no tangential spring
-//! ([`Hooke`], without history). k_n and k_t are constants, N/m: no material constant enters the
-//! forces (the material gives the grains' masses only).
+//! tangential spring dF_t = alpha k_t d(xi) with Coulomb cap |F_t| <= mu_f F_n: the spring of
+//! [`Frictional`], as in [`super::HertzMindlin`] (the same lever arms, the same transport), with a
+//! constant stiffness. alpha scales k_t as it scales the Mindlin stiffness: alpha = 1 is the given
+//! k_t, alpha = 0 no tangential spring ([`Hooke`], without history). k_n and k_t are constants,
+//! N/m: no material constant enters the forces (the material gives the grains' masses only).
 
-use super::mindlin::spring_step;
-use super::{ContactLaw, Geometry};
-use nalgebra::Vector3;
+use super::{ContactLaw, Frictional, TangentialStiffness};
 
 /// The linear normal spring alone; no history, no torques.
 #[derive(Debug, Clone, Copy)]
@@ -18,24 +15,23 @@ pub struct Hooke {
     pub kn: f64,
 }
 
-/// The linear normal spring with an incremental tangential spring and Coulomb sliding.
+/// A constant tangential stiffness.
 #[derive(Debug, Clone, Copy)]
-pub struct HookeHistory {
-    /// Normal stiffness k_n, N/m.
-    pub kn: f64,
+pub struct LinearTangential {
     /// Tangential stiffness alpha k_t, N/m.
     pub kt: f64,
-    /// Coulomb friction coefficient mu_f.
-    pub friction: f64,
 }
+
+/// The linear normal spring with an incremental tangential spring and Coulomb sliding.
+pub type HookeHistory = Frictional<Hooke, LinearTangential>;
 
 impl HookeHistory {
     /// The law with normal stiffness `kn`, tangential stiffness `alpha kt` (N/m) and Coulomb
     /// coefficient `friction`.
     pub fn new(kn: f64, kt: f64, alpha: f64, friction: f64) -> Self {
         HookeHistory {
-            kn,
-            kt: alpha * kt,
+            normal: Hooke { kn },
+            tangential: LinearTangential { kt: alpha * kt },
             friction,
         }
     }
@@ -54,46 +50,18 @@ impl ContactLaw for Hooke {
     }
 }
 
-impl ContactLaw for HookeHistory {
-    /// The tangential force on grain i.
-    type History = Vector3<f64>;
-    const FRICTIONAL: bool = true;
+impl TangentialStiffness for LinearTangential {
     #[inline(always)]
-    fn normal_force(&self, delta: f64, _: f64) -> f64 {
-        self.kn * delta
-    }
-    #[inline]
-    fn normal_stiffness(&self, _: f64, _: f64) -> f64 {
-        self.kn
-    }
-    #[inline(always)]
-    fn tangential_stiffness(&self, _: f64, _: f64) -> f64 {
+    fn stiffness(&self, _: f64, _: f64) -> f64 {
         self.kt
-    }
-    #[inline(always)]
-    fn tangential(
-        &self,
-        ft: &mut Vector3<f64>,
-        geo: &Geometry,
-        du: &Vector3<f64>,
-        twist: f64,
-        f_n: f64,
-    ) -> (Vector3<f64>, bool) {
-        spring_step(ft, geo, du, twist, self.kt, self.friction_cap(f_n))
-    }
-    #[inline]
-    fn friction_cap(&self, f_n: f64) -> f64 {
-        self.friction * f_n
-    }
-    #[inline]
-    fn stored_tangential(&self, ft: &Vector3<f64>) -> Vector3<f64> {
-        *ft
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::physics::Geometry;
+    use nalgebra::Vector3;
 
     fn geometry() -> Geometry {
         Geometry {

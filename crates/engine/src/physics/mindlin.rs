@@ -1,22 +1,26 @@
 //! Hertz-Mindlin with an incremental tangential spring and Coulomb sliding (the paper's law):
-//! dF_t = alpha 8 G* sqrt(R* delta) d(xi), |F_t| <= mu_f F_n. The stored force is carried into the
-//! current tangent plane each step (projected, magnitude kept) and turned with the pair's mean spin
-//! about the normal, so a rigidly rotating pair keeps its force (objectivity).
+//! the Hertz normal force and dF_t = alpha 8 G* sqrt(R* delta) d(xi), |F_t| <= mu_f F_n, the
+//! spring of [`Frictional`] with Mindlin's stiffness.
 
-use super::{ContactLaw, Geometry, Hertz};
+use super::{Frictional, Hertz, TangentialStiffness};
 use crate::material::Material;
-use nalgebra::Vector3;
+
+/// Mindlin's tangential stiffness k_t = kt_coef sqrt(R* delta), which grows as the contact radius.
+#[derive(Debug, Clone, Copy)]
+pub struct Mindlin {
+    /// alpha 8 G*, Pa.
+    pub kt_coef: f64,
+}
+
+impl TangentialStiffness for Mindlin {
+    #[inline(always)]
+    fn stiffness(&self, delta: f64, r_star: f64) -> f64 {
+        self.kt_coef * (r_star * delta).sqrt()
+    }
+}
 
 /// Hertz normal force with an incremental Mindlin tangential spring.
-#[derive(Debug, Clone, Copy)]
-pub struct HertzMindlin {
-    /// E* = G / (1 - nu), Pa.
-    pub e_star: f64,
-    /// alpha 8 G*, Pa: k_t = kt_coef sqrt(R* delta).
-    pub kt_coef: f64,
-    /// Coulomb friction coefficient mu_f.
-    pub friction: f64,
-}
+pub type HertzMindlin = Frictional<Hertz, Mindlin>;
 
 impl HertzMindlin {
     /// The law of a grain material with tangential stiffness ratio `alpha` (1 is Mindlin's,
@@ -24,101 +28,31 @@ impl HertzMindlin {
     /// k_t = alpha 8 G* sqrt(R* delta) with G* = G / (2 (2 - nu)).
     pub fn from_material(m: &Material, alpha: f64, friction: f64) -> Self {
         HertzMindlin {
-            e_star: m.e_star(),
-            kt_coef: alpha * 8.0 * m.g_star(),
+            normal: Hertz::from_material(m),
+            tangential: Mindlin {
+                kt_coef: alpha * 8.0 * m.g_star(),
+            },
             friction,
         }
     }
 }
 
-impl ContactLaw for HertzMindlin {
-    /// The tangential force on grain i.
-    type History = Vector3<f64>;
-    const FRICTIONAL: bool = true;
-    #[inline(always)]
-    fn normal_force(&self, delta: f64, r_star: f64) -> f64 {
-        Hertz::force(self.e_star, delta, r_star)
-    }
-    #[inline]
-    fn normal_stiffness(&self, delta: f64, r_star: f64) -> f64 {
-        2.0 * self.e_star * (r_star * delta).sqrt()
-    }
-    #[inline(always)]
-    fn tangential_stiffness(&self, delta: f64, r_star: f64) -> f64 {
-        self.kt_coef * (r_star * delta).sqrt()
-    }
-    #[inline(always)]
-    fn tangential(
-        &self,
-        ft: &mut Vector3<f64>,
-        geo: &Geometry,
-        du: &Vector3<f64>,
-        twist: f64,
-        f_n: f64,
-    ) -> (Vector3<f64>, bool) {
-        let k_t = self.tangential_stiffness(geo.delta, geo.r_star);
-        spring_step(ft, geo, du, twist, k_t, self.friction_cap(f_n))
-    }
-    #[inline]
-    fn friction_cap(&self, f_n: f64) -> f64 {
-        self.friction * f_n
-    }
-    #[inline]
-    fn stored_tangential(&self, ft: &Vector3<f64>) -> Vector3<f64> {
-        *ft
-    }
-}
-
-/// One increment of an incremental tangential spring of stiffness `k_t` with Coulomb cap `cap`
-/// (shared by [`HertzMindlin`] and [`super::HookeHistory`]): the stored force `ft` is carried
-/// into the current tangent plane (projected, magnitude kept), turned by the pair's mean spin
-/// `twist` about the normal, loaded by `k_t` times the tangential part of `du` and capped.
-/// Returns the new force on grain i and whether the contact slid.
-#[inline(always)]
-pub(crate) fn spring_step(
-    ft: &mut Vector3<f64>,
-    geo: &Geometry,
-    du: &Vector3<f64>,
-    twist: f64,
-    k_t: f64,
-    cap: f64,
-) -> (Vector3<f64>, bool) {
-    let n = &geo.n;
-    let mag2 = ft.norm_squared();
-    if mag2 > 0.0 {
-        let mut t = *ft - n * n.dot(ft);
-        let t2 = t.norm_squared();
-        if t2 > 0.0 {
-            t *= (mag2 / t2).sqrt();
-        }
-        if twist != 0.0 {
-            // Cayley rotation about n: keeps |t| exactly, turns by 2 atan(twist/2) (the twist
-            // per step is tiny, so this is the rotation to third order) without sin/cos.
-            let q = 0.25 * twist * twist;
-            t = (t * (1.0 - q) + n.cross(&t) * twist) / (1.0 + q);
-        }
-        *ft = t;
-    }
-    let du_t = du - n * n.dot(du);
-    *ft += du_t * k_t;
-    let m2 = ft.norm_squared();
-    if m2 > cap * cap {
-        *ft *= cap / m2.sqrt();
-        return (*ft, true);
-    }
-    (*ft, false)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::physics::{ContactLaw, Geometry};
+    use nalgebra::Vector3;
 
     /// Glass-like constants: E* and alpha 8 G* at alpha = 1 (nu = 0.2, G = 29 GPa).
     fn law(friction: f64) -> HertzMindlin {
         let (g, nu) = (29e9, 0.2);
         HertzMindlin {
-            e_star: g / (1.0 - nu),
-            kt_coef: 8.0 * g / (2.0 - nu),
+            normal: Hertz {
+                e_star: g / (1.0 - nu),
+            },
+            tangential: Mindlin {
+                kt_coef: 8.0 * g / (2.0 - nu),
+            },
             friction,
         }
     }
@@ -134,7 +68,7 @@ mod tests {
     #[test]
     fn a_displacement_loads_the_spring_by_k_t_times_its_tangential_part() {
         let (hm, geo) = (law(0.3), geometry(Vector3::x()));
-        let k_t = hm.kt_coef * (geo.r_star * geo.delta).sqrt();
+        let k_t = hm.tangential.kt_coef * (geo.r_star * geo.delta).sqrt();
         let f_n = hm.normal_force(geo.delta, geo.r_star);
         let mut ft = Vector3::zeros();
         // the normal part of the displacement does not load the tangential spring

@@ -3,6 +3,7 @@
 //! one for a run.
 
 pub mod contact;
+pub mod frictional;
 pub mod hertz;
 pub mod hooke;
 pub mod law;
@@ -11,8 +12,9 @@ pub mod planted;
 pub mod timestep;
 
 pub use contact::{ContactLaw, Geometry};
+pub use frictional::{Frictional, TangentialStiffness};
 pub use hertz::Hertz;
-pub use hooke::{Hooke, HookeHistory};
+pub use hooke::{Hooke, HookeHistory, LinearTangential};
 pub use law::{Law, WithLaw};
-pub use mindlin::HertzMindlin;
+pub use mindlin::{HertzMindlin, Mindlin};
 pub use planted::FullRadiusArm;
