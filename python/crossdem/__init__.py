@@ -117,6 +117,17 @@ def _flags(**kwargs):
     return out
 
 
+def _test_flags(alpha, friction, strain, tol):
+    """The keywords ``moduli`` and ``validate`` share, as the flags' values: the law's ``alpha``
+    and ``friction``, the strain (a float or "auto") and the stopping tolerance."""
+    return dict(
+        alpha=float(alpha),
+        friction=float(friction),
+        strain=strain if isinstance(strain, str) else float(strain),
+        tol=float(tol),
+    )
+
+
 class _PackingPath:
     """A packing argument as a file path: a path as given, a Packing written to a scratch
     folder (removed afterwards)."""
@@ -162,12 +173,9 @@ def moduli(
     with _PackingPath(packing) as path:
         flags = _flags(
             packing=path,
-            alpha=float(alpha),
-            friction=float(friction),
-            strain=strain if isinstance(strain, str) else float(strain),
+            **_test_flags(alpha, friction, strain, tol),
             relax=relax,
             damping=damping,
-            tol=float(tol),
             max_steps=int(max_steps),
             dt_factor=float(dt_factor),
             no_linearity=not linearity,
@@ -246,10 +254,7 @@ def validate(
             flags = _flags(
                 packing=path,
                 codes=codes,
-                alpha=float(alpha),
-                friction=float(friction),
-                strain=strain if isinstance(strain, str) else float(strain),
-                tol=float(tol),
+                **_test_flags(alpha, friction, strain, tol),
                 timeout=float(timeout),
                 np=int(np),
                 out=folder,

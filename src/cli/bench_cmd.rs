@@ -2,7 +2,8 @@
 //! reference code (LAMMPS and LIGGGHTS serial and under `mpirun -np T`, YADE with 1..T threads):
 //! particle-steps per second, crossdem's speed-up and peak memory, as a table and `bench.csv`.
 
-use super::common::{check_range, named, CodesFlag, Executables, PhysicsArgs};
+use super::codes_args::CodesArgs;
+use super::common::{check_range, named};
 use crate::codes::bench::all;
 use crate::harness::bench::{bench_side_by_side, scene_for, BenchReport, BenchSettings, Measured};
 use crate::io::InputError;
@@ -26,12 +27,10 @@ pub struct BenchArgs {
     /// Use this packing instead of the default one.
     #[arg(long)]
     pub packing: Option<PathBuf>,
-    /// How --packing is read (any format of `crossdem convert`).
+    /// The packing's format, the codes, the material and law (the benchmark scene is
+    /// Hertz-Mindlin in every code).
     #[command(flatten)]
-    pub format: super::convert_cmd::PackingFormat,
-    /// `--codes`.
-    #[command(flatten)]
-    pub codes: CodesFlag,
+    pub codes: CodesArgs,
     /// Largest thread (and MPI process) count.
     #[arg(long, default_value_t = 2)]
     pub threads: usize,
@@ -51,12 +50,6 @@ pub struct BenchArgs {
     /// `srun -n 64` (default: `mpirun --allow-run-as-root --oversubscribe --bind-to none -np T`).
     #[arg(long, value_name = "CMD")]
     pub launcher: Option<String>,
-    /// Executables of self-built codes.
-    #[command(flatten)]
-    pub executables: Executables,
-    /// Material and contact law (the benchmark scene is Hertz-Mindlin in every code).
-    #[command(flatten)]
-    pub physics: PhysicsArgs,
 }
 
 /// The default packing: `DIR/prepared_nN_p1e6/packing.csv`, prepared (or resumed) when missing.
@@ -166,18 +159,19 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
     if a.packing.is_none() {
         check_range("--n", a.n as f64, 20.0, 1e8, "need at least 20 grains")?;
     }
-    a.physics.check()?;
+    a.codes.physics.check()?;
     if let Some(l) = &a.launcher {
         crate::codes::Launcher::parse(l)?;
         std::env::set_var(crate::codes::bench::LAUNCHER_VAR, l);
     }
-    let (names, missing) = a.codes.to_run(&a.executables)?;
+    let (names, missing) = a.codes.to_run()?;
     let codes = named(all(), &names);
     let given = match &a.packing {
-        Some(p) => Some((a.format.read(p)?, p.clone())),
+        Some(p) => Some((a.codes.format.read(p)?, p.clone())),
         None => None,
     };
     let physics = a
+        .codes
         .physics
         .resolve(given.as_ref().map(|(p, path)| (p, path.as_path())))?;
     if physics.law != Law::HertzMindlin {
@@ -200,7 +194,7 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
         scene: scene_for(
             packing,
             physics.material,
-            (a.physics.alpha, a.physics.friction),
+            (a.codes.physics.alpha, a.codes.physics.friction),
             (a.warmup, a.steps),
         ),
         threads: a.threads,

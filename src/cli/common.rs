@@ -144,25 +144,6 @@ impl TolFlag {
     }
 }
 
-/// `--codes` of the commands that time or measure every installed code.
-#[derive(clap::Args, Debug, Clone)]
-pub struct CodesFlag {
-    /// Reference codes: `all` (every installed one; the others are listed), `none` or a comma
-    /// list of lammps, liggghts, yade (each must be installed).
-    #[arg(long, default_value = "all")]
-    pub codes: String,
-}
-
-impl CodesFlag {
-    /// The codes to run and a line for each left out ([`codes_to_run`]).
-    pub fn to_run(
-        &self,
-        executables: &Executables,
-    ) -> Result<(Vec<&'static str>, Vec<String>), InputError> {
-        codes_to_run(&self.codes, executables)
-    }
-}
-
 /// Check the common physics flags: alpha >= 0, friction >= 0.
 pub fn check_law(alpha: f64, friction: f64) -> Result<(), InputError> {
     check_range("--alpha", alpha, 0.0, 1e6, "alpha must be >= 0")?;
@@ -329,16 +310,6 @@ impl Executables {
         }
         Ok(())
     }
-}
-
-/// The installed codes `--codes` asks for, after `--lmp`, `--liggghts`, `--yade`, and a line for
-/// each code `all` leaves out (see [`CodeChoice::installed`]).
-pub fn codes_to_run(
-    codes: &str,
-    executables: &Executables,
-) -> Result<(Vec<&'static str>, Vec<String>), InputError> {
-    executables.apply()?;
-    parse_codes(codes)?.installed()
 }
 
 /// The codes of `all` whose names are in `names`.

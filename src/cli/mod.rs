@@ -1,6 +1,7 @@
 //! The `crossdem` command line: one module per command.
 
 pub mod bench_cmd;
+pub mod codes_args;
 pub mod codes_cmd;
 pub mod common;
 pub mod compare_cmd;

@@ -1,7 +1,8 @@
 //! `crossdem speed-vs-error`: wall time against the error of K and mu for every route to the
 //! relaxed moduli, with the exact linear response as the reference.
 
-use super::common::{check_runs, named, CodesFlag, Executables, PhysicsArgs, StrainFlag};
+use super::codes_args::CodesArgs;
+use super::common::{check_runs, named, StrainFlag};
 use crate::codes::{all, TestSpec};
 use crate::harness::speed::{run_ladder, to_csv, to_markdown, SpeedSettings};
 use crate::harness::speed_plot::write_plot;
@@ -19,15 +20,9 @@ pub struct SpeedArgs {
     /// to the output directory.
     #[arg(long)]
     pub packing: Option<PathBuf>,
-    /// How --packing is read (any format of `crossdem convert`).
+    /// The packing's format, the codes, the material and law.
     #[command(flatten)]
-    pub format: super::convert_cmd::PackingFormat,
-    /// `--codes`.
-    #[command(flatten)]
-    pub codes: CodesFlag,
-    /// Material and contact law.
-    #[command(flatten)]
-    pub physics: PhysicsArgs,
+    pub codes: CodesArgs,
     /// `--strain`.
     #[command(flatten)]
     pub strain: StrainFlag,
@@ -53,9 +48,6 @@ pub struct SpeedArgs {
     /// Output directory.
     #[arg(long, default_value = "out/speed")]
     pub out: PathBuf,
-    /// Executables of self-built codes.
-    #[command(flatten)]
-    pub executables: Executables,
 }
 
 /// The tests' spec on a packing, refused when no grain touches another.
@@ -65,7 +57,7 @@ fn static_spec(
     a: &SpeedArgs,
     strain: Option<f64>,
 ) -> Result<TestSpec, InputError> {
-    let mut spec = a.physics.spec(packing, path, strain)?;
+    let mut spec = a.codes.physics.spec(packing, path, strain)?;
     spec.max_steps = a.max_steps;
     if !spec.dt_crit.is_finite() {
         return Err(InputError::file(
@@ -79,7 +71,7 @@ fn static_spec(
 
 /// Run the ladders and write `speed_vs_error.{png,svg,csv,md}`.
 pub fn speed_vs_error(a: SpeedArgs) -> anyhow::Result<()> {
-    a.physics.check()?;
+    a.codes.physics.check()?;
     let strain = a.strain.value()?;
     if a.tols.iter().any(|t| !(*t > 0.0 && *t < 1.0)) {
         return Err(InputError::flag("--tols", "every tolerance must be in (0, 1)").into());
@@ -91,10 +83,10 @@ pub fn speed_vs_error(a: SpeedArgs) -> anyhow::Result<()> {
         return Err(InputError::flag("--max-steps", "must be >= 1").into());
     }
     check_runs(a.timeout, a.np)?;
-    let (names, missing) = a.codes.to_run(&a.executables)?;
+    let (names, missing) = a.codes.to_run()?;
     let codes = named(all(), &names);
     let given = match &a.packing {
-        Some(p) => Some((a.format.read(p)?, p.clone())),
+        Some(p) => Some((a.codes.format.read(p)?, p.clone())),
         None => None,
     };
     if let Some((packing, path)) = &given {
@@ -110,7 +102,7 @@ pub fn speed_vs_error(a: SpeedArgs) -> anyhow::Result<()> {
             let path = a.out.join("packing.csv");
             eprintln!("making a jammed packing of 500 grains ({})", path.display());
             let p = random_packing(500, 0.634, 1, PAPER_RADII);
-            let ph = a.physics.resolve(None)?;
+            let ph = a.codes.physics.resolve(None)?;
             let (q, _) = relax_frictionless_law(&p, &ph.material, &ph.law, 1e-12, 2_000_000)?;
             q.write(&path)?;
             (q, path)
@@ -134,7 +126,7 @@ pub fn speed_vs_error(a: SpeedArgs) -> anyhow::Result<()> {
         "{} ({} grains, alpha {}, strain {:e})",
         path.display(),
         packing.len(),
-        a.physics.alpha,
+        a.codes.physics.alpha,
         spec.strain
     );
     let md = to_markdown(&rep, &title, note);

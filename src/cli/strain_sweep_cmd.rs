@@ -1,9 +1,8 @@
 //! `crossdem strain-sweep`: read and check the flags, run [`crate::harness::strain_sweep`] and
 //! print one line.
 
-use super::common::{
-    check_range, codes_to_run, named, CodeRunArgs, Executables, PhysicsArgs, TolFlag,
-};
+use super::codes_args::CrossCodeArgs;
+use super::common::{check_range, named};
 use crate::codes;
 use crate::harness::strain_sweep::{strain_sweep, summary};
 use crate::harness::validate::ValidateSettings;
@@ -17,31 +16,15 @@ pub struct StrainSweepArgs {
     /// Packing CSV.
     #[arg(long)]
     pub packing: PathBuf,
-    /// How --packing is read (any format of `crossdem convert`).
+    /// The packing's format, the codes and how they run, the material and law, `--tol`.
     #[command(flatten)]
-    pub format: super::convert_cmd::PackingFormat,
-    /// How the codes are run.
-    #[command(flatten)]
-    pub run: CodeRunArgs,
-    /// Codes to run beside crossdem: `all` (every installed one), `none` or a comma list of
-    /// lammps, liggghts, yade (each must be installed).
-    #[arg(long, default_value = "all")]
-    pub codes: String,
-    /// Material and contact law.
-    #[command(flatten)]
-    pub physics: PhysicsArgs,
+    pub cross: CrossCodeArgs,
     /// Strain amplitudes, a comma list (each in (0, 0.1)).
     #[arg(long, default_value = "1e-8,1e-7,1e-6,1e-5")]
     pub strains: String,
-    /// `--tol`.
-    #[command(flatten)]
-    pub tol: TolFlag,
     /// Output directory (a sweep found there resumes).
     #[arg(long, default_value = "out/strain-sweep")]
     pub out: PathBuf,
-    /// Executables of self-built codes.
-    #[command(flatten)]
-    pub executables: Executables,
 }
 
 /// Parse `--strains E,E,...`.
@@ -65,13 +48,14 @@ fn parse_strains(s: &str) -> Result<Vec<f64>, InputError> {
 
 /// Run the sweep; exit 2 on bad input or when a run failed.
 pub fn strain_sweep_cmd(a: StrainSweepArgs) -> anyhow::Result<()> {
-    a.physics.check()?;
+    let CrossCodeArgs { codes, run, tol } = &a.cross;
+    codes.physics.check()?;
     let strains = parse_strains(&a.strains)?;
-    let tol = a.tol.value()?;
-    let launcher = a.run.launcher()?;
-    let (names, missing) = codes_to_run(&a.codes, &a.executables)?;
-    let packing = a.format.read(&a.packing)?;
-    let physics = a.physics.resolve(Some((&packing, &a.packing)))?;
+    let tol = tol.value()?;
+    let launcher = run.launcher()?;
+    let (names, missing) = codes.to_run()?;
+    let packing = codes.format.read(&a.packing)?;
+    let physics = codes.physics.resolve(Some((&packing, &a.packing)))?;
     let _lock = crate::io::lock::lock_folder(&a.out)?;
     let settings = ValidateSettings {
         wanted: named(codes::all(), &names),
@@ -80,11 +64,11 @@ pub fn strain_sweep_cmd(a: StrainSweepArgs) -> anyhow::Result<()> {
         packing: Some((packing, a.packing.clone())),
         material: physics.material,
         law: physics.law,
-        alpha: a.physics.alpha,
-        friction: a.physics.friction,
+        alpha: codes.physics.alpha,
+        friction: codes.physics.friction,
         strain: None,
         tol,
-        timeout: a.run.timeout(),
+        timeout: run.timeout(),
         launcher,
         out: a.out.clone(),
         plant: None,

@@ -2,9 +2,8 @@
 //! table and choose the exit code. With `--against`, crossdem's fresh results are checked against
 //! a stored golden result (regression mode).
 
-use super::common::{
-    named, parse_codes, CodeRunArgs, Executables, Failed, PhysicsArgs, StrainFlag, TolFlag,
-};
+use super::codes_args::CrossCodeArgs;
+use super::common::{named, Failed, StrainFlag};
 use crate::codes::{self, ReferenceCode};
 use crate::compare::verdict::{self, Overall};
 use crate::compare::{self, ModuliResult};
@@ -20,35 +19,18 @@ pub struct ValidateArgs {
     /// Packing CSV; without it `prepare` makes 250 grains at 100 kPa first (in DIR/prepare/).
     #[arg(long)]
     pub packing: Option<PathBuf>,
-    /// How --packing is read (any format of `crossdem convert`).
+    /// The packing's format, the codes and how they run, the material and law, `--tol`.
     #[command(flatten)]
-    pub format: super::convert_cmd::PackingFormat,
-    /// How the codes are run.
-    #[command(flatten)]
-    pub run: CodeRunArgs,
-    /// Codes to run beside crossdem: `all` (every installed one; the others are listed), `none`
-    /// (crossdem alone, nothing compared) or a comma list of lammps, liggghts, yade (each must be
-    /// installed).
-    #[arg(long, default_value = "all")]
-    pub codes: String,
-    /// Material and contact law.
-    #[command(flatten)]
-    pub physics: PhysicsArgs,
+    pub cross: CrossCodeArgs,
     /// `--strain`.
     #[command(flatten)]
     pub strain: StrainFlag,
-    /// `--tol`.
-    #[command(flatten)]
-    pub tol: TolFlag,
     /// Compare crossdem's fresh results with this golden result instead of running other codes.
     #[arg(long)]
     pub against: Option<PathBuf>,
     /// Output directory (a validation found there resumes).
     #[arg(long, default_value = "out/validate")]
     pub out: PathBuf,
-    /// Executables of self-built codes.
-    #[command(flatten)]
-    pub executables: Executables,
     /// Plant a known mistake in one reference code's input (its own code, else the first of
     /// --codes), to see the report catch it: lammps-remap-x, lammps-pxy, yade-ratcheting,
     /// double-step, loose-relaxation, poisson-0.3, radii-as-diameters, lever-arm (in a second
@@ -121,12 +103,12 @@ fn skip_2d(
 
 /// Read and check every input: flags, codes, the golden result and the packing.
 fn inputs(a: &ValidateArgs) -> anyhow::Result<Inputs> {
-    a.physics.check()?;
+    let CrossCodeArgs { codes, run, tol } = &a.cross;
+    codes.physics.check()?;
     a.strain.value()?;
-    a.tol.value()?;
-    a.run.launcher()?;
-    a.executables.apply()?;
-    let choice = parse_codes(&a.codes)?;
+    tol.value()?;
+    run.launcher()?;
+    let choice = codes.choice()?;
     let (names, missing) = match &a.against {
         Some(_) => (Vec::new(), Vec::new()),
         None => choice.installed()?,
@@ -156,7 +138,7 @@ fn inputs(a: &ValidateArgs) -> anyhow::Result<Inputs> {
         (None, None) => None,
     };
     let packing = match path {
-        Some(p) => Some((a.format.read(&p)?, p)),
+        Some(p) => Some((codes.format.read(&p)?, p)),
         None => None,
     };
     let (wanted, missing) = skip_2d(wanted, missing, packing.as_ref().map(|(p, _)| p));
@@ -173,9 +155,10 @@ fn inputs(a: &ValidateArgs) -> anyhow::Result<Inputs> {
 pub fn validate(a: ValidateArgs) -> anyhow::Result<()> {
     let inputs = inputs(&a)?;
     let plant = planted(a.plant.as_deref(), &inputs.wanted)?;
-    let launcher = a.run.launcher()?;
+    let CrossCodeArgs { codes, run, tol } = &a.cross;
+    let launcher = run.launcher()?;
     let strain = a.strain.value()?;
-    let physics = a
+    let physics = codes
         .physics
         .resolve(inputs.packing.as_ref().map(|(p, path)| (p, path.as_path())))?;
     let _lock = crate::io::lock::lock_folder(&a.out)?;
@@ -186,11 +169,11 @@ pub fn validate(a: ValidateArgs) -> anyhow::Result<()> {
         packing: inputs.packing,
         material: physics.material,
         law: physics.law,
-        alpha: a.physics.alpha,
-        friction: a.physics.friction,
+        alpha: codes.physics.alpha,
+        friction: codes.physics.friction,
         strain,
-        tol: a.tol.tol,
-        timeout: a.run.timeout(),
+        tol: tol.tol,
+        timeout: run.timeout(),
         launcher,
         out: a.out.clone(),
         plant,
