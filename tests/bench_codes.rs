@@ -1,11 +1,12 @@
 //! `crossdem bench` side by side with every installed reference code on a small prepared packing
 //! (N = 300 at 1 MPa, 20 + 20 steps): the CSV's columns, one row per (code, stage, procs,
-//! threads), and the same final state in every code (the identical scene). No timing assertions.
+//! threads), the same final state in every code (the identical scene), and the `prepare` stage's
+//! packings (crossdem's and LAMMPS') at the target pressure and imbalance. No timing assertions.
 
 mod common;
 
 use common::cli::{crossdem, succeeded};
-use crossdem::codes::bench::all;
+use crossdem::codes::bench::{all, BenchCode, Stage};
 use crossdem::codes::is_installed;
 use std::collections::HashMap;
 
@@ -50,18 +51,16 @@ fn every_code_runs_the_identical_scene() {
         "code,stage,n,threads,procs,steps,wall_s,particle_steps_per_s,peak_rss_bytes"
     );
     let mut expected = Vec::new();
-    for stage in ["frictional", "frictionless", "affine_relax"] {
+    for stage in Stage::ALL.map(|s| s.name()) {
         for t in 1..=2 {
             expected.push(("crossdem".to_string(), stage, 1, t));
         }
     }
-    let installed: Vec<&str> = all()
-        .into_iter()
-        .filter(|c| is_installed(*c))
-        .map(|c| c.name())
-        .collect();
-    for stage in ["frictional", "frictionless", "affine_relax"] {
-        for &code in &installed {
+    let codes: Vec<&dyn BenchCode> = all().into_iter().filter(|c| is_installed(*c)).collect();
+    let installed: Vec<&str> = codes.iter().map(|c| c.name()).collect();
+    for stage in Stage::ALL {
+        for code in codes.iter().filter(|c| c.supports(stage)).map(|c| c.name()) {
+            let stage = stage.name();
             let cfgs: &[(usize, usize)] = if code == "yade" {
                 &[(1, 1), (1, 2)]
             } else {
@@ -77,12 +76,9 @@ fn every_code_runs_the_identical_scene() {
         .map(|r| {
             assert_eq!(r["n"], "300");
             assert!(num(r, "particle_steps_per_s") > 0.0 && num(r, "wall_s") > 0.0);
-            let stage = match r["stage"].as_str() {
-                "frictional" => "frictional",
-                "frictionless" => "frictionless",
-                "affine_relax" => "affine_relax",
-                s => panic!("unknown stage {s}"),
-            };
+            let stage = Stage::from_name(&r["stage"])
+                .unwrap_or_else(|| panic!("unknown stage {}", r["stage"]))
+                .name();
             (
                 r["code"].clone(),
                 stage,
@@ -149,5 +145,37 @@ fn every_code_runs_the_identical_scene() {
             s["code"]
         );
         assert!(num(s, "imbalance") < 1e-8, "{} did not relax", s["code"]);
+    }
+
+    // prepare: from the same gas to a static packing at the target pressure (the bench's 1 MPa)
+    // within the preparation's tolerances (1e-3 relative, imbalance 1e-6), in every code that
+    // has the stage; crossdem's is the bench's own packing again, bit for bit.
+    let prepared: Vec<_> = states.iter().filter(|s| s["stage"] == "prepare").collect();
+    assert!(prepared.iter().any(|s| s["code"] == "lammps") || !installed.contains(&"lammps"));
+    for s in prepared {
+        let (p, imbalance) = (num(s, "pressure"), num(s, "imbalance"));
+        assert!(
+            rel(p, 1e6) < 1e-3 && imbalance < 1e-6,
+            "{} prepare p{} t{}: p = {p} Pa, imbalance {imbalance:.2e}",
+            s["code"],
+            s["procs"],
+            s["threads"]
+        );
+        if s["code"] == "crossdem" {
+            assert_eq!(
+                num(s, "pressure_change"),
+                0.0,
+                "crossdem's prepare is the bench's packing"
+            );
+        }
+    }
+    for r in rows.iter().filter(|r| r["stage"] == "prepare") {
+        // the compression from phi 0.3 takes tens of thousands of steps in any code
+        assert!(
+            num(r, "steps") > 1e4,
+            "{} prepare: {} steps",
+            r["code"],
+            r["steps"]
+        );
     }
 }

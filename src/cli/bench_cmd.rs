@@ -3,12 +3,14 @@
 //! particle-steps per second, crossdem's speed-up and peak memory, as a table and `bench.csv`.
 
 use super::common::{check_range, named, CodesFlag, Executables, PhysicsArgs};
-use crate::codes::bench::all;
+use crate::codes::bench::{all, Stage};
 use crate::harness::bench::{bench_side_by_side, scene_for, BenchReport, BenchSettings, Measured};
+use crate::harness::bench_prepare::METHOD;
 use crate::io::InputError;
 use crate::io::{write_atomic, Packing, PackingFile};
+use crate::material::Material;
 use crate::physics::Law;
-use crate::protocol::prepare::{prepare, Method, PrepareJob};
+use crate::protocol::prepare::{prepare, PrepareJob};
 use clap::Args;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
@@ -41,6 +43,15 @@ pub struct BenchArgs {
     /// Untimed warm-up steps before them.
     #[arg(long, default_value_t = 20)]
     pub warmup: u64,
+    /// Stages to run, comma-separated: frictional, frictionless, affine_relax, prepare (from the
+    /// default packing's gas to a static packing at its pressure; not run with --packing).
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "frictional,frictionless,affine_relax,prepare",
+        value_parser = parse_stage
+    )]
+    pub stages: Vec<Stage>,
     /// Wall-clock limit of one reference-code run, s.
     #[arg(long, default_value_t = 3600.0)]
     pub timeout: f64,
@@ -59,20 +70,57 @@ pub struct BenchArgs {
     pub physics: PhysicsArgs,
 }
 
-/// The default packing: `DIR/prepared_nN_p1e6/packing.csv`, prepared (or resumed) when missing.
-fn default_packing(n: usize, out: &Path) -> anyhow::Result<Packing> {
-    let dir = out.join(format!("prepared_n{n}_p1e6"));
-    let path = dir.join("packing.csv");
-    if path.is_file() {
-        return Ok(Packing::read(&path)?);
+/// A stage by its bench.csv name.
+fn parse_stage(name: &str) -> Result<Stage, String> {
+    Stage::from_name(name).ok_or_else(|| {
+        let names: Vec<_> = Stage::ALL.iter().map(|s| s.name()).collect();
+        format!("unknown stage {name:?} (one of {})", names.join(", "))
+    })
+}
+
+/// The default packing, `DIR/prepared_nN_p1e6/packing.csv`, made by `job` (the bench's method,
+/// `METHOD`) when missing or made by another method (its earlier stages are resumed where their
+/// settings match).
+fn default_packing(job: &PrepareJob) -> anyhow::Result<Packing> {
+    let path = job.dir.join("packing.csv");
+    let made_by = if path.is_file() {
+        let p = Packing::read(&path)?;
+        let method = p
+            .meta
+            .get("method")
+            .and_then(|m| m.as_str())
+            .map(String::from);
+        if method.as_deref() == Some(METHOD.name()) {
+            return Ok(p);
+        }
+        Some(method.unwrap_or_else(|| "an unknown method".into()))
+    } else {
+        None
+    };
+    if let Some(m) = made_by {
+        eprintln!(
+            "bench: {} was made by {m}, not {}: preparing it again",
+            path.display(),
+            METHOD.name()
+        );
     }
     eprintln!(
-        "bench: preparing a packing of {n} grains at {DEFAULT_PRESSURE:e} Pa in {} (cached)...",
-        dir.display()
+        "bench: preparing a packing of {} grains at {:e} Pa with {} in {} (cached)...",
+        job.n,
+        job.pressure,
+        METHOD.name(),
+        job.dir.display()
     );
-    let job = PrepareJob::paper(n, DEFAULT_PRESSURE, 1, Method::Servo, dir);
-    let done = prepare(&job)?.ok_or_else(|| anyhow::anyhow!("the preparation stopped early"))?;
+    let done = prepare(job)?.ok_or_else(|| anyhow::anyhow!("the preparation stopped early"))?;
     Ok(done.packing)
+}
+
+/// The bench's own preparation: N grains of `material` (the paper's radii) at 1 MPa, seed 1.
+fn default_job(n: usize, material: Material, out: &Path) -> PrepareJob {
+    let dir = out.join(format!("prepared_n{n}_p1e6"));
+    let mut job = PrepareJob::paper(n, DEFAULT_PRESSURE, 1, METHOD, dir);
+    job.material = material;
+    job
 }
 
 /// crossdem's speed-up over a row: particle-steps per second for the stepping stages, time to
@@ -82,7 +130,8 @@ fn speedup(m: &Measured, all: &[Measured]) -> Option<f64> {
         .iter()
         .filter(|x| x.row.code == "crossdem" && x.row.stage == m.row.stage)
         .max_by_key(|x| x.row.threads)?;
-    Some(if m.row.stage == "affine_relax" {
+    let to_solution = Stage::from_name(&m.row.stage).is_some_and(|s| s.to_solution());
+    Some(if to_solution {
         m.row.wall_s / best.row.wall_s
     } else {
         best.row.particle_steps_per_s / m.row.particle_steps_per_s
@@ -126,7 +175,7 @@ fn print_report(r: &BenchReport, threads: usize) {
     }
     println!(
         "xdem/code: crossdem with {threads} thread(s) over the row (particle-steps/s; \
-         affine_relax: time to solution)"
+         affine_relax, prepare: time to solution)"
     );
     println!(
         "final states (start: p = {:.9e} Pa, KE = {:.6e} J):",
@@ -192,10 +241,16 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
     for line in &missing {
         eprintln!("not run: {line}");
     }
-    let packing = match given {
-        Some((p, _)) => p,
-        None => default_packing(a.n, &a.out)?,
+    let (packing, job) = match given {
+        Some((p, _)) => (p, None),
+        None => {
+            let job = default_job(a.n, physics.material, &a.out);
+            (default_packing(&job)?, Some(job))
+        }
     };
+    if job.is_none() && a.stages.contains(&Stage::Prepare) {
+        eprintln!("bench: prepare not run: it starts from the gas of the bench's own packing");
+    }
     let settings = BenchSettings {
         scene: scene_for(
             packing,
@@ -203,6 +258,8 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
             (a.physics.alpha, a.physics.friction),
             (a.warmup, a.steps),
         ),
+        stages: a.stages.clone(),
+        prepare: job,
         threads: a.threads,
         codes,
         work_dir: a.out.join("runs"),

@@ -21,11 +21,19 @@ pub enum Stage {
     /// One affine uniaxial strain step (+e) and relaxation to the spec's tolerance, each code by
     /// its own relaxation: time to solution.
     AffineRelax,
+    /// A frictionless packing at the target pressure made from the scene's gas, each code as its
+    /// users would make it (`PrepareScene`): time to solution.
+    Prepare,
 }
 
 impl Stage {
     /// Every stage, in table order.
-    pub const ALL: [Stage; 3] = [Stage::Frictional, Stage::Frictionless, Stage::AffineRelax];
+    pub const ALL: [Stage; 4] = [
+        Stage::Frictional,
+        Stage::Frictionless,
+        Stage::AffineRelax,
+        Stage::Prepare,
+    ];
 
     /// The name in bench.csv.
     pub fn name(&self) -> &'static str {
@@ -33,13 +41,52 @@ impl Stage {
             Stage::Frictional => "frictional",
             Stage::Frictionless => "frictionless",
             Stage::AffineRelax => "affine_relax",
+            Stage::Prepare => "prepare",
         }
+    }
+
+    /// The stage of a bench.csv name.
+    pub fn from_name(name: &str) -> Option<Stage> {
+        Stage::ALL.into_iter().find(|s| s.name() == name)
     }
 
     /// True when the stage's law has tangential forces.
     pub fn frictional(&self) -> bool {
-        !matches!(self, Stage::Frictionless)
+        !matches!(self, Stage::Frictionless | Stage::Prepare)
     }
+
+    /// True when the row is a time to solution (its `steps` are what the code needed), false for
+    /// the stepping stages (a fixed number of steps).
+    pub fn to_solution(&self) -> bool {
+        matches!(self, Stage::AffineRelax | Stage::Prepare)
+    }
+}
+
+/// The `prepare` stage: the gas every code starts from and the state it must reach, a static
+/// frictionless packing (the scene's normal Hertz law) at `pressure`, with the settings of
+/// crossdem's preparation that a reference code's input reuses (rates, damping, time step).
+#[derive(Debug, Clone)]
+pub struct PrepareScene {
+    /// The gas: positions, radii and cubic cell every code starts from.
+    pub gas: Packing,
+    /// Target pressure, Pa (Love-Weber, compression positive).
+    pub pressure: f64,
+    /// Done when |p - P| / P is below this ...
+    pub tol_pressure: f64,
+    /// ... and the force-imbalance ratio below this.
+    pub tol_imbalance: f64,
+    /// Time step, s.
+    pub dt: f64,
+    /// Viscous damping rate gamma (F -= gamma m v), 1/s.
+    pub gamma: f64,
+    /// Linear strain rate of the gas compression, 1/s.
+    pub gas_rate: f64,
+    /// The gas compression stops at this packing fraction (below random close packing).
+    pub phi_stop: f64,
+    /// Steps over which a pressure servo closes the pressure error.
+    pub servo_steps: f64,
+    /// Step budget of each part of a run.
+    pub max_steps: u64,
 }
 
 /// The identical scene every code runs.
@@ -55,6 +102,8 @@ pub struct BenchScene {
     pub warmup: u64,
     /// Timed steps of the stepping stages.
     pub steps: u64,
+    /// The `prepare` stage's job, when the scene has a gas (the bench's own packing).
+    pub prepare: Option<PrepareScene>,
 }
 
 impl BenchScene {
@@ -93,21 +142,36 @@ pub struct CodeRun {
     pub peak_rss_bytes: u64,
 }
 
+/// The file of `key value` lines a bench input writes in its run directory ([`CodeTiming::read`]).
+pub const BENCH_RESULT: &str = "bench_result.txt";
+
 /// A reference code that can run the benchmark scene.
 pub trait BenchCode: ReferenceCode {
+    /// Whether the code runs `stage` (every code runs the stepping stages and `affine_relax`;
+    /// `prepare` only where its input is written).
+    fn supports(&self, stage: Stage) -> bool {
+        stage != Stage::Prepare
+    }
     /// The (processes, threads) configurations to measure with at most `threads` of either.
     fn configurations(&self, threads: usize) -> Vec<(usize, usize)>;
     /// Write the run directory of `stage` into `dir`.
     fn emit_bench(&self, scene: &BenchScene, stage: Stage, dir: &Path) -> anyhow::Result<()>;
     /// The command that runs it with `procs` MPI processes and `threads` threads.
     fn bench_command(&self, procs: usize, threads: usize) -> Command;
-    /// Read the finished run.
+    /// The code's own loop time of the finished run in `dir`, s, where its log has one; `None`:
+    /// the `loop_s` line its input wrote.
+    fn loop_time(&self, _dir: &Path, _stage: Stage) -> anyhow::Result<Option<f64>> {
+        Ok(None)
+    }
+    /// Read the finished run: [`BENCH_RESULT`] with [`BenchCode::loop_time`].
     fn read_bench(
         &self,
         dir: &Path,
-        scene: &BenchScene,
+        _scene: &BenchScene,
         stage: Stage,
-    ) -> anyhow::Result<CodeTiming>;
+    ) -> anyhow::Result<CodeTiming> {
+        CodeTiming::read(&dir.join(BENCH_RESULT), stage, self.loop_time(dir, stage)?)
+    }
 }
 
 /// Every reference code, as a benchmark.
@@ -160,7 +224,7 @@ pub fn mpi_command(program: &Path, procs: usize) -> Command {
 
 impl CodeTiming {
     /// Read the `key value` lines a bench input writes (`bench_result.txt`): `steps`, `pressure`,
-    /// and `kinetic` (stepping) or `imbalance` (`affine_relax`); `loop_s` from the file unless
+    /// and `kinetic` (stepping) or `imbalance` (`affine_relax`, `prepare`); `loop_s` from the file unless
     /// given (a loop time from the code's log).
     pub fn read(path: &Path, stage: Stage, loop_s: Option<f64>) -> anyhow::Result<CodeTiming> {
         let text = std::fs::read_to_string(path)
@@ -180,7 +244,7 @@ impl CodeTiming {
                 .copied()
                 .ok_or_else(|| anyhow!("{}: no `{name}` line", path.display()))
         };
-        let relax = stage == Stage::AffineRelax;
+        let relax = stage.to_solution();
         Ok(CodeTiming {
             loop_s: match loop_s {
                 Some(t) => t,
@@ -261,6 +325,13 @@ pub fn run_bench(
 ) -> anyhow::Result<CodeRun> {
     if !is_installed(code) {
         bail!("{}", super::runner::not_installed(code));
+    }
+    if !code.supports(stage) {
+        bail!(
+            "{} has no input for the {} stage",
+            code.name(),
+            stage.name()
+        );
     }
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     code.emit_bench(scene, stage, dir)?;

@@ -1,8 +1,11 @@
 //! The side-by-side benchmark: the identical scene (packing, initial velocities, law, time step,
 //! neighbour skin, no damping) stepped by crossdem and by each installed reference code, plus one
-//! affine step and relaxation (time to solution). crossdem's rows call the engine's public
-//! functions and time only the stepping; the codes' rows are timed by each code's own loop timer.
+//! affine step and relaxation (time to solution), and the preparation of a packing from a gas
+//! (`bench_prepare`, time to solution). crossdem's rows call the engine's public functions (the
+//! preparation library call for `prepare`) and time only the stepping; the codes' rows are timed
+//! by each code's own loop timer.
 
+use super::bench_prepare::{crossdem_prepare, prepare_scene};
 use crate::codes::bench::{run_bench, BenchCode, BenchScene, CodeRun, Stage};
 use crate::codes::{is_installed, TestSpec};
 use crate::dynamics::fire::FIRE_DT_MAX;
@@ -13,11 +16,12 @@ use crate::measure::{kinetic_energy, stress_tensor};
 use crate::physics::{ContactLaw, Hertz, HertzMindlin};
 use crate::progress::Reporter;
 use crate::protocol::moduli::{RelaxChoice, TestKind};
+use crate::protocol::prepare::PrepareJob;
 use crate::system::{Contacts, System};
 use anyhow::Context;
 use nalgebra::Vector3;
 use rand::{Rng, SeedableRng};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 /// One measured stage: a row of bench.csv.
@@ -25,7 +29,7 @@ use std::time::{Duration, Instant};
 pub struct BenchRow {
     /// `crossdem` or a reference code.
     pub code: String,
-    /// `frictional`, `frictionless` or `affine_relax`.
+    /// `frictional`, `frictionless`, `affine_relax` or `prepare`.
     pub stage: String,
     /// Grains.
     pub n: usize,
@@ -33,9 +37,9 @@ pub struct BenchRow {
     pub threads: usize,
     /// Processes.
     pub procs: usize,
-    /// Steps timed.
+    /// Steps timed (`affine_relax`, `prepare`: the steps taken to the solution).
     pub steps: u64,
-    /// Wall time of the timed steps, s.
+    /// Wall time of the timed steps (`affine_relax`, `prepare`: time to solution), s.
     pub wall_s: f64,
     /// n * steps / wall_s.
     pub particle_steps_per_s: f64,
@@ -60,7 +64,8 @@ pub struct FinalState {
     pub pressure_change: f64,
     /// Translational kinetic energy at the end (full step), J; NaN for `affine_relax`.
     pub kinetic: f64,
-    /// Force-imbalance ratio at the end of `affine_relax`; NaN for the stepping stages.
+    /// Force-imbalance ratio at the end of `affine_relax` and `prepare`; NaN for the stepping
+    /// stages.
     pub imbalance: f64,
 }
 
@@ -128,6 +133,7 @@ pub fn scene_for(
         velocities,
         warmup,
         steps,
+        prepare: None,
     }
 }
 
@@ -228,30 +234,59 @@ fn affine_relax_stage(scene: &BenchScene) -> anyhow::Result<CodeRun> {
     })
 }
 
-/// crossdem's three stages on the current rayon pool.
-pub fn bench_engine(scene: &BenchScene) -> anyhow::Result<Vec<Measured>> {
+/// crossdem's `stages` on the current rayon pool; `prepare` runs `job` from the scene's gas in
+/// `work_dir/crossdem_prepare_p1_tT` (skipped without a job or a gas).
+pub fn bench_engine(
+    scene: &BenchScene,
+    stages: &[Stage],
+    job: Option<&PrepareJob>,
+    work_dir: &Path,
+) -> anyhow::Result<Vec<Measured>> {
     let m = &scene.spec.material;
     let threads = rayon::current_num_threads();
-    let n = scene.packing.len();
-    let fr = HertzMindlin::from_material(m, scene.spec.alpha, scene.spec.friction);
-    let runs = [
-        (Stage::Frictional, step_stage(scene, fr, Stage::Frictional)),
-        (
-            Stage::Frictionless,
-            step_stage(scene, Hertz::from_material(m), Stage::Frictionless),
-        ),
-        (Stage::AffineRelax, affine_relax_stage(scene)?),
-    ];
-    Ok(runs
-        .into_iter()
-        .map(|(s, r)| measured("crossdem", s, n, (1, threads), r))
-        .collect())
+    let mut out = Vec::new();
+    for &stage in stages {
+        let run = match (stage, job, &scene.prepare) {
+            (Stage::Frictional, ..) => {
+                let fr = HertzMindlin::from_material(m, scene.spec.alpha, scene.spec.friction);
+                step_stage(scene, fr, stage)
+            }
+            (Stage::Frictionless, ..) => step_stage(scene, Hertz::from_material(m), stage),
+            (Stage::AffineRelax, ..) => affine_relax_stage(scene)?,
+            (Stage::Prepare, Some(job), Some(ps)) => {
+                let dir = work_dir.join(format!("crossdem_prepare_p1_t{threads}"));
+                crossdem_prepare(job, ps, &dir)?
+            }
+            (Stage::Prepare, ..) => continue,
+        };
+        out.push(measured(
+            "crossdem",
+            stage,
+            stage_n(scene, stage),
+            (1, threads),
+            run,
+        ));
+    }
+    Ok(out)
+}
+
+/// The grains of a stage's runs: the gas's for `prepare`, the packing's otherwise.
+fn stage_n(scene: &BenchScene, stage: Stage) -> usize {
+    match (stage, &scene.prepare) {
+        (Stage::Prepare, Some(ps)) => ps.gas.len(),
+        _ => scene.packing.len(),
+    }
 }
 
 /// What [`bench_side_by_side`] runs.
 pub struct BenchSettings {
     /// The scene.
     pub scene: BenchScene,
+    /// The stages to run, in order.
+    pub stages: Vec<Stage>,
+    /// crossdem's preparation of the scene's packing (the bench's own), whose gas and target the
+    /// `prepare` stage starts from and aims at; without it `prepare` is not run.
+    pub prepare: Option<PrepareJob>,
     /// crossdem runs with 1..=threads threads; the codes' configurations go up to it.
     pub threads: usize,
     /// Reference codes to run (those not installed are reported, not run).
@@ -278,12 +313,17 @@ pub struct BenchReport {
 
 /// Run crossdem and every installed code in `s.codes` on the scene.
 pub fn bench_side_by_side(s: &BenchSettings) -> anyhow::Result<BenchReport> {
-    let scene = &s.scene;
-    let n = scene.packing.len();
+    let mut scene = s.scene.clone();
+    if let (Some(job), true) = (&s.prepare, s.stages.contains(&Stage::Prepare)) {
+        scene.prepare = Some(prepare_scene(job)?);
+    }
+    let scene = &scene;
     let mut all = Vec::new();
     for t in 1..=s.threads {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(t).build()?;
-        all.extend(pool.install(|| bench_engine(scene))?);
+        all.extend(
+            pool.install(|| bench_engine(scene, &s.stages, s.prepare.as_ref(), &s.work_dir))?,
+        );
     }
     let mut skipped = Vec::new();
     for &code in &s.codes {
@@ -291,7 +331,10 @@ pub fn bench_side_by_side(s: &BenchSettings) -> anyhow::Result<BenchReport> {
             skipped.push((code.name(), code.apt_package()));
             continue;
         }
-        for stage in Stage::ALL {
+        for &stage in &s.stages {
+            if !code.supports(stage) || (stage == Stage::Prepare && scene.prepare.is_none()) {
+                continue;
+            }
             for cfg in code.configurations(s.threads) {
                 let dir = s.work_dir.join(format!(
                     "{}_{}_p{}_t{}",
@@ -308,7 +351,13 @@ pub fn bench_side_by_side(s: &BenchSettings) -> anyhow::Result<BenchReport> {
                     cfg.1
                 ));
                 let run = run_bench(code, scene, stage, cfg, &dir, s.timeout)?;
-                all.push(measured(code.name(), stage, n, cfg, run));
+                all.push(measured(
+                    code.name(),
+                    stage,
+                    stage_n(scene, stage),
+                    cfg,
+                    run,
+                ));
             }
         }
     }

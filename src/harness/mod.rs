@@ -3,6 +3,7 @@
 //! `protocol` (crossdem's own runs), `codes` (LAMMPS, LIGGGHTS, YADE) and the comparison.
 
 pub mod bench;
+pub mod bench_prepare;
 pub mod paper;
 pub mod paper_2d;
 pub mod paper_ensemble;

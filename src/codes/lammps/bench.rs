@@ -2,16 +2,18 @@
 //! (a `Velocities` section in the data file) under `fix nve/sphere` and no damping, with the
 //! moduli run's law (`pair_lines`) and neighbour settings; `affine_relax` reuses the moduli run's
 //! set-up, its uniaxial +e affine step and its relaxation block. Timing is LAMMPS' own `Loop time`
-//! of the marked runs; the final state goes to `bench_result.txt`.
+//! of the marked runs; the final state goes to `bench_result.txt`. `prepare` is the deck of
+//! `prepare.rs`.
 
 use super::deform::Case;
 use super::input::{
     case_file, data_file, frictionless, num, pair_lines, relax_block, setup_file, CHECK_EVERY,
 };
 use super::output::read_log;
+use super::prepare::{gas_data, prepare_input};
 use super::Lammps;
 use crate::codes::bench::{
-    mpi_command, mpi_configurations, BenchCode, BenchScene, CodeTiming, Stage,
+    mpi_command, mpi_configurations, BenchCode, BenchScene, Stage, BENCH_RESULT,
 };
 use crate::measure::survey::survey;
 use crate::spec::TestKind;
@@ -22,8 +24,6 @@ use std::process::Command;
 
 /// The input of a benchmark run directory.
 pub const BENCH_INPUT: &str = "in.bench";
-/// The values a benchmark run writes.
-pub const BENCH_RESULT: &str = "bench_result.txt";
 
 /// The stepping stages: the data file with velocities and the lean input.
 fn stepping_input(scene: &BenchScene, stage: Stage) -> String {
@@ -114,6 +114,10 @@ fn data_with_velocities(scene: &BenchScene, density: f64) -> String {
 }
 
 impl BenchCode for Lammps {
+    fn supports(&self, _stage: Stage) -> bool {
+        true
+    }
+
     fn configurations(&self, threads: usize) -> Vec<(usize, usize)> {
         mpi_configurations(threads)
     }
@@ -126,6 +130,14 @@ impl BenchCode for Lammps {
         let _ = std::fs::remove_file(dir.join(BENCH_RESULT));
         let spec = scene.spec_for(stage);
         let density = spec.material.density;
+        if stage == Stage::Prepare {
+            let ps = scene
+                .prepare
+                .as_ref()
+                .ok_or_else(|| anyhow!("the scene has no gas for the prepare stage"))?;
+            write("gas.data", gas_data(ps, density))?;
+            return write(BENCH_INPUT, prepare_input(ps, &spec));
+        }
         if stage == Stage::AffineRelax {
             let p = &scene.packing;
             if frictionless(&spec) {
@@ -155,22 +167,16 @@ impl BenchCode for Lammps {
         c
     }
 
-    fn read_bench(
-        &self,
-        dir: &Path,
-        _scene: &BenchScene,
-        stage: Stage,
-    ) -> anyhow::Result<CodeTiming> {
+    fn loop_time(&self, dir: &Path, stage: Stage) -> anyhow::Result<Option<f64>> {
         let log = read_log(&dir.join("log.lammps"))?;
-        let run = if stage == Stage::AffineRelax {
-            "affine_relax"
-        } else {
-            "timed"
+        let run = match stage {
+            Stage::AffineRelax | Stage::Prepare => stage.name(),
+            Stage::Frictional | Stage::Frictionless => "timed",
         };
         let loop_s = *log
             .loop_time
             .get(run)
             .ok_or_else(|| anyhow!("log.lammps has no loop time for `crossdem run {run}`"))?;
-        CodeTiming::read(&dir.join(BENCH_RESULT), stage, Some(loop_s))
+        Ok(Some(loop_s))
     }
 }

@@ -14,6 +14,7 @@ pub mod input;
 pub mod law;
 pub mod output;
 mod parse;
+pub mod prepare;
 
 use super::{Job, Names, ReferenceCode, TestSpec};
 use crate::compare::ModuliResult;

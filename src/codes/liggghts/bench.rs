@@ -8,7 +8,7 @@ use super::emit::{data_file, num, write_cases, PREAMBLE};
 use super::parse::{loop_times, read_pass};
 use super::{Liggghts, CASES, INPUT, LOG};
 use crate::codes::bench::{
-    mpi_command, mpi_configurations, BenchCode, BenchScene, CodeTiming, Stage,
+    mpi_command, mpi_configurations, BenchCode, BenchScene, CodeTiming, Stage, BENCH_RESULT,
 };
 use anyhow::{anyhow, Context};
 use std::fmt::Write as _;
@@ -17,8 +17,6 @@ use std::process::Command;
 
 /// The input of a benchmark run directory.
 pub const BENCH_INPUT: &str = "in.bench";
-/// The values a benchmark run writes.
-pub const BENCH_RESULT: &str = "bench_result.txt";
 
 /// The stepping stages' input.
 fn stepping_input(scene: &BenchScene, stage: Stage) -> String {

@@ -6,7 +6,7 @@
 
 use super::input::{functions, py, with_relax};
 use super::Yade;
-use crate::codes::bench::{BenchCode, BenchScene, CodeTiming, Stage};
+use crate::codes::bench::{BenchCode, BenchScene, Stage, BENCH_RESULT};
 use crate::io::write_atomic;
 use crate::io::PackingFile;
 use anyhow::Context;
@@ -16,8 +16,6 @@ use std::process::Command;
 
 /// The input of a benchmark run directory.
 pub const BENCH_INPUT: &str = "bench.py";
-/// The values a benchmark run writes.
-pub const BENCH_RESULT: &str = "bench_result.txt";
 
 /// The stepping stages' main part.
 const STEPPING: &str = r#"
@@ -110,14 +108,5 @@ impl BenchCode for Yade {
         let mut c = Command::new(crate::codes::runner::executable(self));
         c.args([&format!("-j{threads}"), "-n", "-x", BENCH_INPUT]);
         c
-    }
-
-    fn read_bench(
-        &self,
-        dir: &Path,
-        _scene: &BenchScene,
-        stage: Stage,
-    ) -> anyhow::Result<CodeTiming> {
-        CodeTiming::read(&dir.join(BENCH_RESULT), stage, None)
     }
 }
