@@ -43,7 +43,10 @@ fn every_code_runs_the_identical_scene() {
     let out = tempfile::tempdir().unwrap();
     let out_dir = out.path().to_str().unwrap();
     let args = ["bench", "--n", "300", "--steps", "20", "--threads", "2"];
-    succeeded(&crossdem(&[&args[..], &["--out", out_dir]].concat()));
+    let stepped = ["--stages", "frictional,frictionless,affine_relax"];
+    succeeded(&crossdem(
+        &[&args[..], &stepped, &["--out", out_dir]].concat(),
+    ));
 
     let (header, rows) = read_csv(&out.path().join("bench.csv"));
     assert_eq!(
@@ -51,14 +54,15 @@ fn every_code_runs_the_identical_scene() {
         "code,stage,n,threads,procs,steps,wall_s,particle_steps_per_s,peak_rss_bytes"
     );
     let mut expected = Vec::new();
-    for stage in Stage::ALL.map(|s| s.name()) {
+    let stages = [Stage::Frictional, Stage::Frictionless, Stage::AffineRelax];
+    for stage in stages.map(|s| s.name()) {
         for t in 1..=2 {
             expected.push(("crossdem".to_string(), stage, 1, t));
         }
     }
     let codes: Vec<&dyn BenchCode> = all().into_iter().filter(|c| is_installed(*c)).collect();
     let installed: Vec<&str> = codes.iter().map(|c| c.name()).collect();
-    for stage in Stage::ALL {
+    for stage in stages {
         for code in codes.iter().filter(|c| c.supports(stage)).map(|c| c.name()) {
             let stage = stage.name();
             let cfgs: &[(usize, usize)] = if code == "yade" {
@@ -147,19 +151,59 @@ fn every_code_runs_the_identical_scene() {
         assert!(num(s, "imbalance") < 1e-8, "{} did not relax", s["code"]);
     }
 
-    // prepare: from the same gas to a static packing at the target pressure (the bench's 1 MPa)
-    // within the preparation's tolerances (1e-3 relative, imbalance 1e-6), in every code that
-    // has the stage; crossdem's is the bench's own packing again, bit for bit.
-    let prepared: Vec<_> = states.iter().filter(|s| s["stage"] == "prepare").collect();
-    assert!(prepared.iter().any(|s| s["code"] == "lammps") || !installed.contains(&"lammps"));
-    for s in prepared {
+    prepare_reaches_the_target(out.path(), &codes);
+}
+
+/// The `prepare` stage, run on its own with one thread and one process (the stage is the same
+/// loop as the others; a 2-process LAMMPS run of it takes minutes on a loaded machine) in the
+/// folder of the run above, whose cached packing it reuses: from the same gas to a static
+/// packing at the target pressure (the bench's 1 MPa) within the preparation's tolerances (1e-3
+/// relative, imbalance 1e-6), in crossdem and in every code that has the stage; crossdem's is the
+/// bench's own packing again, bit for bit.
+fn prepare_reaches_the_target(out: &std::path::Path, codes: &[&dyn BenchCode]) {
+    let args = [
+        "bench",
+        "--n",
+        "300",
+        "--threads",
+        "1",
+        "--stages",
+        "prepare",
+    ];
+    succeeded(&crossdem(
+        &[&args[..], &["--out", out.to_str().unwrap()]].concat(),
+    ));
+    let (_, rows) = read_csv(&out.join("bench.csv"));
+    let mut got: Vec<&str> = rows.iter().map(|r| r["code"].as_str()).collect();
+    let mut expected: Vec<&str> = std::iter::once("crossdem")
+        .chain(
+            codes
+                .iter()
+                .filter(|c| c.supports(Stage::Prepare))
+                .map(|c| c.name()),
+        )
+        .collect();
+    got.sort();
+    expected.sort();
+    assert_eq!(got, expected, "one prepare row per code that has the stage");
+    for r in &rows {
+        assert_eq!((r["stage"].as_str(), r["n"].as_str()), ("prepare", "300"));
+        // the compression from phi 0.3 takes tens of thousands of steps in any code
+        assert!(
+            num(r, "steps") > 1e4,
+            "{} prepare: {} steps",
+            r["code"],
+            r["steps"]
+        );
+        assert!(num(r, "wall_s") > 0.0 && num(r, "particle_steps_per_s") > 0.0);
+    }
+    let (_, states) = read_csv(&out.join("bench_state.csv"));
+    for s in &states {
         let (p, imbalance) = (num(s, "pressure"), num(s, "imbalance"));
         assert!(
             rel(p, 1e6) < 1e-3 && imbalance < 1e-6,
-            "{} prepare p{} t{}: p = {p} Pa, imbalance {imbalance:.2e}",
-            s["code"],
-            s["procs"],
-            s["threads"]
+            "{} prepare: p = {p} Pa, imbalance {imbalance:.2e}",
+            s["code"]
         );
         if s["code"] == "crossdem" {
             assert_eq!(
@@ -168,14 +212,5 @@ fn every_code_runs_the_identical_scene() {
                 "crossdem's prepare is the bench's packing"
             );
         }
-    }
-    for r in rows.iter().filter(|r| r["stage"] == "prepare") {
-        // the compression from phi 0.3 takes tens of thousands of steps in any code
-        assert!(
-            num(r, "steps") > 1e4,
-            "{} prepare: {} steps",
-            r["code"],
-            r["steps"]
-        );
     }
 }
