@@ -133,10 +133,16 @@ pub struct Dofs {
 }
 
 /// Number the unknowns: remove rattlers (iteratively fewer than 4 contacts without friction,
-/// fewer than 2 with), pin the translation of one grain in each connected cluster, drop
+/// fewer than 3 with), pin the translation of one grain in each connected cluster, drop
 /// rotations without friction, and find rotation directions no contact resists.
+///
+/// With friction a sphere held by two contacts whose normals n_1, n_2 are not opposite can roll:
+/// u along n_1 x n_2 with theta = (n_2 - n_1) / l leaves both contact points and both overlaps
+/// unchanged, so the only stiffness of that mode is the geometric -(F_1 / l_1 + F_2 / l_2) < 0.
+/// In a frictionless equilibrium such a grain carries no force (two forces balance only when
+/// opposite), so it is a rattler, as are grains with fewer than 4 contacts without friction.
 pub fn number_dofs(n: usize, cs: &[Contact], frictional: bool) -> Dofs {
-    number_dofs_keeping(n, cs, frictional, if frictional { 2 } else { 4 })
+    number_dofs_keeping(n, cs, frictional, if frictional { 3 } else { 4 })
 }
 
 /// [`number_dofs`] with rattlers the grains left with fewer than `min_contacts` contacts (3
@@ -386,4 +392,47 @@ pub fn stress_change(
         s -= dfi * c.d.transpose() + fi * dd.transpose();
     }
     s / volume + sigma * eps.trace()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Grain 2 (radius 1, arm 1) touching grains 0 and 1 along normals n_a, n_b from them,
+    /// no normal force, k_n = 3, k_t = 2.
+    fn two_contacts(n_a: Vector3<f64>, n_b: Vector3<f64>) -> Vec<Contact> {
+        let contact = |i: usize, n: Vector3<f64>| Contact {
+            i,
+            j: 2,
+            d: n * 2.0,
+            n,
+            f_n: 0.0,
+            k_normal: n * n.transpose() * 3.0,
+            k_t: 2.0,
+            arm_i: 1.0,
+            arm_j: 1.0,
+        };
+        vec![contact(0, n_a), contact(1, n_b)]
+    }
+
+    #[test]
+    fn a_frictional_grain_on_two_contacts_rolls_freely_and_is_a_rattler() {
+        let (n_a, n_b) = (Vector3::x(), Vector3::new(0.6, 0.8, 0.0));
+        let cs = two_contacts(n_a, n_b);
+        let dofs = number_dofs_keeping(3, &cs, true, 1);
+        let (t, r) = (dofs.trans[2].unwrap(), dofs.rot[2].unwrap());
+        let mut q = vec![0.0; dofs.len];
+        let (u, phi) = (n_a.cross(&n_b), n_a - n_b);
+        for k in 0..3 {
+            q[t + k] = u[k];
+            q[r + k] = phi[k];
+        }
+        let energy: f64 = hessian_lower(&cs, &dofs)
+            .iter()
+            .map(|e| e.val * q[e.row] * q[e.col] * if e.row == e.col { 1.0 } else { 2.0 })
+            .sum();
+        let scale = 3.0 * q.iter().map(|v| v * v).sum::<f64>();
+        assert!(energy.abs() < 1e-12 * scale, "rolling costs {energy}");
+        assert!(number_dofs(3, &cs, true).rattler[2]);
+    }
 }
