@@ -1,19 +1,23 @@
-//! The minimisation stage of a preparation (`--method minimize`): FIRE 2.0 on the grains and the
-//! isotropic cell strain under the target pressure (the engine's `box_fire`, as LAMMPS
-//! `fix box/relax iso` + `min_style fire`) until the imbalance and the relative pressure error
-//! are both below a handoff, then Newton steps at the target pressure with the exact solver's
-//! Hessian (the engine's `newton`) to `tol_imbalance` and `tol_pressure`.
+//! The minimisation stage of a preparation (`--method minimize`). It starts from the gas (stages
+//! 1-3 pass it on unchanged: no damped compression) and runs FIRE 2.0 on the grains and the
+//! isotropic cell strain under a pressure (the engine's `box_fire`, as LAMMPS `fix box/relax iso`
+//! + `min_style fire`): first at a jamming pressure far above jamming, `JAM_STIFFNESS` E* (36 MPa
+//! for glass) but at most `JAM_ABOVE` times the target (and at least the target), where the gas
+//! jams in a few thousand steps, then at tenfold
+//! lower pressures in turn (`LEVEL_RATIO`), each from the balanced state of the one before to
+//! imbalance `LEVEL_TOL`: the packing stays jammed as it expands, so FIRE never crawls through
+//! the rearrangements of a packing approaching jamming from below. At the target, FIRE goes to a
+//! handoff (`FIRST_HANDOFF`), then Newton steps with the exact solver's Hessian (the engine's
+//! `newton`) to `tol_imbalance` and `tol_pressure`.
 //!
-//! Nothing here is tuned per scene: the handoff starts at `FIRST_HANDOFF`; where Newton stalls (a
-//! step that lowers the merit at no length or by less than half, or `NEWTON_STEPS` steps without
-//! converging) FIRE goes
-//! on from there to a handoff ten times lower and Newton tries again. What it chose and did (the
+//! Nothing here is tuned per scene: where Newton stalls (a step that lowers the merit at no
+//! length or by less than half, or `NEWTON_STEPS` steps without converging) FIRE goes on from
+//! there to ten times below and Newton tries again. What it chose and did (the pressures, the
 //! handoffs, FIRE steps and restarts, each Newton step's merit, shift and length, the time of
 //! each part) is the stage's `detail`, copied into the final packing's metadata as `minimize`.
 //! Where Newton stalls within `FLOOR_MARGIN` of the imbalance that rounding of the positions alone
 //! gives (`rounding_floor`, about 1e-10 at 1 kPa), the stage ends there and records the floor.
-//! The stage writes no checkpoints: a killed run resumes at the start of
-//! the stage.
+//! The stage writes no checkpoints: a killed run resumes at the start of the stage.
 
 use super::progress::{say, show};
 use super::state::{guard, over_budget, step_for, time_step, watch, CHECK_EVERY};
@@ -29,7 +33,23 @@ use std::time::Instant;
 
 /// The first handoff from FIRE to Newton (imbalance and relative pressure error). A failed Newton
 /// try costs a few factors, far less than the FIRE steps of a decade of imbalance near jamming.
-const FIRST_HANDOFF: f64 = 1e-2;
+const FIRST_HANDOFF: f64 = 1e-4;
+
+/// The pressure the stage jams the gas at, as a fraction of the contact modulus E* (unless the
+/// target is higher): far enough above jamming (mean overlap about 1 % of a diameter) that FIRE
+/// converges in a few thousand steps.
+const JAM_STIFFNESS: f64 = 1e-3;
+
+/// The jamming pressure is at most this many times the target: a packing expanded from far higher
+/// keeps the anisotropy of its jammed network (a shear stress of 10 % of p at N = 250 expanded
+/// from 36 MPa to 10 kPa, and a negative relaxed shear modulus).
+const JAM_ABOVE: f64 = 100.0;
+
+/// Each pressure of the continuation is this many times below the one before.
+const LEVEL_RATIO: f64 = 10.0;
+
+/// The imbalance and relative pressure error of the levels above the target.
+const LEVEL_TOL: f64 = 1e-3;
 
 /// Newton gives way to FIRE when a step lowers the merit by less than this factor.
 const SLOW: f64 = 0.5;
@@ -46,6 +66,8 @@ const LAST_HANDOFF: f64 = 1e-13;
 /// What the stage chose and did.
 #[derive(Debug, Clone, Default, Serialize)]
 pub(super) struct MinimizeDetail {
+    /// The pressures balanced in turn (the jamming pressure first, the target last), Pa.
+    levels: Vec<f64>,
     /// The handoffs tried, in order.
     handoffs: Vec<f64>,
     /// FIRE steps in all.
@@ -85,111 +107,157 @@ pub(super) fn minimize(
     sys: &mut System,
     c: &mut Contacts<Hertz>,
 ) -> anyhow::Result<(u64, MinimizeDetail)> {
-    let s = &job.settings;
-    let target = job.pressure;
-    let mut d = MinimizeDetail::default();
-    let mut handoff = FIRST_HANDOFF;
-    let done = |sys: &System, c: &Contacts<Hertz>, p: f64, h: f64| {
-        imbalance(sys, c) < h.max(s.tol_imbalance)
-            && pressure_error(p, target) < h.max(s.tol_pressure)
+    let mut d = MinimizeDetail {
+        levels: levels(job),
+        ..Default::default()
     };
+    say(
+        job,
+        format!(
+            "from the gas: FIRE at {:?} {} in turn (the least of {JAM_STIFFNESS:e} E* and \
+             {JAM_ABOVE} x the target, then tenfold lower), then Newton at the target",
+            d.levels,
+            super::progress::unit(job)
+        ),
+    );
+    let levels = d.levels.clone();
+    let (above, target) = levels.split_at(levels.len() - 1);
+    for &p in above {
+        relax_box(job, sys, c, (p, LEVEL_TOL, LEVEL_TOL), &mut d)?;
+    }
+    settle(job, sys, c, target[0], &mut d)?;
+    sys.vel.iter_mut().for_each(|v| v.fill(0.0));
+    Ok((d.fire_steps + d.newton.len() as u64, d))
+}
+
+/// The pressures of the stage: the jamming pressure (`JAM_STIFFNESS` E*, at most `JAM_ABOVE`
+/// times the target, at least the target), then tenfold lower ones, the target last.
+fn levels(job: &PrepareJob) -> Vec<f64> {
+    let target = job.pressure;
+    let jam = super::plane::from_step_pressure(job, JAM_STIFFNESS * job.material.e_star());
+    let mut p = jam.min(JAM_ABOVE * target).max(target);
+    let mut out = vec![p];
+    while p > target {
+        p = (p / LEVEL_RATIO).max(target);
+        if p < LEVEL_RATIO.sqrt() * target {
+            p = target;
+        }
+        out.push(p);
+    }
+    out
+}
+
+/// Balance the packing at the target pressure `p` to `tol_imbalance` and `tol_pressure`: FIRE to
+/// a handoff, then Newton steps; where Newton stalls, FIRE goes on to ten times below and Newton
+/// tries again; a stall at the rounding floor ends the stage.
+fn settle(
+    job: &PrepareJob,
+    sys: &mut System,
+    c: &mut Contacts<Hertz>,
+    p: f64,
+    d: &mut MinimizeDetail,
+) -> anyhow::Result<()> {
+    let s = &job.settings;
+    let tol = (s.tol_imbalance, s.tol_pressure);
+    let done = |sys: &System, c: &Contacts<Hertz>, q: f64| {
+        imbalance(sys, c) < tol.0 && pressure_error(q, p) < tol.1
+    };
+    let mut handoff = FIRST_HANDOFF;
     loop {
-        d.handoffs.push(handoff);
-        let t0 = Instant::now();
-        let fire = relax_box(job, sys, c, handoff, &mut d)?;
-        d.fire_s += t0.elapsed().as_secs_f64();
-        let w = watch(sys, c);
-        say(
-            job,
-            format!(
-                "FIRE to handoff {handoff:.0e}: {} steps, {} restarts, {:.1} s: phi {:.5} p {:.4e} \
-                 Pa Z {:.3} imbalance {:.1e}",
-                d.fire_steps, d.fire_restarts, d.fire_s, w.phi, w.pressure, w.z, w.imbalance
-            ),
-        );
-        if done(sys, c, fire.pressure, 0.0) {
-            break;
+        relax_box(job, sys, c, (p, handoff.max(tol.0), handoff.max(tol.1)), d)?;
+        if done(sys, c, crate::dynamics::box_fire::pressure(sys, c)) {
+            return Ok(());
         }
         let t0 = Instant::now();
-        let mut converged = false;
-        for _ in 0..NEWTON_STEPS {
-            let step = newton_step(sys, c, target)?;
-            d.newton.push(step);
-            say(
-                job,
-                format!(
-                    "Newton step {}: merit {:.2e} -> {:.2e}, length {}, shift {:e}, strain {:.2e}",
-                    d.newton.len(),
-                    step.merit_before,
-                    step.merit_after,
-                    step.length,
-                    step.shift,
-                    step.strain
-                ),
-            );
-            let p = crate::dynamics::box_fire::pressure(sys, c);
-            if done(sys, c, p, 0.0) {
-                converged = true;
-                break;
-            }
-            if step.length == 0.0 || step.merit_after > SLOW * step.merit_before {
-                break;
-            }
-        }
+        let converged = newton_try(job, sys, c, (p, tol), d)?;
         d.newton_s += t0.elapsed().as_secs_f64();
         if converged {
-            break;
+            return Ok(());
         }
         let w = watch(sys, c);
         let floor = rounding_floor(sys, &w);
-        if w.imbalance < FLOOR_MARGIN * floor && pressure_error(w.pressure, target) < s.tol_pressure
-        {
+        if w.imbalance < FLOOR_MARGIN * floor && pressure_error(w.pressure, p) < tol.1 {
             // Newton stalled where rounding of the positions sets the forces: no method gets
             // further in f64, so the stage ends here and says so
             say(
                 job,
                 format!(
-                    "imbalance {:.2e} is at the rounding floor {floor:.1e} (eps L / mean overlap):                      stopping above tol_imbalance {:e}",
-                    w.imbalance, s.tol_imbalance
+                    "imbalance {:.2e} is at the rounding floor {floor:.1e} (eps L / mean \
+                     overlap): stopping above tol_imbalance {:e}",
+                    w.imbalance, tol.0
                 ),
             );
             d.rounding_floor = Some(floor);
-            break;
+            return Ok(());
         }
-        handoff *= 0.1;
+        // FIRE goes on to ten times below where Newton stalled
+        handoff = (0.1 * w.imbalance.max(pressure_error(w.pressure, p))).min(0.1 * handoff);
         if handoff < LAST_HANDOFF {
-            let w = watch(sys, c);
             return Err(anyhow::anyhow!(
                 "minimize: neither FIRE nor Newton reached imbalance {:e} (now {:.2e}, p {:.4e} \
                  Pa, target {:e} Pa)",
-                s.tol_imbalance,
+                tol.0,
                 w.imbalance,
                 w.pressure,
-                target
+                p
             ));
         }
     }
-    sys.vel.iter_mut().for_each(|v| v.fill(0.0));
-    Ok((d.fire_steps + d.newton.len() as u64, d))
 }
 
-/// FIRE 2.0 with the cell from rest until the imbalance and the pressure error are below
-/// `handoff` (or the stage's tolerances, if larger); FIRE's largest step follows the stable limit
+/// Newton steps from the current state until converged (true), or a step that lowers the merit
+/// at no length or by less than `SLOW`, or `NEWTON_STEPS` steps (false).
+fn newton_try(
+    job: &PrepareJob,
+    sys: &mut System,
+    c: &mut Contacts<Hertz>,
+    (target, tol): (f64, (f64, f64)),
+    d: &mut MinimizeDetail,
+) -> anyhow::Result<bool> {
+    for _ in 0..NEWTON_STEPS {
+        let step = newton_step(sys, c, target)?;
+        d.newton.push(step);
+        say(
+            job,
+            format!(
+                "Newton step {}: merit {:.2e} -> {:.2e}, length {}, shift {:e}, strain {:.2e}",
+                d.newton.len(),
+                step.merit_before,
+                step.merit_after,
+                step.length,
+                step.shift,
+                step.strain
+            ),
+        );
+        let p = crate::dynamics::box_fire::pressure(sys, c);
+        if imbalance(sys, c) < tol.0 && pressure_error(p, target) < tol.1 {
+            return Ok(true);
+        }
+        if step.length == 0.0 || step.merit_after > SLOW * step.merit_before {
+            break;
+        }
+    }
+    Ok(false)
+}
+
+/// FIRE 2.0 with the cell from rest at pressure `p` until the imbalance is below `tol` and the
+/// relative pressure error below `tol_p`, reported; FIRE's largest step follows the stable limit
 /// of the current stiffest contact, as in the FIRE method's stage.
 fn relax_box(
     job: &PrepareJob,
     sys: &mut System,
     c: &mut Contacts<Hertz>,
-    handoff: f64,
+    (p, tol, tol_p): (f64, f64, f64),
     d: &mut MinimizeDetail,
-) -> anyhow::Result<BoxFire> {
+) -> anyhow::Result<()> {
     let s = &job.settings;
+    d.handoffs.push(tol);
+    let t0 = Instant::now();
     sys.compute_forces(c, 0.0, false);
-    let dt = time_step(job, sys, c, job.pressure);
-    let mut fire = BoxFire::new(sys, c, job.pressure, dt, FIRE_DT_MAX * dt);
-    let (tol, tol_p) = (handoff.max(s.tol_imbalance), handoff.max(s.tol_pressure));
+    let dt = time_step(job, sys, c, p);
+    let mut fire = BoxFire::new(sys, c, p, dt, FIRE_DT_MAX * dt);
     loop {
-        if imbalance(sys, c) < tol && pressure_error(fire.pressure, job.pressure) < tol_p {
+        if imbalance(sys, c) < tol && pressure_error(fire.pressure, p) < tol_p {
             break;
         }
         if d.fire_steps >= s.max_steps {
@@ -200,7 +268,7 @@ fn relax_box(
                 &watch(sys, c),
             ));
         }
-        fire.dt_max = FIRE_DT_MAX * step_for(job, frictionless_dt_crit(sys, c), job.pressure);
+        fire.dt_max = FIRE_DT_MAX * step_for(job, frictionless_dt_crit(sys, c), p);
         fire.dt = fire.dt.min(fire.dt_max);
         for _ in 0..CHECK_EVERY {
             fire.step(sys, c)?;
@@ -224,5 +292,15 @@ fn relax_box(
         }
     }
     d.fire_restarts += fire.restarts;
-    Ok(fire)
+    d.fire_s += t0.elapsed().as_secs_f64();
+    let w = watch(sys, c);
+    say(
+        job,
+        format!(
+            "FIRE at {p:.3e} Pa to imbalance {tol:.0e}: {} steps, {} restarts, {:.1} s: phi {:.5} \
+             p {:.4e} Pa Z {:.3} imbalance {:.1e}",
+            d.fire_steps, d.fire_restarts, d.fire_s, w.phi, w.pressure, w.z, w.imbalance
+        ),
+    );
+    Ok(())
 }

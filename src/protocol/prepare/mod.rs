@@ -9,8 +9,10 @@
 //!    a fraction of the target;
 //! 4. `servo` (the paper's: the strain rate follows the pressure error, damped dynamics, until
 //!    static equilibrium), `fire` (quasi-static cell scaling steps, each relaxed by FIRE at fixed
-//!    cell, approaching the target from below) or `minimize` (FIRE 2.0 on the grains and the cell
-//!    strain under the target pressure, then Newton steps with the exact solver's Hessian).
+//!    cell, approaching the target from below) or `minimize` (from the gas, stages 1-3 passing it
+//!    on unchanged: FIRE 2.0 on the grains and the cell strain under a pressure far above
+//!    jamming, then under tenfold lower ones down to the target, then Newton steps with the exact
+//!    solver's Hessian).
 //!
 //! Each stage ends with the grains at rest and writes its state atomically to `DIR/stages/`; the
 //! next stage starts from that file, so a killed run resumes at the last finished stage and gives
@@ -215,6 +217,8 @@ fn run_stage(job: &PrepareJob, stage: Stage, prev: &Packing) -> anyhow::Result<S
     let s = &job.settings;
     let (steps, earlier_s) = match (stage, job.method) {
         (Stage::Gas, _) => unreachable!("the gas is made, not run from a packing"),
+        // the minimisation starts from the gas: stages 1-3 pass it on
+        (_, Method::Minimize) if stage != Stage::Target => (0, 0.0),
         (Stage::Compress, _) => damped::compress(
             job,
             &mut sys,

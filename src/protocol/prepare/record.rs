@@ -2,7 +2,7 @@
 //! (protocol, measured state, stages).
 
 use super::state::{law, loaded};
-use super::PrepareJob;
+use super::{Method, PrepareJob};
 use crate::io::{Packing, PackingFile};
 use crate::measure;
 use crate::system::System;
@@ -81,9 +81,15 @@ pub(super) fn final_packing(
     let snap = measure::snapshot(&sys, &c);
     let s = &job.settings;
     let mut meta = Map::new();
-    meta.insert(
-        "protocol".into(),
-        json!(format!(
+    let protocol = if job.method == Method::Minimize {
+        format!(
+            "crossdem prepare: frictionless Hertz gas at phi {} jammed by FIRE on the grains and \
+             the cell strain at a pressure far above jamming, relaxed so at tenfold lower \
+             pressures in turn, then FIRE and Newton steps to p = {:e} Pa",
+            s.phi_gas, job.pressure
+        )
+    } else {
+        format!(
             "crossdem prepare: frictionless Hertz gas at phi {} compressed at {} 1/s to phi {} \
              (below RCP), relaxed, compressed at {} 1/s past RCP to {} of the target, then {} \
              to p = {:e} Pa (viscous damping gamma = {:e} 1/s)",
@@ -95,8 +101,9 @@ pub(super) fn final_packing(
             job.method.name(),
             job.pressure,
             s.gamma
-        )),
-    );
+        )
+    };
+    meta.insert("protocol".into(), json!(protocol));
     meta.insert("method".into(), json!(job.method));
     meta.insert("n".into(), json!(job.n));
     meta.insert("seed".into(), json!(job.seed));

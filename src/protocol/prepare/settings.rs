@@ -227,6 +227,11 @@ pub(super) fn fingerprint(job: &PrepareJob, stage: Stage) -> String {
     if job.dim == 2 {
         v["dim"] = json!(2);
     }
+    if stage != Stage::Gas && job.method == Method::Minimize {
+        // the minimisation starts from the gas: its stages 1-3 hold the gas, not the damped
+        // compressions of the other methods
+        v["method"] = json!(job.method);
+    }
     if stage == Stage::Target {
         v["method"] = json!(job.method);
         // a checkpoint changes the last bits (the stage goes on from the state read back), so a
