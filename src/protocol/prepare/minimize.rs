@@ -1,9 +1,9 @@
 //! The minimisation stage of a preparation (`--method minimize`). It starts from the gas (stages
 //! 1-3 pass it on unchanged: no damped compression) and runs FIRE 2.0 on the grains and the
-//! isotropic cell strain under a pressure (the engine's `box_fire`, as LAMMPS `fix box/relax iso`
-//! + `min_style fire`): first at a jamming pressure far above jamming, `JAM_STIFFNESS` E* (36 MPa
-//! for glass) but at most `JAM_ABOVE` times the target (and at least the target), where the gas
-//! jams in a few thousand steps, then at tenfold
+//! isotropic cell strain under a pressure (the engine's `box_fire`, as LAMMPS
+//! `fix box/relax iso` with `min_style fire`): first at a jamming pressure far above jamming,
+//! `JAM_STIFFNESS` E* (36 MPa for glass) but at most `JAM_ABOVE` times the target (and at least
+//! the target), where the gas jams in a few thousand steps, then at tenfold
 //! lower pressures in turn (`LEVEL_RATIO`), each from the balanced state of the one before to
 //! imbalance `LEVEL_TOL`: the packing stays jammed as it expands, so FIRE never crawls through
 //! the rearrangements of a packing approaching jamming from below. At the target, FIRE goes to a
