@@ -54,6 +54,12 @@ const LEVEL_TOL: f64 = 1e-3;
 /// Newton gives way to FIRE when a step lowers the merit by less than this factor.
 const SLOW: f64 = 0.5;
 
+/// The largest diagonal shift a Newton step may use: none. Where the Hessian has no factor
+/// unshifted the state is not yet in Newton's basin (no shifted step converged in the runs at
+/// N = 10^3 to 10^4, 1 kPa to 100 MPa, and each shift tried costs a factor: half the stage's time
+/// at N = 10^4), so FIRE goes on instead.
+const MAX_SHIFT: f64 = 0.0;
+
 /// Newton steps per try before FIRE takes over again.
 const NEWTON_STEPS: usize = 12;
 
@@ -215,7 +221,7 @@ fn newton_try(
     d: &mut MinimizeDetail,
 ) -> anyhow::Result<bool> {
     for _ in 0..NEWTON_STEPS {
-        let step = newton_step(sys, c, target)?;
+        let step = newton_step(sys, c, target, MAX_SHIFT)?;
         d.newton.push(step);
         say(
             job,

@@ -9,7 +9,8 @@
 //! factor of H solves H u1 = f0 and H u2 = g; the step is u = u1 + e u2 with e from the pressure
 //! equation. Where H is not positive definite (an indefinite or singular Hessian: a contact
 //! about to open, a floppy mode) the factor is taken of H + s D, D the diagonal of H, with the
-//! shift s raised tenfold from 1e-8 until it exists. Rattlers, outside H, step along their net
+//! shift s raised tenfold from 1e-8 until it exists (up to the caller's largest shift; beyond it the
+//! step is not taken and reported unfactored). Rattlers, outside H, step along their net
 //! force over the summed normal stiffness of their contacts. A backtracking line search on the merit
 //! imbalance + |p / P - 1| keeps the step that lowers it (full, half, quarter, ...); a step that
 //! lowers it at none of them is undone and reported, so the caller can relax further by FIRE
@@ -43,6 +44,8 @@ pub struct NewtonStep {
     pub length: f64,
     /// Shift of the diagonal that made the factor exist (0: none needed).
     pub shift: f64,
+    /// Whether the factor existed within the largest shift allowed (else no step was taken).
+    pub factored: bool,
     /// Unknown translations (three per grain that is neither a rattler nor pinned).
     pub unknowns: usize,
     /// Isotropic strain of the full step (compression positive).
@@ -58,6 +61,7 @@ pub fn newton_step<L: ContactLaw>(
     sys: &mut System,
     c: &mut Contacts<L>,
     target: f64,
+    max_shift: f64,
 ) -> Result<NewtonStep, EngineError> {
     if L::FRICTIONAL {
         return Err(EngineError::Solve(
@@ -77,7 +81,18 @@ pub fn newton_step<L: ContactLaw>(
     let iso = Matrix3::identity();
     let zero = vec![0.0; n];
     let g = generalized_force(&cs, &dofs, &zero, &iso);
-    let (u, shift) = factor_and_solve(n, hessian_lower(&cs, &dofs), [&f0, &g])?;
+    let Some((u, shift)) = factor_and_solve(n, hessian_lower(&cs, &dofs), [&f0, &g], max_shift)?
+    else {
+        return Ok(NewtonStep {
+            merit_before,
+            merit_after: merit_before,
+            length: 0.0,
+            shift: max_shift,
+            factored: false,
+            unknowns: n,
+            strain: 0.0,
+        });
+    };
     let sigma = stress_tensor(sys, c);
     let volume = sys.cell.volume();
     let p_of = |q: &[f64], e: &Matrix3<f64>| {
@@ -122,6 +137,7 @@ pub fn newton_step<L: ContactLaw>(
                 merit_after,
                 length,
                 shift,
+                factored: true,
                 unknowns: n,
                 strain,
             });
@@ -136,6 +152,7 @@ pub fn newton_step<L: ContactLaw>(
         merit_after: merit_before,
         length: 0.0,
         shift,
+        factored: true,
         unknowns: n,
         strain,
     })
@@ -143,14 +160,15 @@ pub fn newton_step<L: ContactLaw>(
 
 /// Solve H x = b for both right-hand sides with one sparse Cholesky factor of H (lower triangle
 /// as triplets), shifting the diagonal by s D where the factor does not exist; returns the
-/// solutions and the shift s.
+/// solutions and the shift s, or `None` where no shift up to `max_shift` (below 1) gives a factor.
 fn factor_and_solve(
     n: usize,
     lower: Vec<Triplet<usize, usize, f64>>,
     rhs: [&[f64]; 2],
-) -> Result<([Vec<f64>; 2], f64), EngineError> {
+    max_shift: f64,
+) -> Result<Option<([Vec<f64>; 2], f64)>, EngineError> {
     if n == 0 {
-        return Ok(([Vec::new(), Vec::new()], 0.0));
+        return Ok(Some(([Vec::new(), Vec::new()], 0.0)));
     }
     let mut diag = vec![0.0; n];
     for t in lower.iter().filter(|t| t.row == t.col) {
@@ -169,9 +187,12 @@ fn factor_and_solve(
             let mut b = Mat::<f64>::from_fn(n, 2, |i, k| rhs[k][i]);
             llt.solve_in_place(b.as_mut());
             let x = std::array::from_fn(|k| (0..n).map(|i| b[(i, k)]).collect());
-            return Ok((x, shift));
+            return Ok(Some((x, shift)));
         }
         shift = if shift == 0.0 { 1e-8 } else { shift * 10.0 };
+        if shift > max_shift && max_shift < 1.0 {
+            return Ok(None);
+        }
         if shift > 1.0 {
             return Err(EngineError::Solve(
                 "the stiffness matrix has no Cholesky factor even shifted by its diagonal".into(),
@@ -202,7 +223,7 @@ mod tests {
         // the rounding floor here is eps L / delta ~ 6e-13: go to 1e-11
         let mut merits = vec![merit(&sys, &c, target)];
         while *merits.last().unwrap() > 1e-11 {
-            let s = newton_step(&mut sys, &mut c, target).unwrap();
+            let s = newton_step(&mut sys, &mut c, target, 1.0).unwrap();
             assert_eq!((s.length, s.shift), (1.0, 0.0), "{s:?}");
             merits.push(s.merit_after);
             assert!(merits.len() < 8, "merits {merits:?}");
