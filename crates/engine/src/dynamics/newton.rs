@@ -158,6 +158,9 @@ pub fn newton_step<L: ContactLaw>(
     })
 }
 
+/// The solutions for both right-hand sides and the shift that gave the factor.
+type Solved = ([Vec<f64>; 2], f64);
+
 /// Solve H x = b for both right-hand sides with one sparse Cholesky factor of H (lower triangle
 /// as triplets), shifting the diagonal by s D where the factor does not exist; returns the
 /// solutions and the shift s, or `None` where no shift up to `max_shift` (below 1) gives a factor.
@@ -166,7 +169,7 @@ fn factor_and_solve(
     lower: Vec<Triplet<usize, usize, f64>>,
     rhs: [&[f64]; 2],
     max_shift: f64,
-) -> Result<Option<([Vec<f64>; 2], f64)>, EngineError> {
+) -> Result<Option<Solved>, EngineError> {
     if n == 0 {
         return Ok(Some(([Vec::new(), Vec::new()], 0.0)));
     }
