@@ -8,6 +8,7 @@ pub mod cli;
 pub mod codes;
 pub mod harness;
 pub mod io;
+pub mod memory;
 pub mod protocol;
 pub mod spec;
 

@@ -3,6 +3,7 @@
 use clap::Parser;
 
 fn main() {
+    crossdem::memory::return_freed_blocks();
     let cli = match crossdem::cli::Cli::try_parse() {
         Ok(c) => c,
         Err(e) if !e.use_stderr() => e.exit(), // --help, --version: print and exit 0

@@ -244,6 +244,10 @@ fn read_csv(path: &Path) -> Result<Columns, InputError> {
             "no particles: the file has a header but no rows",
         ));
     }
+    // the columns grew by doubling: up to half of each would stay unused for the packing's life
+    ids.shrink_to_fit();
+    pos.shrink_to_fit();
+    rad.shrink_to_fit();
     Ok((ids, pos, rad))
 }
 

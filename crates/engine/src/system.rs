@@ -223,10 +223,19 @@ impl System {
         }
         let cell = self.cell;
         self.pos.par_iter_mut().for_each(|x| *x = cell.wrap(x));
+        // The per-pair results start from zero on the new list (the next force evaluation writes
+        // them): free them first, so the old and the new list's storage do not add up.
+        contacts.pair_force = Vec::new();
+        contacts.pair_arm = Vec::new();
+        contacts.pair_half_overlap = Vec::new();
+        let carry = L::FRICTIONAL && contacts.hist.len() == self.nl.pairs.len();
+        if !carry {
+            contacts.hist = Vec::new();
+        }
         let old_pairs = std::mem::take(&mut self.nl.pairs);
         self.nl.rebuild(&self.pos, &self.radius, &self.cell);
         let np = self.nl.pairs.len();
-        contacts.hist = if L::FRICTIONAL && contacts.hist.len() == old_pairs.len() {
+        contacts.hist = if carry {
             // both lists are ordered by i: look each new pair up among the old pairs of its i
             let old_hist = &contacts.hist;
             self.nl
@@ -245,6 +254,7 @@ impl System {
         } else {
             vec![L::History::default(); np]
         };
+        drop(old_pairs);
         contacts.pair_force = vec![Vector3::zeros(); np];
         if L::FRICTIONAL {
             contacts.pair_arm = vec![Vector3::zeros(); np];

@@ -28,8 +28,11 @@ pub struct NeighborList {
     pub pairs: Vec<Pair>,
     /// Skin added to the contact distance r_i + r_j, m.
     pub skin: f64,
-    /// For grain k, `adjacency[offsets[k]..offsets[k+1]]` are `2 * pair + side`, side 0 when k is
-    /// the pair's `i` and 1 when it is `j`, in increasing pair order.
+    /// Pairs `first[k]..first[k + 1]` are those whose `i` is grain k (the list is ordered by `i`).
+    pub first: Vec<u32>,
+    /// For grain k, `adjacency[offsets[k]..offsets[k + 1]]` are the pairs whose `j` is k, in
+    /// increasing order: all of them come before the pairs whose `i` is k, so these then
+    /// `first[k]..first[k + 1]` are grain k's pairs in increasing pair order.
     pub offsets: Vec<u32>,
     /// See `offsets`.
     pub adjacency: Vec<u32>,
@@ -45,6 +48,7 @@ impl NeighborList {
         let mut nl = NeighborList {
             pairs: Vec::new(),
             skin,
+            first: Vec::new(),
             offsets: Vec::new(),
             adjacency: Vec::new(),
             ref_pos: Vec::new(),
@@ -70,6 +74,10 @@ impl NeighborList {
     /// Rebuild from wrapped positions.
     pub fn rebuild(&mut self, pos: &[Vector3<f64>], radius: &[f64], cell: &Cell) {
         let n = pos.len();
+        // the old lookups are not needed for the new list: free them before it is built
+        self.first = Vec::new();
+        self.offsets = Vec::new();
+        self.adjacency = Vec::new();
         let rmax = radius.iter().cloned().fold(0.0, f64::max);
         let cutoff = 2.0 * rmax + self.skin;
         let widths = cell.perpendicular_widths();
@@ -152,28 +160,30 @@ impl NeighborList {
             .collect();
         self.pairs = per_chunk.concat();
         self.build_adjacency(n);
-        self.ref_pos = pos.to_vec();
+        self.ref_pos.clear();
+        self.ref_pos.extend_from_slice(pos);
         self.ref_h = h;
         self.builds += 1;
     }
 
     fn build_adjacency(&mut self, n: usize) {
+        let mut first = vec![0u32; n + 1];
         let mut count = vec![0u32; n + 1];
         for p in &self.pairs {
-            count[p.i as usize + 1] += 1;
+            first[p.i as usize + 1] += 1;
             count[p.j as usize + 1] += 1;
         }
         for k in 0..n {
+            first[k + 1] += first[k];
             count[k + 1] += count[k];
         }
         let mut fill = count.clone();
-        let mut adj = vec![0u32; 2 * self.pairs.len()];
+        let mut adj = vec![0u32; self.pairs.len()];
         for (k, p) in self.pairs.iter().enumerate() {
-            for (side, g) in [(0u32, p.i), (1u32, p.j)] {
-                adj[fill[g as usize] as usize] = 2 * k as u32 + side;
-                fill[g as usize] += 1;
-            }
+            adj[fill[p.j as usize] as usize] = k as u32;
+            fill[p.j as usize] += 1;
         }
+        self.first = first;
         self.offsets = count;
         self.adjacency = adj;
     }
@@ -220,8 +230,20 @@ mod tests {
             let mut got: Vec<_> = nl.pairs.iter().map(|p| (p.i, p.j, p.image)).collect();
             got.sort();
             assert_eq!(got, brute(&pos, &r, &cell, 0.1), "L = {l}");
-            // adjacency lists each pair twice, once per side
-            assert_eq!(nl.adjacency.len(), 2 * nl.pairs.len());
+            // each grain's pairs: those where it is j (adjacency), then those where it is i
+            for g in 0..n {
+                let as_j = &nl.adjacency[nl.offsets[g] as usize..nl.offsets[g + 1] as usize];
+                let mut mine: Vec<u32> = as_j.to_vec();
+                mine.extend(nl.first[g]..nl.first[g + 1]);
+                let want: Vec<u32> = (0..nl.pairs.len() as u32)
+                    .filter(|&k| {
+                        let p = nl.pairs[k as usize];
+                        p.i as usize == g || p.j as usize == g
+                    })
+                    .collect();
+                assert_eq!(mine, want, "grain {g}");
+                assert!(as_j.iter().all(|&k| nl.pairs[k as usize].j as usize == g));
+            }
         }
     }
 }

@@ -153,7 +153,8 @@ pub(super) fn frictionless<L: ContactLaw>(at: &PairGeometry<'_>, c: &mut Contact
 }
 
 /// Sum per-pair forces (and, for a frictional law, torques: each grain's lever is its radius
-/// less the half overlap) into grains in adjacency order.
+/// less the half overlap) into grains in increasing pair order: the pairs where the grain is `j`
+/// (subtracted), then those where it is `i` (added).
 pub(super) fn gather<L: ContactLaw>(
     c: &Contacts<L>,
     nl: &NeighborList,
@@ -161,16 +162,9 @@ pub(super) fn gather<L: ContactLaw>(
     force: &mut [Vector3<f64>],
     torque: &mut [Vector3<f64>],
 ) {
-    let (offsets, adj, pf) = (&nl.offsets, &nl.adjacency, &c.pair_force);
-    let entries = |g: usize| &adj[offsets[g] as usize..offsets[g + 1] as usize];
-    let sum_force = |sf: &mut Vector3<f64>, e: u32| {
-        let f = &pf[(e >> 1) as usize];
-        if e & 1 == 0 {
-            *sf += f;
-        } else {
-            *sf -= f;
-        }
-    };
+    let (first, offsets, adj, pf) = (&nl.first, &nl.offsets, &nl.adjacency, &c.pair_force);
+    let as_j = |g: usize| &adj[offsets[g] as usize..offsets[g + 1] as usize];
+    let as_i = |g: usize| first[g] as usize..first[g + 1] as usize;
     if L::FRICTIONAL {
         let (arm, half) = (&c.pair_arm, &c.pair_half_overlap);
         force
@@ -182,9 +176,13 @@ pub(super) fn gather<L: ContactLaw>(
                     let g = chunk * GRAIN_CHUNK + m;
                     let (mut sf, mut st) = (Vector3::zeros(), Vector3::zeros());
                     let r = radius[g];
-                    for &e in entries(g) {
-                        sum_force(&mut sf, e);
-                        let k = (e >> 1) as usize;
+                    for &k in as_j(g) {
+                        let k = k as usize;
+                        sf -= pf[k];
+                        st += arm[k] * (r - half[k]);
+                    }
+                    for k in as_i(g) {
+                        sf += pf[k];
                         st += arm[k] * (r - half[k]);
                     }
                     f[m] = sf;
@@ -197,9 +195,13 @@ pub(super) fn gather<L: ContactLaw>(
             .enumerate()
             .for_each(|(chunk, f)| {
                 for (m, out) in f.iter_mut().enumerate() {
+                    let g = chunk * GRAIN_CHUNK + m;
                     let mut sf = Vector3::zeros();
-                    for &e in entries(chunk * GRAIN_CHUNK + m) {
-                        sum_force(&mut sf, e);
+                    for &k in as_j(g) {
+                        sf -= pf[k as usize];
+                    }
+                    for k in as_i(g) {
+                        sf += pf[k];
                     }
                     *out = sf;
                 }
