@@ -102,7 +102,7 @@ fn run() {
     let mut sys = phase("System::from_packing", &mut n, || {
         System::from_packing(&scene.packing, &spec.material, spec.skin)
     });
-    sys.vel.copy_from_slice(&scene.velocities);
+    sys.vel = scene.velocities();
     let mut c = Contacts::new(law);
     phase("first force evaluation", &mut n, || {
         sys.compute_forces(&mut c, spec.dt, false)

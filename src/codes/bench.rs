@@ -7,6 +7,7 @@ use super::{is_installed, ReferenceCode, TestSpec};
 use crate::io::Packing;
 use anyhow::{anyhow, bail, Context};
 use nalgebra::Vector3;
+use rand::{Rng, SeedableRng};
 use std::path::Path;
 use std::process::Command;
 use std::time::Duration;
@@ -49,8 +50,6 @@ pub struct BenchScene {
     pub packing: Packing,
     /// Law, time step, skin, strain and tolerance (alpha = 1, friction from the spec).
     pub spec: TestSpec,
-    /// Initial velocities of the stepping stages, m/s (spins start at zero).
-    pub velocities: Vec<Vector3<f64>>,
     /// Untimed steps before the timed ones.
     pub warmup: u64,
     /// Timed steps of the stepping stages.
@@ -58,6 +57,12 @@ pub struct BenchScene {
 }
 
 impl BenchScene {
+    /// Initial velocities of the stepping stages, m/s (spins start at zero): generated on each
+    /// call (the same seeded bits), so that no copy stays beside a code's own.
+    pub fn velocities(&self) -> Vec<Vector3<f64>> {
+        initial_velocities(&self.packing, self.spec.dt)
+    }
+
     /// The spec of a stage: the scene's, with alpha = 0 (no tangential force) when frictionless.
     pub fn spec_for(&self, stage: Stage) -> TestSpec {
         let mut s = self.spec;
@@ -66,6 +71,23 @@ impl BenchScene {
         }
         s
     }
+}
+
+/// The initial velocities of the stepping stages: uniform in a cube of half-width
+/// 1e-6 r_max / dt per component (a grain moves ~1e-3 r_max in 1000 steps, about the mean
+/// overlap at 1 MPa: contacts load, slide and turn over), seeded, so every run gets the same bits.
+pub fn initial_velocities(p: &Packing, dt: f64) -> Vec<Vector3<f64>> {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+    let vmax = 1e-3 * p.max_radius() / (1000.0 * dt);
+    (0..p.len())
+        .map(|_| {
+            Vector3::new(
+                rng.gen_range(-1.0..1.0),
+                rng.gen_range(-1.0..1.0),
+                rng.gen_range(-1.0..1.0),
+            ) * vmax
+        })
+        .collect()
 }
 
 /// What a code reports of one run.

@@ -15,8 +15,6 @@ use crate::progress::Reporter;
 use crate::protocol::moduli::{RelaxChoice, TestKind};
 use crate::system::{Contacts, System};
 use anyhow::Context;
-use nalgebra::Vector3;
-use rand::{Rng, SeedableRng};
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
@@ -94,22 +92,7 @@ pub fn reset_peak_rss() {
     let _ = std::fs::write("/proc/self/clear_refs", "5");
 }
 
-/// The initial velocities of the stepping stages: uniform in a cube of half-width
-/// 1e-6 r_max / dt per component (a grain moves ~1e-3 r_max in 1000 steps, about the mean
-/// overlap at 1 MPa: contacts load, slide and turn over), seeded, so every run gets the same bits.
-pub fn initial_velocities(p: &Packing, dt: f64) -> Vec<Vector3<f64>> {
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
-    let vmax = 1e-3 * p.max_radius() / (1000.0 * dt);
-    (0..p.len())
-        .map(|_| {
-            Vector3::new(
-                rng.gen_range(-1.0..1.0),
-                rng.gen_range(-1.0..1.0),
-                rng.gen_range(-1.0..1.0),
-            ) * vmax
-        })
-        .collect()
-}
+pub use crate::codes::bench::initial_velocities;
 
 /// The benchmark scene of a packing under Hertz-Mindlin with a material, alpha and friction
 /// (the command's defaults: the paper's glass, alpha = 1, friction 0.3), the moduli runs' time
@@ -121,11 +104,9 @@ pub fn scene_for(
     (warmup, steps): (u64, u64),
 ) -> BenchScene {
     let spec = TestSpec::for_packing(&packing, material, alpha, friction, None);
-    let velocities = initial_velocities(&packing, spec.dt);
     BenchScene {
         packing,
         spec,
-        velocities,
         warmup,
         steps,
     }
@@ -167,7 +148,7 @@ fn measured(
 fn step_stage<L: ContactLaw>(scene: &BenchScene, law: L, stage: Stage) -> CodeRun {
     let spec = scene.spec_for(stage);
     let mut sys = System::from_packing(&scene.packing, &spec.material, spec.skin);
-    sys.vel.copy_from_slice(&scene.velocities);
+    sys.vel = scene.velocities();
     let mut c = Contacts::new(law);
     sys.compute_forces(&mut c, spec.dt, false);
     reset_peak_rss();
@@ -320,7 +301,7 @@ pub fn bench_side_by_side(s: &BenchSettings) -> anyhow::Result<BenchReport> {
     for m in &mut all {
         m.state.pressure_change = m.state.pressure - initial_pressure;
     }
-    sys.vel.copy_from_slice(&scene.velocities);
+    sys.vel = scene.velocities();
     Ok(BenchReport {
         measured: all,
         skipped,

@@ -107,7 +107,7 @@ fn data_with_velocities(scene: &BenchScene, density: f64) -> String {
     let p = &scene.packing;
     let mut s = data_file(p, "bench", density);
     let _ = writeln!(s, "\nVelocities\n");
-    for (id, v) in p.ids.iter().zip(&scene.velocities) {
+    for (id, v) in p.ids.iter().zip(&scene.velocities()) {
         let _ = writeln!(s, "{id} {} {} {} 0 0 0", num(v.x), num(v.y), num(v.z));
     }
     s

@@ -97,7 +97,7 @@ impl BenchCode for Liggghts {
         }
         let mut data = data_file(&scene.packing, "bench", spec.material.density);
         let _ = writeln!(data, "\nVelocities\n");
-        for (id, v) in scene.packing.ids.iter().zip(&scene.velocities) {
+        for (id, v) in scene.packing.ids.iter().zip(&scene.velocities()) {
             let _ = writeln!(data, "{id} {} {} {} 0 0 0", num(v.x), num(v.y), num(v.z));
         }
         for (name, text) in [

@@ -89,8 +89,8 @@ impl BenchCode for Yade {
         } else {
             let _ = writeln!(s, "WARMUP = {}\nSTEPS = {}", scene.warmup, scene.steps);
             s.push_str(STEPPING);
-            let mut v = String::with_capacity(72 * scene.velocities.len());
-            for x in &scene.velocities {
+            let mut v = String::with_capacity(72 * scene.packing.len());
+            for x in &scene.velocities() {
                 let _ = writeln!(
                     v,
                     "{} {} {}",
