@@ -257,7 +257,7 @@ fn write_dumps(scene: &Scene, p: &Packing, dir: &Path) -> anyhow::Result<()> {
     let mut c = Contacts::new(Hertz::from_material(&scene.material));
     sys.compute_forces(&mut c, 0.0, false);
     let mut contacts = Vec::new();
-    for (k, f) in c.pair_force.iter().enumerate() {
+    for (k, f) in c.pair_forces().enumerate() {
         if f.norm_squared() > 0.0 {
             let pr = sys.nl.pairs[k];
             let d = sys.separation(k);
@@ -265,7 +265,7 @@ fn write_dumps(scene: &Scene, p: &Packing, dir: &Path) -> anyhow::Result<()> {
             contacts.push(DumpContact {
                 id1: sys.ids[i],
                 id2: sys.ids[j],
-                force: *f,
+                force: f,
                 f_n: -f.dot(&d) / d.norm(),
                 overlap: sys.radius[i] + sys.radius[j] - d.norm(),
             });

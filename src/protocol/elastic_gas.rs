@@ -96,7 +96,7 @@ fn place(s: &GasSettings, radii: [f64; 2], rng: &mut impl Rng) -> anyhow::Result
 /// Touching pairs (sorted) from the current pair forces.
 fn touching(sys: &System, c: &Contacts<Hertz>, out: &mut Vec<(u32, u32)>) {
     out.clear();
-    for (p, f) in sys.nl.pairs.iter().zip(&c.pair_force) {
+    for (p, f) in sys.nl.pairs.iter().zip(c.pair_forces()) {
         if f.norm_squared() > 0.0 {
             out.push((p.i, p.j));
         }

@@ -51,12 +51,16 @@ pub struct Contacts<L: ContactLaw> {
     pub law: L,
     /// History per neighbor-list pair.
     pub hist: Vec<L::History>,
-    /// Force on grain i per pair (zero when not touching).
-    pub pair_force: Vec<Vector3<f64>>,
-    /// Per pair, `n x F_t`: the torque on either grain per metre of its lever arm (empty for a
-    /// frictionless law; between [`System::affine_strain`] and the next force evaluation, the
-    /// affine displacement of the pair's contact points).
-    pub pair_arm: Vec<Vector3<f64>>,
+    /// Force on grain i per pair (zero when not touching) of a frictionless law (empty for a
+    /// frictional one: read [`Contacts::pair_force`]).
+    pub normal_pair_force: Vec<Vector3<f64>>,
+    /// Per pair of a frictional law, the unit normal n from i to j (zero when not touching; empty
+    /// for a frictionless law; between [`System::affine_strain`] and the next force evaluation,
+    /// the affine displacement of the pair's contact points).
+    pub pair_normal: Vec<Vector3<f64>>,
+    /// Per pair of a frictional law, the normal force f_n, N (zero when not touching; empty for
+    /// a frictionless law): with the stored tangential force F_t the force on i is F_t - n f_n.
+    pub pair_normal_force: Vec<f64>,
     /// Per pair, half the overlap: each grain's lever arm is its radius less this (empty for a
     /// frictionless law).
     pub pair_half_overlap: Vec<f64>,
@@ -109,11 +113,42 @@ impl<L: ContactLaw> Contacts<L> {
         Contacts {
             law,
             hist: Vec::new(),
-            pair_force: Vec::new(),
-            pair_arm: Vec::new(),
+            normal_pair_force: Vec::new(),
+            pair_normal: Vec::new(),
+            pair_normal_force: Vec::new(),
             pair_half_overlap: Vec::new(),
             slid: 0,
         }
+    }
+
+    /// Pairs of the last force evaluation (the neighbor list's).
+    pub fn pair_count(&self) -> usize {
+        self.hist.len()
+    }
+
+    /// Force on grain i of pair `k` in the last force evaluation (zero when not touching): for a
+    /// frictional law F_t - n f_n, recomputed from the stored tangential force with the pair
+    /// loop's arithmetic, so the same bits the gather sums.
+    #[inline(always)]
+    pub fn pair_force(&self, k: usize) -> Vector3<f64> {
+        if L::FRICTIONAL {
+            self.law.stored_tangential(&self.hist[k])
+                - self.pair_normal[k] * self.pair_normal_force[k]
+        } else {
+            self.normal_pair_force[k]
+        }
+    }
+
+    /// [`Contacts::pair_force`] of every pair, in list order.
+    pub fn pair_forces(&self) -> impl Iterator<Item = Vector3<f64>> + '_ {
+        (0..self.pair_count()).map(|k| self.pair_force(k))
+    }
+
+    /// `n x F_t` of pair `k` of a frictional law: the torque on either grain per metre of its
+    /// lever arm.
+    #[inline(always)]
+    pub fn pair_arm(&self, k: usize) -> Vector3<f64> {
+        self.pair_normal[k].cross(&self.law.stored_tangential(&self.hist[k]))
     }
 }
 
@@ -207,11 +242,9 @@ impl System {
         &'a self,
         c: &'a Contacts<L>,
     ) -> impl Iterator<Item = Touch> + 'a {
-        c.pair_force
-            .iter()
-            .enumerate()
-            .filter(|(_, f)| f.norm_squared() > 0.0)
-            .map(move |(k, _)| self.touch(k))
+        (0..c.pair_count())
+            .filter(|&k| c.pair_force(k).norm_squared() > 0.0)
+            .map(move |k| self.touch(k))
     }
 
     /// Rebuild the neighbor list if needed, carrying each touching pair's history across.
@@ -225,8 +258,9 @@ impl System {
         self.pos.par_iter_mut().for_each(|x| *x = cell.wrap(x));
         // The per-pair results start from zero on the new list (the next force evaluation writes
         // them): free them first, so the old and the new list's storage do not add up.
-        contacts.pair_force = Vec::new();
-        contacts.pair_arm = Vec::new();
+        contacts.normal_pair_force = Vec::new();
+        contacts.pair_normal = Vec::new();
+        contacts.pair_normal_force = Vec::new();
         contacts.pair_half_overlap = Vec::new();
         let carry = L::FRICTIONAL && contacts.hist.len() == self.nl.pairs.len();
         if !carry {
@@ -255,10 +289,12 @@ impl System {
             vec![L::History::default(); np]
         };
         drop(old_pairs);
-        contacts.pair_force = vec![Vector3::zeros(); np];
         if L::FRICTIONAL {
-            contacts.pair_arm = vec![Vector3::zeros(); np];
+            contacts.pair_normal = vec![Vector3::zeros(); np];
+            contacts.pair_normal_force = vec![0.0; np];
             contacts.pair_half_overlap = vec![0.0; np];
+        } else {
+            contacts.normal_pair_force = vec![Vector3::zeros(); np];
         }
     }
 
@@ -302,15 +338,16 @@ impl System {
         self.refresh_neighbors(contacts);
         if L::FRICTIONAL {
             // relative displacement of the contact points: du = (F - I) d = -eps d, kept in
-            // `pair_arm` (rewritten by the next force evaluation) rather than in a vector of its own
+            // `pair_normal` (rewritten by the next force evaluation) rather than in a vector of its
+            // own
             for k in 0..self.nl.pairs.len() {
-                contacts.pair_arm[k] = -(eps * self.separation(k));
+                contacts.pair_normal[k] = -(eps * self.separation(k));
             }
             self.pos.iter_mut().for_each(|x| *x = f * *x);
             self.cell.deform(&f)?;
             let h = *self.cell.matrix();
             let (pos, radius, law) = (&self.pos, &self.radius, &contacts.law);
-            let seps = &contacts.pair_arm;
+            let seps = &contacts.pair_normal;
             for (k, p) in self.nl.pairs.iter().enumerate() {
                 let (i, j) = (p.i as usize, p.j as usize);
                 let d = pos[j] + h * image(p.image) - pos[i];

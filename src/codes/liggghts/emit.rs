@@ -88,7 +88,7 @@ impl WithLaw for Stats<'_> {
         for t in sys.touching(&c) {
             let (i, j) = (t.i, t.j);
             n += 1;
-            f += c.pair_force[t.k].norm();
+            f += c.pair_force(t.k).norm();
             rd += t.r_star * t.delta;
             me += sys.mass[i] * sys.mass[j] / (sys.mass[i] + sys.mass[j]);
         }

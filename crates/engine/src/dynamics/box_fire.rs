@@ -39,8 +39,8 @@ fn sum(n: usize, f: impl Fn(usize) -> f64 + Sync) -> f64 {
 /// The contacts' pressure (one third of the trace of the Love-Weber stress), Pa, compression
 /// positive; forces must be current.
 pub fn pressure<L: ContactLaw>(sys: &System, c: &Contacts<L>) -> f64 {
-    let virial = sum(c.pair_force.len(), |k| {
-        let f = &c.pair_force[k];
+    let virial = sum(c.pair_count(), |k| {
+        let f = c.pair_force(k);
         if f.norm_squared() > 0.0 {
             -f.dot(&sys.separation(k))
         } else {

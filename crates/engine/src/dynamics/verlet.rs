@@ -139,7 +139,7 @@ mod tests {
             worst = worst.max((energy(&sys) / e0 - 1.0).abs());
         }
         assert!(
-            c.pair_force.iter().all(|f| *f == Vector3::zeros()),
+            c.pair_forces().all(|f| f == Vector3::zeros()),
             "still touching"
         );
         let rebound = (sys.vel[1] - sys.vel[0]).x / v;

@@ -19,7 +19,7 @@ pub const ENERGY_RISE_LIMIT: f64 = 0.1;
 pub fn mechanical_energy<L: ContactLaw>(sys: &System, c: &Contacts<L>) -> f64 {
     let mut e = kinetic_energy(sys, L::FRICTIONAL) + normal_elastic_energy(sys, c).0;
     if L::FRICTIONAL {
-        for (k, f) in c.pair_force.iter().enumerate() {
+        for (k, f) in c.pair_forces().enumerate() {
             if f.norm_squared() == 0.0 {
                 continue;
             }
@@ -49,7 +49,7 @@ fn touching_and_sliding<L: ContactLaw>(
     c: &Contacts<L>,
 ) -> (HashSet<Pair>, Vec<Pair>) {
     let (mut touching, mut sliding) = (HashSet::new(), Vec::new());
-    for (k, f) in c.pair_force.iter().enumerate() {
+    for (k, f) in c.pair_forces().enumerate() {
         if f.norm_squared() == 0.0 {
             continue;
         }

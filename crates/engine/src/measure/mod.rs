@@ -17,7 +17,7 @@ use nalgebra::Matrix3;
 /// compression positive.
 pub fn stress_tensor<L: ContactLaw>(sys: &System, c: &Contacts<L>) -> Matrix3<f64> {
     let mut s = Matrix3::zeros();
-    for (k, f) in c.pair_force.iter().enumerate() {
+    for (k, f) in c.pair_forces().enumerate() {
         if f.norm_squared() > 0.0 {
             s += (-f) * sys.separation(k).transpose();
         }
@@ -49,7 +49,7 @@ pub fn contact_pairs<L: ContactLaw>(sys: &System, c: &Contacts<L>) -> Vec<(usize
     sys.nl
         .pairs
         .iter()
-        .zip(&c.pair_force)
+        .zip(c.pair_forces())
         .filter(|(_, f)| f.norm_squared() > 0.0)
         .map(|(p, _)| (p.i as usize, p.j as usize))
         .collect()
@@ -107,7 +107,7 @@ pub fn coordination_in(n: usize, pairs: &[(usize, usize)], dim: usize) -> (f64, 
 /// Mean magnitude of the per-pair contact force over touching pairs, N.
 pub fn mean_contact_force<L: ContactLaw>(c: &Contacts<L>) -> f64 {
     let (mut s, mut k) = (0.0, 0usize);
-    for f in &c.pair_force {
+    for f in c.pair_forces() {
         let m = f.norm();
         if m > 0.0 {
             s += m;
@@ -156,7 +156,7 @@ pub fn kinetic_energy(sys: &System, rotations: bool) -> f64 {
 pub fn normal_elastic_energy<L: ContactLaw>(sys: &System, c: &Contacts<L>) -> (f64, usize) {
     let (mut e, mut k) = (0.0, 0);
     for t in sys.touching(c) {
-        let f_n = -c.pair_force[t.k].dot(&t.d) / t.dist;
+        let f_n = -c.pair_force(t.k).dot(&t.d) / t.dist;
         e += 0.4 * f_n * t.delta;
         k += 1;
     }

@@ -8,12 +8,10 @@ use rayon::prelude::*;
 /// (forces current).
 /// A parallel maximum: the same bits on any number of threads.
 pub fn frictionless_dt_crit<L: ContactLaw>(sys: &System, c: &Contacts<L>) -> f64 {
-    let w = c
-        .pair_force
-        .par_iter()
-        .enumerate()
-        .filter(|(_, f)| f.norm_squared() > 0.0)
-        .map(|(k, _)| {
+    let w = (0..c.pair_count())
+        .into_par_iter()
+        .filter(|&k| c.pair_force(k).norm_squared() > 0.0)
+        .map(|k| {
             let t = sys.touch(k);
             let kn = c.law.normal_stiffness(t.delta, t.r_star);
             timestep::contact_omega(kn, 0.0, sys.mass[t.i], sys.mass[t.j])

@@ -30,7 +30,8 @@ pub trait ContactLaw: Sync + Send {
     }
     /// Advance the tangential force on grain i by one increment: `du` is the displacement of j's
     /// contact point relative to i's over the increment, `twist` the mean spin about `n` times the
-    /// increment (rad). Returns the tangential force on i and whether the contact slid (by
+    /// increment (rad). Returns the tangential force on i, which must be `stored_tangential` of
+    /// the updated history (the pair loop keeps only that), and whether the contact slid (by
     /// default none, never).
     #[inline(always)]
     fn tangential(

@@ -78,8 +78,9 @@ impl<'a> PairGeometry<'a> {
     }
 }
 
-/// The frictional pair loop: per pair the force on i, `n x F_t` and the half overlap (zero for
-/// pairs apart, whose history is cleared); with `advance` the tangential springs move by the
+/// The frictional pair loop: per pair the unit normal n, the normal force f_n and the half overlap
+/// (zero for pairs apart, whose history is cleared), the force on i being the stored tangential
+/// force F_t less n f_n (see [`Contacts::pair_force`]); with `advance` the tangential springs move by the
 /// relative contact-point velocity times `dt`. Returns how many contacts slid.
 pub(super) fn frictional<L: ContactLaw>(
     at: &PairGeometry<'_>,
@@ -91,17 +92,17 @@ pub(super) fn frictional<L: ContactLaw>(
     let law = &c.law;
     c.hist
         .par_chunks_mut(PAIR_CHUNK)
-        .zip(c.pair_force.par_chunks_mut(PAIR_CHUNK))
-        .zip(c.pair_arm.par_chunks_mut(PAIR_CHUNK))
+        .zip(c.pair_normal.par_chunks_mut(PAIR_CHUNK))
+        .zip(c.pair_normal_force.par_chunks_mut(PAIR_CHUNK))
         .zip(c.pair_half_overlap.par_chunks_mut(PAIR_CHUNK))
         .enumerate()
-        .map(|(chunk, (((hist, f), arm), hd))| {
+        .map(|(chunk, (((hist, normal), fnr), hd))| {
             let mut slid = 0;
             for m in 0..hist.len() {
                 let Some(g) = at.touching(chunk * PAIR_CHUNK + m) else {
                     hist[m] = L::History::default();
-                    f[m] = Vector3::zeros();
-                    arm[m] = Vector3::zeros();
+                    normal[m] = Vector3::zeros();
+                    fnr[m] = 0.0;
                     hd[m] = 0.0;
                     continue;
                 };
@@ -114,17 +115,16 @@ pub(super) fn frictional<L: ContactLaw>(
                 let geo = Geometry { n, delta, r_star };
                 let half = law.lever_offset(delta);
                 let (li, lj) = (ri - half, rj - half);
-                let (ft, s) = if advance {
+                if advance {
                     let v_rel = vel[j] - vel[i] - (omega[i] * li + omega[j] * lj).cross(&n);
                     let twist = 0.5 * (omega[i] + omega[j]).dot(&n) * dt;
-                    law.tangential(&mut hist[m], &geo, &(v_rel * dt), twist, f_n)
-                } else {
-                    (law.stored_tangential(&hist[m]), false)
-                };
-                f[m] = ft - n * f_n;
-                arm[m] = n.cross(&ft);
+                    // the returned force is the stored one, which the gather reads back
+                    let (_, s) = law.tangential(&mut hist[m], &geo, &(v_rel * dt), twist, f_n);
+                    slid += s as usize;
+                }
+                normal[m] = n;
+                fnr[m] = f_n;
                 hd[m] = half;
-                slid += s as usize;
             }
             slid
         })
@@ -134,7 +134,7 @@ pub(super) fn frictional<L: ContactLaw>(
 /// The frictionless pair loop: per pair the normal force on i (zero for pairs apart).
 pub(super) fn frictionless<L: ContactLaw>(at: &PairGeometry<'_>, c: &mut Contacts<L>) {
     let law = &c.law;
-    c.pair_force
+    c.normal_pair_force
         .par_chunks_mut(PAIR_CHUNK)
         .enumerate()
         .for_each(|(chunk, f)| {
@@ -154,7 +154,8 @@ pub(super) fn frictionless<L: ContactLaw>(at: &PairGeometry<'_>, c: &mut Contact
 
 /// Sum per-pair forces (and, for a frictional law, torques: each grain's lever is its radius
 /// less the half overlap) into grains in increasing pair order: the pairs where the grain is `j`
-/// (subtracted), then those where it is `i` (added).
+/// (subtracted), then those where it is `i` (added). A frictional pair's force F_t - n f_n and
+/// arm n x F_t are recomputed here from the stored F_t, n and f_n with the pair loop's arithmetic.
 pub(super) fn gather<L: ContactLaw>(
     c: &Contacts<L>,
     nl: &NeighborList,
@@ -162,11 +163,17 @@ pub(super) fn gather<L: ContactLaw>(
     force: &mut [Vector3<f64>],
     torque: &mut [Vector3<f64>],
 ) {
-    let (first, offsets, adj, pf) = (&nl.first, &nl.offsets, &nl.adjacency, &c.pair_force);
+    let (first, offsets, adj) = (&nl.first, &nl.offsets, &nl.adjacency);
     let as_j = |g: usize| &adj[offsets[g] as usize..offsets[g + 1] as usize];
     let as_i = |g: usize| first[g] as usize..first[g + 1] as usize;
     if L::FRICTIONAL {
-        let (arm, half) = (&c.pair_arm, &c.pair_half_overlap);
+        let (law, hist, normal) = (&c.law, &c.hist, &c.pair_normal);
+        let (fnr, half) = (&c.pair_normal_force, &c.pair_half_overlap);
+        // the force on i and n x F_t of pair k
+        let force_arm = |k: usize| {
+            let (ft, n) = (law.stored_tangential(&hist[k]), normal[k]);
+            (ft - n * fnr[k], n.cross(&ft))
+        };
         force
             .par_chunks_mut(GRAIN_CHUNK)
             .zip(torque.par_chunks_mut(GRAIN_CHUNK))
@@ -178,18 +185,21 @@ pub(super) fn gather<L: ContactLaw>(
                     let r = radius[g];
                     for &k in as_j(g) {
                         let k = k as usize;
-                        sf -= pf[k];
-                        st += arm[k] * (r - half[k]);
+                        let (pf, arm) = force_arm(k);
+                        sf -= pf;
+                        st += arm * (r - half[k]);
                     }
                     for k in as_i(g) {
-                        sf += pf[k];
-                        st += arm[k] * (r - half[k]);
+                        let (pf, arm) = force_arm(k);
+                        sf += pf;
+                        st += arm * (r - half[k]);
                     }
                     f[m] = sf;
                     t[m] = st;
                 }
             });
     } else {
+        let pf = &c.normal_pair_force;
         force
             .par_chunks_mut(GRAIN_CHUNK)
             .enumerate()
@@ -279,7 +289,7 @@ mod tests {
         let mut touching = 0;
         for t in sys.touching(&c) {
             touching += 1;
-            let (f, ft) = (c.pair_force[t.k], c.hist[t.k]);
+            let (f, ft) = (c.pair_force(t.k), c.hist[t.k]);
             let n = t.normal();
             want[t.i].0 += f;
             want[t.j].0 -= f;
@@ -287,7 +297,7 @@ mod tests {
             want[t.j].1 += n.cross(&ft) * (sys.radius[t.j] - 0.5 * t.delta);
         }
         assert!(touching > 500, "{touching}");
-        let scale = c.pair_force.iter().map(|f| f.norm()).fold(0.0, f64::max);
+        let scale = c.pair_forces().map(|f| f.norm()).fold(0.0, f64::max);
         for (g, (f, t)) in want.iter().enumerate() {
             assert!((sys.force[g] - f).norm() <= 1e-12 * scale, "grain {g}");
             assert!((sys.torque[g] - t).norm() <= 1e-12 * scale, "grain {g}");
