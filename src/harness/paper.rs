@@ -261,7 +261,7 @@ fn write_dumps(scene: &Scene, p: &Packing, dir: &Path) -> anyhow::Result<()> {
         if f.norm_squared() > 0.0 {
             let pr = sys.nl.pairs[k];
             let d = sys.separation(k);
-            let (i, j) = (pr.i as usize, pr.j as usize);
+            let (i, j) = (pr.i as usize, pr.j() as usize);
             contacts.push(DumpContact {
                 id1: sys.ids[i],
                 id2: sys.ids[j],

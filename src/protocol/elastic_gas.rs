@@ -98,7 +98,7 @@ fn touching(sys: &System, c: &Contacts<Hertz>, out: &mut Vec<(u32, u32)>) {
     out.clear();
     for (p, f) in sys.nl.pairs.iter().zip(c.pair_forces()) {
         if f.norm_squared() > 0.0 {
-            out.push((p.i, p.j));
+            out.push((p.i, p.j()));
         }
     }
     out.sort_unstable();

@@ -143,13 +143,6 @@ impl<L: ContactLaw> Contacts<L> {
     pub fn pair_forces(&self) -> impl Iterator<Item = Vector3<f64>> + '_ {
         (0..self.pair_count()).map(|k| self.pair_force(k))
     }
-
-    /// `n x F_t` of pair `k` of a frictional law: the torque on either grain per metre of its
-    /// lever arm.
-    #[inline(always)]
-    pub fn pair_arm(&self, k: usize) -> Vector3<f64> {
-        self.pair_normal[k].cross(&self.law.stored_tangential(&self.hist[k]))
-    }
 }
 
 impl System {
@@ -213,15 +206,14 @@ impl System {
     pub fn separation(&self, k: usize) -> Vector3<f64> {
         let p = &self.nl.pairs[k];
         let h = self.cell.matrix();
-        let im = Vector3::new(p.image[0] as f64, p.image[1] as f64, p.image[2] as f64);
-        self.pos[p.j as usize] + h * im - self.pos[p.i as usize]
+        self.pos[p.j() as usize] + h * image(p.image()) - self.pos[p.i as usize]
     }
 
     /// The geometry of list pair `k` (meaningful when it touches: `delta` > 0).
     #[inline(always)]
     pub fn touch(&self, k: usize) -> Touch {
         let p = &self.nl.pairs[k];
-        let (i, j) = (p.i as usize, p.j as usize);
+        let (i, j) = (p.i as usize, p.j() as usize);
         let d = self.separation(k);
         let dist = d.norm();
         let (ri, rj) = (self.radius[i], self.radius[j]);
@@ -280,7 +272,7 @@ impl System {
                     old_pairs[from..]
                         .iter()
                         .take_while(|q| q.i == p.i)
-                        .position(|q| q.j == p.j)
+                        .position(|q| q.j() == p.j())
                         .map(|k| old_hist[from + k])
                         .unwrap_or_default()
                 })
@@ -349,8 +341,8 @@ impl System {
             let (pos, radius, law) = (&self.pos, &self.radius, &contacts.law);
             let seps = &contacts.pair_normal;
             for (k, p) in self.nl.pairs.iter().enumerate() {
-                let (i, j) = (p.i as usize, p.j as usize);
-                let d = pos[j] + h * image(p.image) - pos[i];
+                let (i, j) = (p.i as usize, p.j() as usize);
+                let d = pos[j] + h * image(p.image()) - pos[i];
                 let dist = d.norm();
                 let delta = radius[i] + radius[j] - dist;
                 if delta <= 0.0 {

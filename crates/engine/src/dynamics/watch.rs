@@ -24,7 +24,7 @@ pub fn mechanical_energy<L: ContactLaw>(sys: &System, c: &Contacts<L>) -> f64 {
                 continue;
             }
             let p = &sys.nl.pairs[k];
-            let (ri, rj) = (sys.radius[p.i as usize], sys.radius[p.j as usize]);
+            let (ri, rj) = (sys.radius[p.i as usize], sys.radius[p.j() as usize]);
             let d = sys.separation(k);
             let n = d / d.norm();
             let f_t = f + n * (-f.dot(&n));
@@ -54,7 +54,7 @@ fn touching_and_sliding<L: ContactLaw>(
             continue;
         }
         let p = &sys.nl.pairs[k];
-        let key = (p.i as usize, p.j as usize);
+        let key = (p.i as usize, p.j() as usize);
         touching.insert(key);
         if L::FRICTIONAL {
             let d = sys.separation(k);

@@ -51,7 +51,7 @@ pub fn contact_pairs<L: ContactLaw>(sys: &System, c: &Contacts<L>) -> Vec<(usize
         .iter()
         .zip(c.pair_forces())
         .filter(|(_, f)| f.norm_squared() > 0.0)
-        .map(|(p, _)| (p.i as usize, p.j as usize))
+        .map(|(p, _)| (p.i as usize, p.j() as usize))
         .collect()
 }
 

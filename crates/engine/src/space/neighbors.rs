@@ -14,11 +14,51 @@ use rayon::prelude::*;
 pub struct Pair {
     /// First grain.
     pub i: u32,
+    /// `j << 5 | s`: the second grain (`j > i`, below 2^27) and its image's index
+    /// `s = (n_x + 1) + 3 (n_y + 1) + 9 (n_z + 1)` (8 bytes a pair rather than 12).
+    j_image: u32,
+}
+
+impl Pair {
+    /// Bits of `j_image` holding the image index.
+    const IMAGE_BITS: u32 = 5;
+
+    /// The pair of grains `i < j` (`j` below 2^27) with `j` seen through `image` (each entry
+    /// -1, 0 or 1).
+    pub fn new(i: u32, j: u32, image: [i8; 3]) -> Pair {
+        assert!(
+            j < 1 << (32 - Self::IMAGE_BITS),
+            "grain index {j} too large"
+        );
+        let s = image
+            .iter()
+            .rev()
+            .fold(0u32, |s, &a| 3 * s + (a + 1) as u32);
+        Pair {
+            i,
+            j_image: j << Self::IMAGE_BITS | s,
+        }
+    }
+
     /// Second grain (`j > i`).
-    pub j: u32,
-    /// Image of `j`: the separation is `x_j + h image - x_i` (each entry -1, 0 or 1 at a build,
+    #[inline(always)]
+    pub fn j(&self) -> u32 {
+        self.j_image >> Self::IMAGE_BITS
+    }
+
+    /// Index `(n_x + 1) + 3 (n_y + 1) + 9 (n_z + 1)` of the image, in 0..27.
+    #[inline(always)]
+    pub fn image_index(&self) -> usize {
+        (self.j_image & ((1 << Self::IMAGE_BITS) - 1)) as usize
+    }
+
+    /// Image n of `j`: the separation is `x_j + h n - x_i` (each entry -1, 0 or 1 at a build,
     /// since positions are wrapped into the cell then).
-    pub image: [i8; 3],
+    #[inline(always)]
+    pub fn image(&self) -> [i8; 3] {
+        let s = self.image_index();
+        [s % 3, s / 3 % 3, s / 9].map(|a| a as i8 - 1)
+    }
 }
 
 /// A Verlet list with the per-grain adjacency needed to gather pair forces in a fixed order.
@@ -134,11 +174,7 @@ impl NeighborList {
                             let d = pos[j as usize] + shift - pos[i];
                             let reach = radius[i] + radius[j as usize] + skin;
                             if d.norm_squared() < reach * reach {
-                                out.push(Pair {
-                                    i: i as u32,
-                                    j,
-                                    image,
-                                });
+                                out.push(Pair::new(i as u32, j, image));
                             }
                         }
                     }
@@ -171,7 +207,7 @@ impl NeighborList {
         let mut count = vec![0u32; n + 1];
         for p in &self.pairs {
             first[p.i as usize + 1] += 1;
-            count[p.j as usize + 1] += 1;
+            count[p.j() as usize + 1] += 1;
         }
         for k in 0..n {
             first[k + 1] += first[k];
@@ -180,8 +216,8 @@ impl NeighborList {
         let mut fill = count.clone();
         let mut adj = vec![0u32; self.pairs.len()];
         for (k, p) in self.pairs.iter().enumerate() {
-            adj[fill[p.j as usize] as usize] = k as u32;
-            fill[p.j as usize] += 1;
+            adj[fill[p.j() as usize] as usize] = k as u32;
+            fill[p.j() as usize] += 1;
         }
         self.first = first;
         self.offsets = count;
@@ -227,7 +263,7 @@ mod tests {
                 .map(|_| cell.to_cart(&Vector3::new(rng.gen(), rng.gen(), rng.gen())))
                 .collect();
             let nl = NeighborList::build(&pos, &r, &cell, 0.1);
-            let mut got: Vec<_> = nl.pairs.iter().map(|p| (p.i, p.j, p.image)).collect();
+            let mut got: Vec<_> = nl.pairs.iter().map(|p| (p.i, p.j(), p.image())).collect();
             got.sort();
             assert_eq!(got, brute(&pos, &r, &cell, 0.1), "L = {l}");
             // each grain's pairs: those where it is j (adjacency), then those where it is i
@@ -238,11 +274,11 @@ mod tests {
                 let want: Vec<u32> = (0..nl.pairs.len() as u32)
                     .filter(|&k| {
                         let p = nl.pairs[k as usize];
-                        p.i as usize == g || p.j as usize == g
+                        p.i as usize == g || p.j() as usize == g
                     })
                     .collect();
                 assert_eq!(mine, want, "grain {g}");
-                assert!(as_j.iter().all(|&k| nl.pairs[k as usize].j as usize == g));
+                assert!(as_j.iter().all(|&k| nl.pairs[k as usize].j() as usize == g));
             }
         }
     }

@@ -55,15 +55,14 @@ impl<'a> PairGeometry<'a> {
     /// The separation `x_j + h n - x_i` of a list pair.
     #[inline(always)]
     pub fn separation(&self, p: &Pair) -> Vector3<f64> {
-        let [a, b, c] = p.image.map(|a| (a + 1) as usize);
-        self.pos[p.j as usize] + self.shifts[a + 3 * b + 9 * c] - self.pos[p.i as usize]
+        self.pos[p.j() as usize] + self.shifts[p.image_index()] - self.pos[p.i as usize]
     }
 
     /// Pair `k` when it touches (|d| < r_i + r_j).
     #[inline(always)]
     pub fn touching(&self, k: usize) -> Option<Near> {
         let p = &self.pairs[k];
-        let (i, j) = (p.i as usize, p.j as usize);
+        let (i, j) = (p.i as usize, p.j() as usize);
         let d = self.separation(p);
         let (ri, rj) = (self.radius[i], self.radius[j]);
         let dist2 = d.norm_squared();
@@ -256,7 +255,7 @@ mod tests {
     fn the_looked_up_image_shift_gives_the_bits_of_the_matrix_product() {
         let sys = sheared();
         let at = PairGeometry::new(&sys);
-        let across = sys.nl.pairs.iter().filter(|p| p.image != [0; 3]).count();
+        let across = sys.nl.pairs.iter().filter(|p| p.image() != [0; 3]).count();
         assert!(across > 100 && sys.nl.pairs.len() > PAIR_CHUNK, "{across}");
         for (k, p) in sys.nl.pairs.iter().enumerate() {
             assert_eq!(at.separation(p), sys.separation(k), "pair {k}");
