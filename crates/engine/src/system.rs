@@ -51,12 +51,16 @@ pub struct Contacts<L: ContactLaw> {
     pub law: L,
     /// History per neighbor-list pair.
     pub hist: Vec<L::History>,
-    /// Force on grain i per pair (zero when not touching).
-    pub pair_force: Vec<Vector3<f64>>,
-    /// Per pair, `n x F_t`: the torque on either grain per metre of its lever arm (empty for a
-    /// frictionless law; between [`System::affine_strain`] and the next force evaluation, the
-    /// affine displacement of the pair's contact points).
-    pub pair_arm: Vec<Vector3<f64>>,
+    /// Force on grain i per pair (zero when not touching) of a frictionless law (empty for a
+    /// frictional one: read [`Contacts::pair_force`]).
+    pub normal_pair_force: Vec<Vector3<f64>>,
+    /// Per pair of a frictional law, the unit normal n from i to j (zero when not touching; empty
+    /// for a frictionless law; between [`System::affine_strain`] and the next force evaluation,
+    /// the affine displacement of the pair's contact points).
+    pub pair_normal: Vec<Vector3<f64>>,
+    /// Per pair of a frictional law, the normal force f_n, N (zero when not touching; empty for
+    /// a frictionless law): with the stored tangential force F_t the force on i is F_t - n f_n.
+    pub pair_normal_force: Vec<f64>,
     /// Per pair, half the overlap: each grain's lever arm is its radius less this (empty for a
     /// frictionless law).
     pub pair_half_overlap: Vec<f64>,
@@ -109,11 +113,35 @@ impl<L: ContactLaw> Contacts<L> {
         Contacts {
             law,
             hist: Vec::new(),
-            pair_force: Vec::new(),
-            pair_arm: Vec::new(),
+            normal_pair_force: Vec::new(),
+            pair_normal: Vec::new(),
+            pair_normal_force: Vec::new(),
             pair_half_overlap: Vec::new(),
             slid: 0,
         }
+    }
+
+    /// Pairs of the last force evaluation (the neighbor list's).
+    pub fn pair_count(&self) -> usize {
+        self.hist.len()
+    }
+
+    /// Force on grain i of pair `k` in the last force evaluation (zero when not touching): for a
+    /// frictional law F_t - n f_n, recomputed from the stored tangential force with the pair
+    /// loop's arithmetic, so the same bits the gather sums.
+    #[inline(always)]
+    pub fn pair_force(&self, k: usize) -> Vector3<f64> {
+        if L::FRICTIONAL {
+            self.law.stored_tangential(&self.hist[k])
+                - self.pair_normal[k] * self.pair_normal_force[k]
+        } else {
+            self.normal_pair_force[k]
+        }
+    }
+
+    /// [`Contacts::pair_force`] of every pair, in list order.
+    pub fn pair_forces(&self) -> impl Iterator<Item = Vector3<f64>> + '_ {
+        (0..self.pair_count()).map(|k| self.pair_force(k))
     }
 }
 
@@ -178,15 +206,14 @@ impl System {
     pub fn separation(&self, k: usize) -> Vector3<f64> {
         let p = &self.nl.pairs[k];
         let h = self.cell.matrix();
-        let im = Vector3::new(p.image[0] as f64, p.image[1] as f64, p.image[2] as f64);
-        self.pos[p.j as usize] + h * im - self.pos[p.i as usize]
+        self.pos[p.j() as usize] + h * image(p.image()) - self.pos[p.i as usize]
     }
 
     /// The geometry of list pair `k` (meaningful when it touches: `delta` > 0).
     #[inline(always)]
     pub fn touch(&self, k: usize) -> Touch {
         let p = &self.nl.pairs[k];
-        let (i, j) = (p.i as usize, p.j as usize);
+        let (i, j) = (p.i as usize, p.j() as usize);
         let d = self.separation(k);
         let dist = d.norm();
         let (ri, rj) = (self.radius[i], self.radius[j]);
@@ -207,11 +234,9 @@ impl System {
         &'a self,
         c: &'a Contacts<L>,
     ) -> impl Iterator<Item = Touch> + 'a {
-        c.pair_force
-            .iter()
-            .enumerate()
-            .filter(|(_, f)| f.norm_squared() > 0.0)
-            .map(move |(k, _)| self.touch(k))
+        (0..c.pair_count())
+            .filter(|&k| c.pair_force(k).norm_squared() > 0.0)
+            .map(move |k| self.touch(k))
     }
 
     /// Rebuild the neighbor list if needed, carrying each touching pair's history across.
@@ -223,10 +248,20 @@ impl System {
         }
         let cell = self.cell;
         self.pos.par_iter_mut().for_each(|x| *x = cell.wrap(x));
+        // The per-pair results start from zero on the new list (the next force evaluation writes
+        // them): free them first, so the old and the new list's storage do not add up.
+        contacts.normal_pair_force = Vec::new();
+        contacts.pair_normal = Vec::new();
+        contacts.pair_normal_force = Vec::new();
+        contacts.pair_half_overlap = Vec::new();
+        let carry = L::FRICTIONAL && contacts.hist.len() == self.nl.pairs.len();
+        if !carry {
+            contacts.hist = Vec::new();
+        }
         let old_pairs = std::mem::take(&mut self.nl.pairs);
         self.nl.rebuild(&self.pos, &self.radius, &self.cell);
         let np = self.nl.pairs.len();
-        contacts.hist = if L::FRICTIONAL && contacts.hist.len() == old_pairs.len() {
+        contacts.hist = if carry {
             // both lists are ordered by i: look each new pair up among the old pairs of its i
             let old_hist = &contacts.hist;
             self.nl
@@ -237,7 +272,7 @@ impl System {
                     old_pairs[from..]
                         .iter()
                         .take_while(|q| q.i == p.i)
-                        .position(|q| q.j == p.j)
+                        .position(|q| q.j() == p.j())
                         .map(|k| old_hist[from + k])
                         .unwrap_or_default()
                 })
@@ -245,10 +280,13 @@ impl System {
         } else {
             vec![L::History::default(); np]
         };
-        contacts.pair_force = vec![Vector3::zeros(); np];
+        drop(old_pairs);
         if L::FRICTIONAL {
-            contacts.pair_arm = vec![Vector3::zeros(); np];
+            contacts.pair_normal = vec![Vector3::zeros(); np];
+            contacts.pair_normal_force = vec![0.0; np];
             contacts.pair_half_overlap = vec![0.0; np];
+        } else {
+            contacts.normal_pair_force = vec![Vector3::zeros(); np];
         }
     }
 
@@ -292,18 +330,19 @@ impl System {
         self.refresh_neighbors(contacts);
         if L::FRICTIONAL {
             // relative displacement of the contact points: du = (F - I) d = -eps d, kept in
-            // `pair_arm` (rewritten by the next force evaluation) rather than in a vector of its own
+            // `pair_normal` (rewritten by the next force evaluation) rather than in a vector of its
+            // own
             for k in 0..self.nl.pairs.len() {
-                contacts.pair_arm[k] = -(eps * self.separation(k));
+                contacts.pair_normal[k] = -(eps * self.separation(k));
             }
             self.pos.iter_mut().for_each(|x| *x = f * *x);
             self.cell.deform(&f)?;
             let h = *self.cell.matrix();
             let (pos, radius, law) = (&self.pos, &self.radius, &contacts.law);
-            let seps = &contacts.pair_arm;
+            let seps = &contacts.pair_normal;
             for (k, p) in self.nl.pairs.iter().enumerate() {
-                let (i, j) = (p.i as usize, p.j as usize);
-                let d = pos[j] + h * image(p.image) - pos[i];
+                let (i, j) = (p.i as usize, p.j() as usize);
+                let d = pos[j] + h * image(p.image()) - pos[i];
                 let dist = d.norm();
                 let delta = radius[i] + radius[j] - dist;
                 if delta <= 0.0 {

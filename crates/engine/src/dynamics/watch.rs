@@ -19,12 +19,12 @@ pub const ENERGY_RISE_LIMIT: f64 = 0.1;
 pub fn mechanical_energy<L: ContactLaw>(sys: &System, c: &Contacts<L>) -> f64 {
     let mut e = kinetic_energy(sys, L::FRICTIONAL) + normal_elastic_energy(sys, c).0;
     if L::FRICTIONAL {
-        for (k, f) in c.pair_force.iter().enumerate() {
+        for (k, f) in c.pair_forces().enumerate() {
             if f.norm_squared() == 0.0 {
                 continue;
             }
             let p = &sys.nl.pairs[k];
-            let (ri, rj) = (sys.radius[p.i as usize], sys.radius[p.j as usize]);
+            let (ri, rj) = (sys.radius[p.i as usize], sys.radius[p.j() as usize]);
             let d = sys.separation(k);
             let n = d / d.norm();
             let f_t = f + n * (-f.dot(&n));
@@ -49,12 +49,12 @@ fn touching_and_sliding<L: ContactLaw>(
     c: &Contacts<L>,
 ) -> (HashSet<Pair>, Vec<Pair>) {
     let (mut touching, mut sliding) = (HashSet::new(), Vec::new());
-    for (k, f) in c.pair_force.iter().enumerate() {
+    for (k, f) in c.pair_forces().enumerate() {
         if f.norm_squared() == 0.0 {
             continue;
         }
         let p = &sys.nl.pairs[k];
-        let key = (p.i as usize, p.j as usize);
+        let key = (p.i as usize, p.j() as usize);
         touching.insert(key);
         if L::FRICTIONAL {
             let d = sys.separation(k);

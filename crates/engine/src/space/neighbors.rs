@@ -14,11 +14,51 @@ use rayon::prelude::*;
 pub struct Pair {
     /// First grain.
     pub i: u32,
+    /// `j << 5 | s`: the second grain (`j > i`, below 2^27) and its image's index
+    /// `s = (n_x + 1) + 3 (n_y + 1) + 9 (n_z + 1)` (8 bytes a pair rather than 12).
+    j_image: u32,
+}
+
+impl Pair {
+    /// Bits of `j_image` holding the image index.
+    const IMAGE_BITS: u32 = 5;
+
+    /// The pair of grains `i < j` (`j` below 2^27) with `j` seen through `image` (each entry
+    /// -1, 0 or 1).
+    pub fn new(i: u32, j: u32, image: [i8; 3]) -> Pair {
+        assert!(
+            j < 1 << (32 - Self::IMAGE_BITS),
+            "grain index {j} too large"
+        );
+        let s = image
+            .iter()
+            .rev()
+            .fold(0u32, |s, &a| 3 * s + (a + 1) as u32);
+        Pair {
+            i,
+            j_image: j << Self::IMAGE_BITS | s,
+        }
+    }
+
     /// Second grain (`j > i`).
-    pub j: u32,
-    /// Image of `j`: the separation is `x_j + h image - x_i` (each entry -1, 0 or 1 at a build,
+    #[inline(always)]
+    pub fn j(&self) -> u32 {
+        self.j_image >> Self::IMAGE_BITS
+    }
+
+    /// Index `(n_x + 1) + 3 (n_y + 1) + 9 (n_z + 1)` of the image, in 0..27.
+    #[inline(always)]
+    pub fn image_index(&self) -> usize {
+        (self.j_image & ((1 << Self::IMAGE_BITS) - 1)) as usize
+    }
+
+    /// Image n of `j`: the separation is `x_j + h n - x_i` (each entry -1, 0 or 1 at a build,
     /// since positions are wrapped into the cell then).
-    pub image: [i8; 3],
+    #[inline(always)]
+    pub fn image(&self) -> [i8; 3] {
+        let s = self.image_index();
+        [s % 3, s / 3 % 3, s / 9].map(|a| a as i8 - 1)
+    }
 }
 
 /// A Verlet list with the per-grain adjacency needed to gather pair forces in a fixed order.
@@ -28,8 +68,11 @@ pub struct NeighborList {
     pub pairs: Vec<Pair>,
     /// Skin added to the contact distance r_i + r_j, m.
     pub skin: f64,
-    /// For grain k, `adjacency[offsets[k]..offsets[k+1]]` are `2 * pair + side`, side 0 when k is
-    /// the pair's `i` and 1 when it is `j`, in increasing pair order.
+    /// Pairs `first[k]..first[k + 1]` are those whose `i` is grain k (the list is ordered by `i`).
+    pub first: Vec<u32>,
+    /// For grain k, `adjacency[offsets[k]..offsets[k + 1]]` are the pairs whose `j` is k, in
+    /// increasing order: all of them come before the pairs whose `i` is k, so these then
+    /// `first[k]..first[k + 1]` are grain k's pairs in increasing pair order.
     pub offsets: Vec<u32>,
     /// See `offsets`.
     pub adjacency: Vec<u32>,
@@ -45,6 +88,7 @@ impl NeighborList {
         let mut nl = NeighborList {
             pairs: Vec::new(),
             skin,
+            first: Vec::new(),
             offsets: Vec::new(),
             adjacency: Vec::new(),
             ref_pos: Vec::new(),
@@ -70,6 +114,10 @@ impl NeighborList {
     /// Rebuild from wrapped positions.
     pub fn rebuild(&mut self, pos: &[Vector3<f64>], radius: &[f64], cell: &Cell) {
         let n = pos.len();
+        // the old lookups are not needed for the new list: free them before it is built
+        self.first = Vec::new();
+        self.offsets = Vec::new();
+        self.adjacency = Vec::new();
         let rmax = radius.iter().cloned().fold(0.0, f64::max);
         let cutoff = 2.0 * rmax + self.skin;
         let widths = cell.perpendicular_widths();
@@ -126,11 +174,7 @@ impl NeighborList {
                             let d = pos[j as usize] + shift - pos[i];
                             let reach = radius[i] + radius[j as usize] + skin;
                             if d.norm_squared() < reach * reach {
-                                out.push(Pair {
-                                    i: i as u32,
-                                    j,
-                                    image,
-                                });
+                                out.push(Pair::new(i as u32, j, image));
                             }
                         }
                     }
@@ -152,28 +196,30 @@ impl NeighborList {
             .collect();
         self.pairs = per_chunk.concat();
         self.build_adjacency(n);
-        self.ref_pos = pos.to_vec();
+        self.ref_pos.clear();
+        self.ref_pos.extend_from_slice(pos);
         self.ref_h = h;
         self.builds += 1;
     }
 
     fn build_adjacency(&mut self, n: usize) {
+        let mut first = vec![0u32; n + 1];
         let mut count = vec![0u32; n + 1];
         for p in &self.pairs {
-            count[p.i as usize + 1] += 1;
-            count[p.j as usize + 1] += 1;
+            first[p.i as usize + 1] += 1;
+            count[p.j() as usize + 1] += 1;
         }
         for k in 0..n {
+            first[k + 1] += first[k];
             count[k + 1] += count[k];
         }
         let mut fill = count.clone();
-        let mut adj = vec![0u32; 2 * self.pairs.len()];
+        let mut adj = vec![0u32; self.pairs.len()];
         for (k, p) in self.pairs.iter().enumerate() {
-            for (side, g) in [(0u32, p.i), (1u32, p.j)] {
-                adj[fill[g as usize] as usize] = 2 * k as u32 + side;
-                fill[g as usize] += 1;
-            }
+            adj[fill[p.j() as usize] as usize] = k as u32;
+            fill[p.j() as usize] += 1;
         }
+        self.first = first;
         self.offsets = count;
         self.adjacency = adj;
     }
@@ -217,11 +263,23 @@ mod tests {
                 .map(|_| cell.to_cart(&Vector3::new(rng.gen(), rng.gen(), rng.gen())))
                 .collect();
             let nl = NeighborList::build(&pos, &r, &cell, 0.1);
-            let mut got: Vec<_> = nl.pairs.iter().map(|p| (p.i, p.j, p.image)).collect();
+            let mut got: Vec<_> = nl.pairs.iter().map(|p| (p.i, p.j(), p.image())).collect();
             got.sort();
             assert_eq!(got, brute(&pos, &r, &cell, 0.1), "L = {l}");
-            // adjacency lists each pair twice, once per side
-            assert_eq!(nl.adjacency.len(), 2 * nl.pairs.len());
+            // each grain's pairs: those where it is j (adjacency), then those where it is i
+            for g in 0..n {
+                let as_j = &nl.adjacency[nl.offsets[g] as usize..nl.offsets[g + 1] as usize];
+                let mut mine: Vec<u32> = as_j.to_vec();
+                mine.extend(nl.first[g]..nl.first[g + 1]);
+                let want: Vec<u32> = (0..nl.pairs.len() as u32)
+                    .filter(|&k| {
+                        let p = nl.pairs[k as usize];
+                        p.i as usize == g || p.j() as usize == g
+                    })
+                    .collect();
+                assert_eq!(mine, want, "grain {g}");
+                assert!(as_j.iter().all(|&k| nl.pairs[k as usize].j() as usize == g));
+            }
         }
     }
 }
