@@ -188,9 +188,11 @@ fn prepare_reaches_the_target(out: &std::path::Path, codes: &[&dyn BenchCode]) {
     assert_eq!(got, expected, "one prepare row per code that has the stage");
     for r in &rows {
         assert_eq!((r["stage"].as_str(), r["n"].as_str()), ("prepare", "300"));
-        // the compression from phi 0.3 takes tens of thousands of steps in any code
+        // from phi 0.3: crossdem's box-FIRE jams the gas in thousands of steps, LAMMPS's damped
+        // compression at 200 1/s takes tens of thousands
+        let least = if r["code"] == "crossdem" { 1e3 } else { 1e4 };
         assert!(
-            num(r, "steps") > 1e4,
+            num(r, "steps") > least,
             "{} prepare: {} steps",
             r["code"],
             r["steps"]

@@ -42,12 +42,13 @@ pub struct BenchArgs {
     /// Untimed warm-up steps before them.
     #[arg(long, default_value_t = 20)]
     pub warmup: u64,
-    /// Stages to run, comma-separated: frictional, frictionless, affine_relax, prepare (from the
-    /// default packing's gas to a static packing at its pressure; not run with --packing).
+    /// Stages to run, comma-separated: frictional, frictionless, affine_relax, and prepare when
+    /// asked for (from the default packing's gas to a static packing at its pressure, crossdem
+    /// against LAMMPS; LAMMPS's damped route takes hours at N = 10^4; not run with --packing).
     #[arg(
         long,
         value_delimiter = ',',
-        default_value = "frictional,frictionless,affine_relax,prepare",
+        default_value = "frictional,frictionless,affine_relax",
         value_parser = parse_stage
     )]
     pub stages: Vec<Stage>,
