@@ -23,13 +23,14 @@ impl Pair {
     /// Bits of `j_image` holding the image index.
     const IMAGE_BITS: u32 = 5;
 
-    /// The pair of grains `i < j` (`j` below 2^27) with `j` seen through `image` (each entry
-    /// -1, 0 or 1).
+    /// Grains a list can hold: `j` must fit above the image bits.
+    pub const MAX_GRAINS: usize = 1 << (32 - Self::IMAGE_BITS);
+
+    /// The pair of grains `i < j` (`j` below [`Pair::MAX_GRAINS`], which the list build checks
+    /// once) with `j` seen through `image` (each entry -1, 0 or 1).
+    #[inline(always)]
     pub fn new(i: u32, j: u32, image: [i8; 3]) -> Pair {
-        assert!(
-            j < 1 << (32 - Self::IMAGE_BITS),
-            "grain index {j} too large"
-        );
+        debug_assert!((j as usize) < Self::MAX_GRAINS);
         let s = image
             .iter()
             .rev()
@@ -114,6 +115,11 @@ impl NeighborList {
     /// Rebuild from wrapped positions.
     pub fn rebuild(&mut self, pos: &[Vector3<f64>], radius: &[f64], cell: &Cell) {
         let n = pos.len();
+        assert!(
+            n <= Pair::MAX_GRAINS,
+            "{n} grains: a neighbor list holds at most {}",
+            Pair::MAX_GRAINS
+        );
         // the old lookups are not needed for the new list: free them before it is built
         self.first = Vec::new();
         self.offsets = Vec::new();
