@@ -5,9 +5,11 @@
 use super::codes_args::CodesArgs;
 use super::common::{check_range, named};
 use crate::codes::bench::{all, Stage};
-use crate::harness::bench::{bench_side_by_side, scene_for, BenchReport, BenchSettings, Measured};
+use crate::harness::bench::{
+    bench_side_by_side, scene_for, BenchReport, BenchSettings, Measured, Reload,
+};
 use crate::harness::bench_prepare::METHOD;
-use crate::io::InputError;
+use crate::io::{read_any, InputError};
 use crate::io::{write_atomic, Packing, PackingFile};
 use crate::material::Material;
 use crate::physics::Law;
@@ -236,11 +238,17 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
     for line in &missing {
         eprintln!("not run: {line}");
     }
-    let (packing, job) = match given {
-        Some((p, _)) => (p, None),
+    // crossdem's stages read the packing again rather than hold it beside their System
+    let (packing, job, reload): (_, _, Reload) = match given {
+        Some((p, path)) => {
+            let options = a.codes.format.options()?;
+            (p, None, Box::new(move || Ok(read_any(&path, &options)?)))
+        }
         None => {
             let job = default_job(a.n, physics.material, &a.out);
-            (default_packing(&job)?, Some(job))
+            let file = job.dir.join("packing.csv");
+            let p = default_packing(&job)?;
+            (p, Some(job), Box::new(move || Ok(Packing::read(&file)?)))
         }
     };
     if job.is_none() && a.stages.contains(&Stage::Prepare) {
@@ -260,8 +268,9 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
         work_dir: a.out.join("runs"),
         timeout: Duration::from_secs_f64(a.timeout),
         progress: super::progress::Bars::reporter(),
+        reload,
     };
-    let report = bench_side_by_side(&settings)?;
+    let report = bench_side_by_side(settings)?;
     print_report(&report, a.threads);
     write_atomic(
         &a.out.join("bench.csv"),

@@ -151,10 +151,30 @@ fn measured(
     }
 }
 
-fn step_stage<L: ContactLaw>(scene: &BenchScene, law: L, stage: Stage) -> CodeRun {
+/// Reads the scene's packing for one of crossdem's stages.
+type Load<'a> = &'a (dyn Fn() -> anyhow::Result<Packing> + Sync);
+
+/// The System of a stage, built from a packing that is dropped before the stage's memory is
+/// measured, and the initial velocities.
+fn stage_system(
+    load: Load,
+    spec: &TestSpec,
+) -> anyhow::Result<(System, Vec<nalgebra::Vector3<f64>>)> {
+    let packing = load()?;
+    let sys = System::from_packing(&packing, &spec.material, spec.skin);
+    let vel = initial_velocities(&packing, spec.dt);
+    Ok((sys, vel))
+}
+
+fn step_stage<L: ContactLaw>(
+    scene: &BenchScene,
+    load: Load,
+    law: L,
+    stage: Stage,
+) -> anyhow::Result<CodeRun> {
     let spec = scene.spec_for(stage);
-    let mut sys = System::from_packing(&scene.packing, &spec.material, spec.skin);
-    sys.vel = scene.velocities();
+    let (mut sys, vel) = stage_system(load, &spec)?;
+    sys.vel = vel;
     let mut c = Contacts::new(law);
     sys.compute_forces(&mut c, spec.dt, false);
     reset_peak_rss();
@@ -166,7 +186,7 @@ fn step_stage<L: ContactLaw>(scene: &BenchScene, law: L, stage: Stage) -> CodeRu
         verlet_step(&mut sys, &mut c, spec.dt, Damping::None);
     }
     let loop_s = t.elapsed().as_secs_f64();
-    CodeRun {
+    Ok(CodeRun {
         timing: crate::codes::bench::CodeTiming {
             loop_s,
             steps: scene.steps,
@@ -175,17 +195,17 @@ fn step_stage<L: ContactLaw>(scene: &BenchScene, law: L, stage: Stage) -> CodeRu
             imbalance: f64::NAN,
         },
         peak_rss_bytes: peak_rss_bytes(),
-    }
+    })
 }
 
 /// crossdem's `affine_relax`: the moduli tests' uniaxial +e affine step (tangential springs
 /// loaded with the affine displacement) and relaxation by the default method (local damping 0.7
 /// with friction), timed together.
-fn affine_relax_stage(scene: &BenchScene) -> anyhow::Result<CodeRun> {
+fn affine_relax_stage(scene: &BenchScene, load: Load) -> anyhow::Result<CodeRun> {
     let spec = scene.spec_for(Stage::AffineRelax);
     let m = &spec.material;
     let law = HertzMindlin::from_material(m, spec.alpha, spec.friction);
-    let mut sys = System::from_packing(&scene.packing, m, spec.skin);
+    let (mut sys, _) = stage_system(load, &spec)?;
     let mut c = Contacts::new(law);
     sys.compute_forces(&mut c, spec.dt, false);
     reset_peak_rss();
@@ -215,10 +235,12 @@ fn affine_relax_stage(scene: &BenchScene) -> anyhow::Result<CodeRun> {
     })
 }
 
-/// crossdem's `stages` on the current rayon pool; `prepare` runs `job` from the scene's gas in
-/// `work_dir/crossdem_prepare_p1_tT` (skipped without a job or a gas).
-pub fn bench_engine(
+/// crossdem's `stages` on the current rayon pool, each on the packing `load` gives (of `n`
+/// grains); `prepare` runs `job` from the scene's gas in `work_dir/crossdem_prepare_p1_tT`
+/// (skipped without a job or a gas).
+fn bench_engine(
     scene: &BenchScene,
+    (load, n): (Load, usize),
     stages: &[Stage],
     job: Option<&PrepareJob>,
     work_dir: &Path,
@@ -230,10 +252,10 @@ pub fn bench_engine(
         let run = match (stage, job, &scene.prepare) {
             (Stage::Frictional, ..) => {
                 let fr = HertzMindlin::from_material(m, scene.spec.alpha, scene.spec.friction);
-                step_stage(scene, fr, stage)
+                step_stage(scene, load, fr, stage)?
             }
-            (Stage::Frictionless, ..) => step_stage(scene, Hertz::from_material(m), stage),
-            (Stage::AffineRelax, ..) => affine_relax_stage(scene)?,
+            (Stage::Frictionless, ..) => step_stage(scene, load, Hertz::from_material(m), stage)?,
+            (Stage::AffineRelax, ..) => affine_relax_stage(scene, load)?,
             (Stage::Prepare, Some(job), Some(ps)) => {
                 let dir = work_dir.join(format!("crossdem_prepare_p1_t{threads}"));
                 crossdem_prepare(job, ps, &dir)?
@@ -243,7 +265,7 @@ pub fn bench_engine(
         out.push(measured(
             "crossdem",
             stage,
-            stage_n(scene, stage),
+            stage_n(scene, n, stage),
             (1, threads),
             run,
         ));
@@ -251,13 +273,16 @@ pub fn bench_engine(
     Ok(out)
 }
 
-/// The grains of a stage's runs: the gas's for `prepare`, the packing's otherwise.
-fn stage_n(scene: &BenchScene, stage: Stage) -> usize {
+/// The grains of a stage's runs: the gas's for `prepare`, the packing's (`n`) otherwise.
+fn stage_n(scene: &BenchScene, n: usize, stage: Stage) -> usize {
     match (stage, &scene.prepare) {
         (Stage::Prepare, Some(ps)) => ps.gas.len(),
-        _ => scene.packing.len(),
+        _ => n,
     }
 }
+
+/// Reads a benchmark scene's packing again from its file, the same bits as the scene's.
+pub type Reload = Box<dyn Fn() -> anyhow::Result<Packing> + Sync>;
 
 /// What [`bench_side_by_side`] runs.
 pub struct BenchSettings {
@@ -278,6 +303,10 @@ pub struct BenchSettings {
     pub timeout: Duration,
     /// Where each code run is announced as it starts.
     pub progress: Reporter,
+    /// Reads the scene's packing again (from its file, the same bits): the scene lets go of its
+    /// packing while crossdem's stages run, each stage reads it and drops it once its System is
+    /// built, so that their memory is the System's alone (the packing is 40 bytes per grain).
+    pub reload: Reload,
 }
 
 /// Everything measured.
@@ -293,19 +322,35 @@ pub struct BenchReport {
 }
 
 /// Run crossdem and every installed code in `s.codes` on the scene.
-pub fn bench_side_by_side(s: &BenchSettings) -> anyhow::Result<BenchReport> {
-    let mut scene = s.scene.clone();
+pub fn bench_side_by_side(s: BenchSettings) -> anyhow::Result<BenchReport> {
+    let mut scene = s.scene;
     if let (Some(job), true) = (&s.prepare, s.stages.contains(&Stage::Prepare)) {
         scene.prepare = Some(prepare_scene(job)?);
     }
-    let scene = &scene;
+    let n = scene.packing.len();
+    // read again after crossdem's stages (the codes write their inputs from it)
+    scene.packing = Packing {
+        ids: Vec::new(),
+        pos: Vec::new(),
+        radius: Vec::new(),
+        cell: scene.packing.cell,
+        meta: Default::default(),
+    };
     let mut all = Vec::new();
     for t in 1..=s.threads {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(t).build()?;
-        all.extend(
-            pool.install(|| bench_engine(scene, &s.stages, s.prepare.as_ref(), &s.work_dir))?,
-        );
+        all.extend(pool.install(|| {
+            bench_engine(
+                &scene,
+                (s.reload.as_ref(), n),
+                &s.stages,
+                s.prepare.as_ref(),
+                &s.work_dir,
+            )
+        })?);
     }
+    scene.packing = (s.reload)()?;
+    let scene = &scene;
     let mut skipped = Vec::new();
     for &code in &s.codes {
         if !is_installed(code) {
@@ -335,7 +380,7 @@ pub fn bench_side_by_side(s: &BenchSettings) -> anyhow::Result<BenchReport> {
                 all.push(measured(
                     code.name(),
                     stage,
-                    stage_n(scene, stage),
+                    stage_n(scene, n, stage),
                     cfg,
                     run,
                 ));

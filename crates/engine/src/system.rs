@@ -9,7 +9,7 @@ use crate::physics::{ContactLaw, Geometry};
 use crate::space::{Cell, NeighborList};
 use crate::EngineError;
 use nalgebra::{Matrix3, Vector3};
-use pairs::PairGeometry;
+pub use pairs::PairGeometry;
 use rayon::prelude::*;
 
 mod pairs;
@@ -66,6 +66,13 @@ pub struct Contacts<L: ContactLaw> {
     pub pair_half_overlap: Vec<f64>,
     /// Contacts that slid in the last force evaluation.
     pub slid: usize,
+    /// Whether the frictionless pair loop also sums the virial into [`Contacts::virial`] (box
+    /// FIRE turns it on; off, the loop does no more than the forces).
+    pub sum_virial: bool,
+    /// With a frictionless law and `sum_virial`, the virial -sum f . d over the touching pairs of
+    /// the last force evaluation (f the force on i, d = x_j - x_i), N m, summed by the pair loop;
+    /// `None` otherwise.
+    pub virial: Option<f64>,
 }
 
 /// A touching pair of the last force evaluation, with its geometry computed once: the list
@@ -118,6 +125,8 @@ impl<L: ContactLaw> Contacts<L> {
             pair_normal_force: Vec::new(),
             pair_half_overlap: Vec::new(),
             slid: 0,
+            sum_virial: false,
+            virial: None,
         }
     }
 
@@ -301,11 +310,14 @@ impl System {
     ) {
         self.refresh_neighbors(contacts);
         let at = PairGeometry::new(self);
-        contacts.slid = if L::FRICTIONAL {
-            pairs::frictional(&at, contacts, (&self.vel, &self.omega), dt, advance)
+        (contacts.slid, contacts.virial) = if L::FRICTIONAL {
+            let slid = pairs::frictional(&at, contacts, (&self.vel, &self.omega), dt, advance);
+            (slid, None)
+        } else if contacts.sum_virial {
+            (0, Some(pairs::frictionless::<L, true>(&at, contacts)))
         } else {
-            pairs::frictionless(&at, contacts);
-            0
+            pairs::frictionless::<L, false>(&at, contacts);
+            (0, None)
         };
         let nl = &self.nl;
         pairs::gather(

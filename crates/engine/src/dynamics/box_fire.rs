@@ -19,7 +19,7 @@
 
 use super::verlet::{half_kick, Damping};
 use crate::physics::ContactLaw;
-use crate::system::{Contacts, System};
+use crate::system::{Contacts, PairGeometry, System};
 use crate::EngineError;
 use nalgebra::Matrix3;
 use rayon::prelude::*;
@@ -36,16 +36,46 @@ fn sum(n: usize, f: impl Fn(usize) -> f64 + Sync) -> f64 {
     parts.iter().sum()
 }
 
-/// The contacts' pressure (one third of the trace of the Love-Weber stress), Pa, compression
-/// positive; forces must be current.
-pub fn pressure<L: ContactLaw>(sys: &System, c: &Contacts<L>) -> f64 {
-    let virial = sum(c.pair_count(), |k| {
-        let f = c.pair_force(k);
-        if f.norm_squared() > 0.0 {
-            -f.dot(&sys.separation(k))
-        } else {
-            0.0
+/// Three sums over `0..n` of `f` in one pass, each in fixed chunks summed in order: the bits of
+/// three calls of [`sum`].
+fn sum3(n: usize, f: impl Fn(usize) -> [f64; 3] + Sync) -> [f64; 3] {
+    let parts: Vec<[f64; 3]> = (0..n.div_ceil(CHUNK))
+        .into_par_iter()
+        .map(|c| {
+            // -0.0: where `Iterator::sum` of f64 starts
+            let mut s = [-0.0; 3];
+            for i in c * CHUNK..((c + 1) * CHUNK).min(n) {
+                let v = f(i);
+                for (s, v) in s.iter_mut().zip(v) {
+                    *s += v;
+                }
+            }
+            s
+        })
+        .collect();
+    let mut s = [-0.0; 3];
+    for p in &parts {
+        for (s, v) in s.iter_mut().zip(p) {
+            *s += v;
         }
+    }
+    s
+}
+
+/// The contacts' pressure (one third of the trace of the Love-Weber stress), Pa, compression
+/// positive; forces must be current. The pair loop's virial where it summed one
+/// ([`Contacts::virial`]: a frictionless law with `sum_virial`), otherwise a sum over the pairs.
+pub fn pressure<L: ContactLaw>(sys: &System, c: &Contacts<L>) -> f64 {
+    let virial = c.virial.unwrap_or_else(|| {
+        let at = PairGeometry::new(sys);
+        sum(c.pair_count(), |k| {
+            let f = c.pair_force(k);
+            if f.norm_squared() > 0.0 {
+                -f.dot(&at.separation_of(k))
+            } else {
+                0.0
+            }
+        })
     });
     virial / (3.0 * sys.cell.volume())
 }
@@ -90,7 +120,8 @@ pub struct BoxFire {
 
 impl BoxFire {
     /// The state at rest for target pressure `target` (Pa), starting at step `dt` and growing up
-    /// to `dt_max`; evaluates the forces (they are current on return).
+    /// to `dt_max`; turns on the pair loop's virial (`c.sum_virial`: each step needs the
+    /// pressure) and evaluates the forces (they are current on return).
     pub fn new<L: ContactLaw>(
         sys: &mut System,
         c: &mut Contacts<L>,
@@ -101,6 +132,7 @@ impl BoxFire {
         let n = sys.len().max(1) as f64;
         let diameter = 2.0 * sys.radius.iter().sum::<f64>() / n;
         sys.vel.par_iter_mut().for_each(|v| v.fill(0.0));
+        c.sum_virial = true;
         sys.compute_forces(c, 0.0, false);
         BoxFire {
             target,
@@ -136,10 +168,14 @@ impl BoxFire {
         c: &mut Contacts<L>,
     ) -> Result<(), EngineError> {
         let fc = self.cell_force(sys);
-        let n = sys.len();
-        let power = sum(n, |i| sys.force[i].dot(&sys.vel[i])) + fc * self.cell_vel;
+        let (force, vel) = (&sys.force, &sys.vel);
+        let [power, v2, f2] = sum3(sys.len(), |i| {
+            let (f, v) = (&force[i], &vel[i]);
+            [f.dot(v), v.norm_squared(), f.norm_squared()]
+        });
+        let power = power + fc * self.cell_vel;
         if power > 0.0 {
-            self.mix(sys, fc);
+            self.mix(sys, fc, (v2, f2));
             self.n_positive += 1;
             if self.n_positive > self.n_delay {
                 self.dt = (self.dt * self.f_inc).min(self.dt_max);
@@ -165,11 +201,11 @@ impl BoxFire {
         Ok(())
     }
 
-    /// v <- (1 - alpha) v + alpha |v| F / |F|, the norms over grains and cell together.
-    fn mix(&mut self, sys: &mut System, fc: f64) {
-        let n = sys.len();
-        let v2 = sum(n, |i| sys.vel[i].norm_squared()) + self.cell_vel * self.cell_vel;
-        let f2 = sum(n, |i| sys.force[i].norm_squared()) + fc * fc;
+    /// v <- (1 - alpha) v + alpha |v| F / |F|, the norms over grains and cell together (`v2`,
+    /// `f2`: the grains' sums of |v|^2 and |F|^2).
+    fn mix(&mut self, sys: &mut System, fc: f64, (v2, f2): (f64, f64)) {
+        let v2 = v2 + self.cell_vel * self.cell_vel;
+        let f2 = f2 + fc * fc;
         if f2 == 0.0 {
             return;
         }
@@ -206,6 +242,39 @@ mod tests {
     use crate::material::Material;
     use crate::measure::{frictionless_dt_crit, stress_tensor};
     use crate::physics::Hertz;
+
+    #[test]
+    fn the_pair_loops_virial_is_the_love_weber_pressure() {
+        // a shaken crystal (forces of many sizes and directions): the pressure from the pair
+        // loop's virial, asked for by box FIRE, against the trace of the stress tensor summed
+        // over the pairs; without the request the loop sums none
+        let mut p = fcc(3, 1e-4, 2e-3);
+        for (i, x) in p.pos.iter_mut().enumerate() {
+            x.x += 3e-7 * (1.7 * i as f64).sin();
+            x.z += 2e-7 * (0.9 * i as f64).cos();
+        }
+        let m = Material::default();
+        let mut sys = System::from_packing(&p, &m, 1e-5);
+        let mut c = Contacts::new(Hertz::from_material(&m));
+        sys.compute_forces(&mut c, 0.0, false);
+        assert_eq!(c.virial, None);
+        let love_weber = stress_tensor(&sys, &c).trace() / 3.0;
+        assert_eq!(pressure(&sys, &c), {
+            let at = PairGeometry::new(&sys);
+            let w: f64 = (0..c.pair_count())
+                .map(|k| -c.pair_force(k).dot(&at.separation_of(k)))
+                .sum();
+            w / (3.0 * sys.cell.volume())
+        });
+        let dt = frictionless_dt_crit(&sys, &c);
+        let fire = BoxFire::new(&mut sys, &mut c, 2.0 * love_weber, dt, dt);
+        assert!(c.sum_virial && c.virial.is_some());
+        assert!(
+            (fire.pressure / love_weber - 1.0).abs() < 1e-13,
+            "{} against {love_weber}",
+            fire.pressure
+        );
+    }
 
     #[test]
     fn the_cell_follows_the_target_pressure_of_a_crystal() {

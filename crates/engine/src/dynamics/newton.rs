@@ -4,28 +4,29 @@
 //! Linearised about the current state (forces f0, pressure p0), translations u and an isotropic
 //! strain e (compression positive, F = (1 - e) I) give forces f0 - H u + e g and pressure
 //! p0 + b(u) + e a, with H the Hessian the exact solver assembles ([`crate::linear::assemble`]:
-//! rattlers left out, one grain pinned per cluster), g its coupling to the unit isotropic strain,
-//! a the affine pressure change and b the pressure change of a displacement. One sparse Cholesky
-//! factor of H solves H u1 = f0 and H u2 = g; the step is u = u1 + e u2 with e from the pressure
-//! equation. Where H is not positive definite (an indefinite or singular Hessian: a contact
-//! about to open, a floppy mode) the factor is taken of H + s D, D the diagonal of H, with the
-//! shift s raised tenfold from 1e-8 until it exists (up to the caller's largest shift; beyond it the
-//! step is not taken and reported unfactored). Rattlers, outside H, step along their net
-//! force over the summed normal stiffness of their contacts. A backtracking line search on the merit
-//! imbalance + |p / P - 1| keeps the step that lowers it (full, half, quarter, ...); a step that
-//! lowers it at none of them is undone and reported, so the caller can relax further by FIRE
-//! and try again.
+//! rattlers left out, one grain pinned per cluster), g its coupling to the unit isotropic strain, a
+//! the affine pressure change and b the pressure change of a displacement. One sparse Cholesky
+//! factor of H (in the exact solver's ordering) solves H u1 = f0 and H u2 = g; the step is
+//! u = u1 + e u2 with e from the pressure equation. Where H is not positive definite (an indefinite
+//! or singular Hessian: a contact about to open, a floppy mode) the factor is taken of H + s D, D
+//! the diagonal of H, with the shift s raised tenfold from 1e-8 until it exists (up to the caller's
+//! largest shift; beyond it the step is not taken and reported unfactored). Rattlers, outside H,
+//! step along their net force over the summed normal stiffness of their contacts. A backtracking
+//! line search on the merit imbalance + |p / P - 1| keeps the step that lowers it (full, half,
+//! quarter, ...); a step that lowers it at none of them is undone and reported, so the caller can
+//! relax further by FIRE and try again.
 
 use crate::linear::assemble::{
-    contacts, generalized_force, hessian_lower, number_dofs, stress_change,
+    contacts, generalized_force, hessian_lower, number_dofs, stress_change, Contact, Dofs,
 };
+use crate::linear::order;
+use crate::linear::solve::{Factor, Ordering};
 use crate::measure::{imbalance, stress_tensor};
 use crate::physics::ContactLaw;
 use crate::system::{Contacts, System};
 use crate::EngineError;
-use faer::linalg::solvers::Solve;
 use faer::sparse::{SparseColMat, Triplet};
-use faer::{Mat, Side};
+use faer::Mat;
 use nalgebra::{Matrix3, Vector3};
 
 /// The merit a Newton step lowers: imbalance plus the relative pressure error.
@@ -81,8 +82,10 @@ pub fn newton_step<L: ContactLaw>(
     let iso = Matrix3::identity();
     let zero = vec![0.0; n];
     let g = generalized_force(&cs, &dofs, &zero, &iso);
-    let Some((u, shift)) = factor_and_solve(n, hessian_lower(&cs, &dofs), [&f0, &g], max_shift)?
-    else {
+    let layout = order::layout(&sys.cell, &sys.pos);
+    let ordering = Ordering::auto(&dofs, &layout);
+    let system = (hessian_lower(&cs, &dofs), cs.as_slice(), &dofs, ordering);
+    let Some((u, shift)) = factor_and_solve(system, [&f0, &g], max_shift)? else {
         return Ok(NewtonStep {
             merit_before,
             merit_after: merit_before,
@@ -161,15 +164,24 @@ pub fn newton_step<L: ContactLaw>(
 /// The solutions for both right-hand sides and the shift that gave the factor.
 type Solved = ([Vec<f64>; 2], f64);
 
-/// Solve H x = b for both right-hand sides with one sparse Cholesky factor of H (lower triangle
-/// as triplets), shifting the diagonal by s D where the factor does not exist; returns the
-/// solutions and the shift s, or `None` where no shift up to `max_shift` (below 1) gives a factor.
+/// The Hessian's lower triangle as triplets, its contacts, unknowns and the factor's ordering.
+type Hessian<'a> = (
+    Vec<Triplet<usize, usize, f64>>,
+    &'a [Contact],
+    &'a Dofs,
+    Ordering<'a>,
+);
+
+/// Solve H x = b for both right-hand sides with one sparse Cholesky factor of H (in the exact
+/// solver's ordering: nested dissection from [`crate::linear::solve::DISSECTION_MIN`] unknowns),
+/// shifting the diagonal by s D where the factor does not exist; returns the solutions and the
+/// shift s, or `None` where no shift up to `max_shift` (below 1) gives a factor.
 fn factor_and_solve(
-    n: usize,
-    lower: Vec<Triplet<usize, usize, f64>>,
+    (lower, cs, dofs, ordering): Hessian,
     rhs: [&[f64]; 2],
     max_shift: f64,
 ) -> Result<Option<Solved>, EngineError> {
+    let n = dofs.len;
     if n == 0 {
         return Ok(Some(([Vec::new(), Vec::new()], 0.0)));
     }
@@ -186,7 +198,7 @@ fn factor_and_solve(
         let h = SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &trip).map_err(|e| {
             EngineError::Solve(format!("cannot assemble the stiffness matrix: {e:?}"))
         })?;
-        if let Ok(llt) = h.sp_cholesky(Side::Lower) {
+        if let Ok(llt) = Factor::try_new(&h, cs, dofs, ordering)? {
             let mut b = Mat::<f64>::from_fn(n, 2, |i, k| rhs[k][i]);
             llt.solve_in_place(b.as_mut());
             let x = std::array::from_fn(|k| (0..n).map(|i| b[(i, k)]).collect());

@@ -120,7 +120,7 @@ pub fn solve(cs: &[Contact], dofs: &Dofs, method: Method) -> Result<Solution, En
 }
 
 /// A sparse Cholesky factor L L^T of H (its symbolic structure and values).
-struct Factor {
+pub(crate) struct Factor {
     symbolic: SymbolicCholesky<usize>,
     values: Vec<f64>,
 }
@@ -133,13 +133,22 @@ impl Factor {
         dofs: &Dofs,
         ordering: Ordering,
     ) -> Result<Factor, EngineError> {
-        let not_pd = |e: &dyn std::fmt::Debug| {
+        Factor::try_new(h, cs, dofs, ordering)?.map_err(|e| {
             EngineError::Solve(format!(
                 "the stiffness matrix is not positive definite after removing rattlers, free \
                  rotations and global translation ({e:?}): the packing has a floppy mode or is \
                  not in equilibrium"
             ))
-        };
+        })
+    }
+
+    /// As [`Factor::new`], with a matrix that is not positive definite as the inner error.
+    pub(crate) fn try_new(
+        h: &SparseColMat<usize, f64>,
+        cs: &[Contact],
+        dofs: &Dofs,
+        ordering: Ordering,
+    ) -> Result<Result<Factor, faer::linalg::cholesky::llt::factor::LltError>, EngineError> {
         let n = h.nrows();
         let (fwd, inv) = match ordering {
             Ordering::Amd => (Vec::new(), Vec::new()),
@@ -179,22 +188,22 @@ impl Factor {
             symbolic.factorize_numeric_llt_scratch::<f64>(par, Default::default()),
         )
         .map_err(|_| oom())?;
-        symbolic
-            .factorize_numeric_llt(
-                &mut values,
-                h.rb(),
-                Side::Lower,
-                Default::default(),
-                par,
-                MemStack::new(&mut mem),
-                Default::default(),
-            )
-            .map_err(|e| not_pd(&e))?;
-        Ok(Factor { symbolic, values })
+        if let Err(e) = symbolic.factorize_numeric_llt(
+            &mut values,
+            h.rb(),
+            Side::Lower,
+            Default::default(),
+            par,
+            MemStack::new(&mut mem),
+            Default::default(),
+        ) {
+            return Ok(Err(e));
+        }
+        Ok(Ok(Factor { symbolic, values }))
     }
 
     /// Overwrite `b` with H^-1 b.
-    fn solve_in_place(&self, b: MatMut<'_, f64>) {
+    pub(crate) fn solve_in_place(&self, b: MatMut<'_, f64>) {
         let par = get_global_parallelism();
         let mut mem = MemBuffer::new(self.symbolic.solve_in_place_scratch::<f64>(b.ncols(), par));
         LltRef::new(&self.symbolic, &self.values).solve_in_place_with_conj(

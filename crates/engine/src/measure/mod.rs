@@ -10,16 +10,17 @@ pub mod survey;
 pub use stable_step::frictionless_dt_crit;
 
 use crate::physics::ContactLaw;
-use crate::system::{Contacts, System};
+use crate::system::{Contacts, PairGeometry, System};
 use nalgebra::Matrix3;
 
 /// The full (not symmetrised) Love-Weber stress tensor, Pa (in 2D over the cell's area, N/m),
 /// compression positive.
 pub fn stress_tensor<L: ContactLaw>(sys: &System, c: &Contacts<L>) -> Matrix3<f64> {
     let mut s = Matrix3::zeros();
+    let at = PairGeometry::new(sys);
     for (k, f) in c.pair_forces().enumerate() {
         if f.norm_squared() > 0.0 {
-            s += (-f) * sys.separation(k).transpose();
+            s += (-f) * at.separation_of(k).transpose();
         }
     }
     if sys.dim == 2 {

@@ -29,8 +29,10 @@ pub(super) struct Near {
 
 /// What the pair loop reads to find a pair's separation: positions, radii, the pairs, and the
 /// 27 image shifts `h n` (n in {-1, 0, 1}^3, the images a build gives), each computed exactly as
-/// `h * n` for a pair would be.
-pub(super) struct PairGeometry<'a> {
+/// `h * n` for a pair would be. Sums over pairs ([`crate::measure::stress_tensor`], the pressure
+/// of [`crate::dynamics::box_fire`]) read separations through it too: the bits of
+/// [`System::separation`] without its matrix product per pair.
+pub struct PairGeometry<'a> {
     pos: &'a [Vector3<f64>],
     radius: &'a [f64],
     pairs: &'a [Pair],
@@ -38,6 +40,7 @@ pub(super) struct PairGeometry<'a> {
 }
 
 impl<'a> PairGeometry<'a> {
+    /// The geometry of `sys` as it is now (positions, cell, list).
     pub fn new(sys: &'a System) -> Self {
         let h = *sys.cell.matrix();
         let shifts = std::array::from_fn(|s| {
@@ -54,13 +57,19 @@ impl<'a> PairGeometry<'a> {
 
     /// The separation `x_j + h n - x_i` of a list pair.
     #[inline(always)]
-    pub fn separation(&self, p: &Pair) -> Vector3<f64> {
+    pub(super) fn separation(&self, p: &Pair) -> Vector3<f64> {
         self.pos[p.j() as usize] + self.shifts[p.image_index()] - self.pos[p.i as usize]
+    }
+
+    /// The separation `x_j + h n - x_i` of list pair `k`: [`System::separation`]'s bits.
+    #[inline(always)]
+    pub fn separation_of(&self, k: usize) -> Vector3<f64> {
+        self.separation(&self.pairs[k])
     }
 
     /// Pair `k` when it touches (|d| < r_i + r_j).
     #[inline(always)]
-    pub fn touching(&self, k: usize) -> Option<Near> {
+    pub(super) fn touching(&self, k: usize) -> Option<Near> {
         let p = &self.pairs[k];
         let (i, j) = (p.i as usize, p.j() as usize);
         let d = self.separation(p);
@@ -130,25 +139,53 @@ pub(super) fn frictional<L: ContactLaw>(
         .sum()
 }
 
-/// The frictionless pair loop: per pair the normal force on i (zero for pairs apart).
-pub(super) fn frictionless<L: ContactLaw>(at: &PairGeometry<'_>, c: &mut Contacts<L>) {
+/// The frictionless pair loop: per pair the normal force on i (zero for pairs apart). With
+/// `VIRIAL` it returns the virial -sum f . d over the touching pairs, summed per work item and the
+/// items in order (the same bits on any thread count); without, 0 (and does no more work).
+pub(super) fn frictionless<L: ContactLaw, const VIRIAL: bool>(
+    at: &PairGeometry<'_>,
+    c: &mut Contacts<L>,
+) -> f64 {
     let law = &c.law;
-    c.normal_pair_force
-        .par_chunks_mut(PAIR_CHUNK)
-        .enumerate()
-        .for_each(|(chunk, f)| {
-            for (m, f) in f.iter_mut().enumerate() {
-                *f = match at.touching(chunk * PAIR_CHUNK + m) {
-                    Some(g) => {
-                        let dist = g.dist2.sqrt();
-                        let delta = g.ri + g.rj - dist;
-                        let r_star = g.ri * g.rj / (g.ri + g.rj);
-                        g.d * (-law.normal_force(delta, r_star) / dist)
-                    }
-                    None => Vector3::zeros(),
-                };
-            }
+    let chunks = c.normal_pair_force.par_chunks_mut(PAIR_CHUNK).enumerate();
+    if !VIRIAL {
+        chunks.for_each(|(chunk, f)| {
+            frictionless_chunk::<L, false>(at, law, chunk, f);
         });
+        return 0.0;
+    }
+    let parts: Vec<f64> = chunks
+        .map(|(chunk, f)| frictionless_chunk::<L, true>(at, law, chunk, f))
+        .collect();
+    parts.iter().sum()
+}
+
+/// One work item of [`frictionless`]: the forces of pairs `chunk * PAIR_CHUNK ..` into `f`, and
+/// with `VIRIAL` their virial.
+#[inline(always)]
+fn frictionless_chunk<L: ContactLaw, const VIRIAL: bool>(
+    at: &PairGeometry<'_>,
+    law: &L,
+    chunk: usize,
+    f: &mut [Vector3<f64>],
+) -> f64 {
+    let mut virial = 0.0;
+    for (m, f) in f.iter_mut().enumerate() {
+        *f = match at.touching(chunk * PAIR_CHUNK + m) {
+            Some(g) => {
+                let dist = g.dist2.sqrt();
+                let delta = g.ri + g.rj - dist;
+                let r_star = g.ri * g.rj / (g.ri + g.rj);
+                let force = g.d * (-law.normal_force(delta, r_star) / dist);
+                if VIRIAL {
+                    virial -= force.dot(&g.d);
+                }
+                force
+            }
+            None => Vector3::zeros(),
+        };
+    }
+    virial
 }
 
 /// Sum per-pair forces (and, for a frictional law, torques: each grain's lever is its radius
