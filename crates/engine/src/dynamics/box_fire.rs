@@ -27,39 +27,25 @@ use rayon::prelude::*;
 /// Elements per chunk of the deterministic parallel sums.
 const CHUNK: usize = 4096;
 
-/// A sum over `0..n` of `f`, in fixed chunks summed in order (the same bits on any thread count).
-fn sum(n: usize, f: impl Fn(usize) -> f64 + Sync) -> f64 {
-    let parts: Vec<f64> = (0..n.div_ceil(CHUNK))
-        .into_par_iter()
-        .map(|c| (c * CHUNK..((c + 1) * CHUNK).min(n)).map(&f).sum())
-        .collect();
-    parts.iter().sum()
-}
-
-/// Three sums over `0..n` of `f` in one pass, each in fixed chunks summed in order: the bits of
-/// three calls of [`sum`].
-fn sum3(n: usize, f: impl Fn(usize) -> [f64; 3] + Sync) -> [f64; 3] {
-    let parts: Vec<[f64; 3]> = (0..n.div_ceil(CHUNK))
-        .into_par_iter()
-        .map(|c| {
-            // -0.0: where `Iterator::sum` of f64 starts
-            let mut s = [-0.0; 3];
-            for i in c * CHUNK..((c + 1) * CHUNK).min(n) {
-                let v = f(i);
-                for (s, v) in s.iter_mut().zip(v) {
-                    *s += v;
-                }
-            }
-            s
-        })
-        .collect();
-    let mut s = [-0.0; 3];
-    for p in &parts {
-        for (s, v) in s.iter_mut().zip(p) {
+/// K sums over `0..n` of `f` in one pass, each in fixed chunks summed in order (the same bits on
+/// any thread count, and each the bits of `Iterator::sum` over a chunk, then over the chunks).
+fn sums<const K: usize>(n: usize, f: impl Fn(usize) -> [f64; K] + Sync) -> [f64; K] {
+    // -0.0: where `Iterator::sum` of f64 starts
+    let add = |mut s: [f64; K], v: [f64; K]| {
+        for (s, v) in s.iter_mut().zip(v) {
             *s += v;
         }
-    }
-    s
+        s
+    };
+    let parts: Vec<[f64; K]> = (0..n.div_ceil(CHUNK))
+        .into_par_iter()
+        .map(|c| {
+            (c * CHUNK..((c + 1) * CHUNK).min(n))
+                .map(&f)
+                .fold([-0.0; K], add)
+        })
+        .collect();
+    parts.into_iter().fold([-0.0; K], add)
 }
 
 /// The contacts' pressure (one third of the trace of the Love-Weber stress), Pa, compression
@@ -68,14 +54,15 @@ fn sum3(n: usize, f: impl Fn(usize) -> [f64; 3] + Sync) -> [f64; 3] {
 pub fn pressure<L: ContactLaw>(sys: &System, c: &Contacts<L>) -> f64 {
     let virial = c.virial.unwrap_or_else(|| {
         let at = PairGeometry::new(sys);
-        sum(c.pair_count(), |k| {
+        let [w] = sums(c.pair_count(), |k| {
             let f = c.pair_force(k);
             if f.norm_squared() > 0.0 {
-                -f.dot(&at.separation_of(k))
+                [-f.dot(&at.separation_of(k))]
             } else {
-                0.0
+                [0.0]
             }
-        })
+        });
+        w
     });
     virial / (3.0 * sys.cell.volume())
 }
@@ -169,7 +156,7 @@ impl BoxFire {
     ) -> Result<(), EngineError> {
         let fc = self.cell_force(sys);
         let (force, vel) = (&sys.force, &sys.vel);
-        let [power, v2, f2] = sum3(sys.len(), |i| {
+        let [power, v2, f2] = sums(sys.len(), |i| {
             let (f, v) = (&force[i], &vel[i]);
             [f.dot(v), v.norm_squared(), f.norm_squared()]
         });

@@ -84,8 +84,7 @@ pub fn newton_step<L: ContactLaw>(
     let g = generalized_force(&cs, &dofs, &zero, &iso);
     let layout = order::layout(&sys.cell, &sys.pos);
     let ordering = Ordering::auto(&dofs, &layout);
-    let system = (hessian_lower(&cs, &dofs), cs.as_slice(), &dofs, ordering);
-    let Some((u, shift)) = factor_and_solve(system, [&f0, &g], max_shift)? else {
+    let Some((u, shift)) = factor_and_solve((&cs, &dofs, ordering), [&f0, &g], max_shift)? else {
         return Ok(NewtonStep {
             merit_before,
             merit_after: merit_before,
@@ -164,24 +163,18 @@ pub fn newton_step<L: ContactLaw>(
 /// The solutions for both right-hand sides and the shift that gave the factor.
 type Solved = ([Vec<f64>; 2], f64);
 
-/// The Hessian's lower triangle as triplets, its contacts, unknowns and the factor's ordering.
-type Hessian<'a> = (
-    Vec<Triplet<usize, usize, f64>>,
-    &'a [Contact],
-    &'a Dofs,
-    Ordering<'a>,
-);
-
-/// Solve H x = b for both right-hand sides with one sparse Cholesky factor of H (in the exact
-/// solver's ordering: nested dissection from [`crate::linear::solve::DISSECTION_MIN`] unknowns),
-/// shifting the diagonal by s D where the factor does not exist; returns the solutions and the
-/// shift s, or `None` where no shift up to `max_shift` (below 1) gives a factor.
+/// Solve H x = b for both right-hand sides with one sparse Cholesky factor of H, the Hessian of
+/// the contacts `cs` over the unknowns `dofs`, in `ordering` (the exact solver's: nested dissection
+/// from [`crate::linear::solve::DISSECTION_MIN`] unknowns), shifting the diagonal by s D where the
+/// factor does not exist; returns the solutions and the shift s, or `None` where no shift up to
+/// `max_shift` (below 1) gives a factor.
 fn factor_and_solve(
-    (lower, cs, dofs, ordering): Hessian,
+    (cs, dofs, ordering): (&[Contact], &Dofs, Ordering),
     rhs: [&[f64]; 2],
     max_shift: f64,
 ) -> Result<Option<Solved>, EngineError> {
     let n = dofs.len;
+    let lower = hessian_lower(cs, dofs);
     if n == 0 {
         return Ok(Some(([Vec::new(), Vec::new()], 0.0)));
     }
