@@ -11,7 +11,10 @@
 //! or singular Hessian: a contact about to open, a floppy mode) the factor is taken of H + s D, D
 //! the diagonal of H, with the shift s raised tenfold from 1e-8 until it exists (up to the caller's
 //! largest shift; beyond it the step is not taken and reported unfactored). Rattlers, outside H,
-//! step along their net force over the summed normal stiffness of their contacts. A backtracking
+//! carry no force at a frictionless equilibrium: each steps along its net force clear of its
+//! contacts, and the others balance without those contacts (a rattler stepping by its force over
+//! its stiffness leaves a third of a Hertz overlap each step, and its neighbours that force: a
+//! linear tail that stalled Newton near imbalance 1e-9 at N = 10^4). A backtracking
 //! line search on the merit imbalance + |p / P - 1| keeps the step that lowers it (full, half,
 //! quarter, ...); a step that lowers it at none of them is undone and reported, so the caller can
 //! relax further by FIRE and try again.
@@ -73,10 +76,19 @@ pub fn newton_step<L: ContactLaw>(
     let cs = contacts(sys, c);
     let dofs = number_dofs(sys.len(), &cs, false);
     let n = dofs.len;
+    let out = rattlers_out(sys, &cs, &dofs);
+    // the forces the unknowns must balance: those of the contacts the rattlers leave are gone
+    let mut force = sys.force.clone();
+    let mut p_left = 0.0;
+    for (ct, _) in cs.iter().zip(&out.opens).filter(|(_, o)| **o) {
+        force[ct.i] += ct.n * ct.f_n;
+        force[ct.j] -= ct.n * ct.f_n;
+        p_left += ct.f_n * ct.d.norm();
+    }
     let mut f0 = vec![0.0; n];
     for (g, t) in dofs.trans.iter().enumerate() {
         if let Some(t) = *t {
-            f0[t..t + 3].copy_from_slice(sys.force[g].as_slice());
+            f0[t..t + 3].copy_from_slice(force[g].as_slice());
         }
     }
     let iso = Matrix3::identity();
@@ -100,7 +112,7 @@ pub fn newton_step<L: ContactLaw>(
     let p_of = |q: &[f64], e: &Matrix3<f64>| {
         stress_change(&cs, &dofs, q, e, &sigma, volume, false).trace() / 3.0
     };
-    let p0 = sigma.trace() / 3.0;
+    let p0 = sigma.trace() / 3.0 - p_left / (3.0 * volume);
     let from_u1 = p_of(&u[0], &Matrix3::zeros());
     let per_strain = p_of(&u[1], &iso);
     let strain = if per_strain != 0.0 {
@@ -108,19 +120,10 @@ pub fn newton_step<L: ContactLaw>(
     } else {
         0.0
     };
-    // a rattler steps along its net force over the summed normal stiffness of its contacts
-    // (exactly out of a single linear contact), so its contacts open as the others balance
-    let mut k_sum = vec![0.0; sys.len()];
-    for ct in &cs {
-        let k = ct.n.dot(&(ct.k_normal * ct.n));
-        k_sum[ct.i] += k;
-        k_sum[ct.j] += k;
-    }
     let step: Vec<Vector3<f64>> = (0..sys.len())
         .map(|i| match dofs.trans[i] {
             Some(t) => Vector3::from_fn(|a, _| u[0][t + a] + strain * u[1][t + a]),
-            None if dofs.rattler[i] && k_sum[i] > 0.0 => sys.force[i] / k_sum[i],
-            None => Vector3::zeros(),
+            None => out.step[i],
         })
         .collect();
     let (pos0, cell0) = (sys.pos.clone(), sys.cell);
@@ -158,6 +161,63 @@ pub fn newton_step<L: ContactLaw>(
         unknowns: n,
         strain,
     })
+}
+
+/// How far past its farthest contact a rattler steps out: to a gap as wide as that overlap.
+const RATTLER_CLEARANCE: f64 = 2.0;
+
+/// A rattler steps out only where each of its contacts opens at least this fast along its force
+/// (cosine of the angle between the force and the contact's outward normal), so the step is at
+/// most `RATTLER_CLEARANCE` / `RATTLER_MIN_RATE` times its deepest overlap.
+const RATTLER_MIN_RATE: f64 = 0.05;
+
+/// The rattlers' steps and which contacts they leave.
+struct RattlersOut {
+    /// Each grain's step (zero but for rattlers).
+    step: Vec<Vector3<f64>>,
+    /// Per contact (in the order of the contacts): whether a rattler steps out of it.
+    opens: Vec<bool>,
+}
+
+/// A frictionless static packing's rattlers carry no force, so each rattler steps along its net
+/// force out of all its contacts (`RATTLER_CLEARANCE` times the length that opens the farthest,
+/// to first order) and the others balance without those contacts; a rattler whose net force
+/// would press it deeper into one of its contacts, or open one only at a grazing angle, steps
+/// along that force over the summed normal stiffness of its contacts instead, and keeps them.
+fn rattlers_out(sys: &System, cs: &[Contact], dofs: &Dofs) -> RattlersOut {
+    let n = sys.len();
+    let (mut open_at, mut stays, mut k_sum) = (vec![0.0_f64; n], vec![false; n], vec![0.0; n]);
+    for ct in cs {
+        let overlap = sys.radius[ct.i] + sys.radius[ct.j] - ct.d.norm();
+        // moving i by v changes the overlap by +v.n, moving j by -v.n
+        for (g, sign) in [(ct.i, 1.0), (ct.j, -1.0)] {
+            if !dofs.rattler[g] {
+                continue;
+            }
+            k_sum[g] += ct.n.dot(&(ct.k_normal * ct.n));
+            let f = sys.force[g];
+            let rate = sign * f.dot(&ct.n) / f.norm();
+            if rate < -RATTLER_MIN_RATE {
+                open_at[g] = open_at[g].max(overlap / -rate);
+            } else {
+                stays[g] = true;
+            }
+        }
+    }
+    let leaves = |g: usize| dofs.rattler[g] && !stays[g] && open_at[g] > 0.0;
+    let step = (0..n)
+        .map(|g| {
+            if leaves(g) {
+                sys.force[g].normalize() * (RATTLER_CLEARANCE * open_at[g])
+            } else if dofs.rattler[g] && k_sum[g] > 0.0 {
+                sys.force[g] / k_sum[g]
+            } else {
+                Vector3::zeros()
+            }
+        })
+        .collect();
+    let opens = cs.iter().map(|ct| leaves(ct.i) || leaves(ct.j)).collect();
+    RattlersOut { step, opens }
 }
 
 /// The solutions for both right-hand sides and the shift that gave the factor.
@@ -246,5 +306,54 @@ mod tests {
         let p_now = stress_tensor(&sys, &c).trace() / 3.0;
         assert!((p_now / target - 1.0).abs() < 1e-11);
         assert!(imbalance(&sys, &c) < 1e-11);
+    }
+
+    #[test]
+    fn a_rattler_pressed_on_one_grain_steps_clear_and_newton_stays_quadratic() {
+        // a small grain in an octahedral hole of the crystal, moved towards one neighbour until
+        // it overlaps it as the crystal's own contacts overlap (one contact: a rattler); at a
+        // frictionless equilibrium it carries no force. Stepping along its force over its
+        // stiffness (2/3 of a Hertz overlap) would leave a third of the overlap each step, a
+        // linear tail of ~14 steps to 1e-11
+        let r = 1e-4;
+        let mut p = fcc(2, r, 1e-3);
+        for (i, x) in p.pos.iter_mut().enumerate() {
+            x.y += 2e-8 * (0.7 * i as f64).cos();
+        }
+        let half_a = 2f64.sqrt() * r * (1.0 - 1e-3);
+        let site = p.pos[0] + Vector3::new(half_a, 0.0, 0.0);
+        let rho = 0.4 * r;
+        let overlap = 2e-3 * r;
+        p.pos
+            .push(site + Vector3::new(half_a - r - rho + overlap, 0.0, 0.0));
+        p.radius.push(rho);
+        p.ids.push(p.ids.iter().max().unwrap() + 1);
+        let m = Material::default();
+        let mut sys = System::from_packing(&p, &m, 1e-5);
+        let mut c = Contacts::new(Hertz::from_material(&m));
+        sys.compute_forces(&mut c, 0.0, false);
+        let rattler = sys.len() - 1;
+        assert_eq!(
+            sys.touching(&c)
+                .filter(|t| t.j == rattler || t.i == rattler)
+                .count(),
+            1
+        );
+        let target = 1.5 * stress_tensor(&sys, &c).trace() / 3.0;
+        let mut merits = vec![merit(&sys, &c, target)];
+        while *merits.last().unwrap() > 1e-11 {
+            let s = newton_step(&mut sys, &mut c, target, 1.0).unwrap();
+            assert_eq!((s.length, s.shift), (1.0, 0.0), "{s:?}");
+            merits.push(s.merit_after);
+            assert!(merits.len() < 7, "merits {merits:?}");
+        }
+        assert_eq!(sys.force[rattler], Vector3::zeros(), "merits {merits:?}");
+        // quadratic down to the rounding floor, eps L / delta ~ 1e-12 here
+        for w in merits.windows(2).skip(1) {
+            assert!(
+                w[1] < 10.0 * w[0] * w[0] || w[1] < 1e-12,
+                "merits {merits:?}"
+            );
+        }
     }
 }
