@@ -76,20 +76,25 @@ pub fn newton_step<L: ContactLaw>(
     let cs = contacts(sys, c);
     let dofs = number_dofs(sys.len(), &cs, false);
     let n = dofs.len;
-    let out = rattlers_out(sys, &cs, &dofs);
-    // the forces the unknowns must balance: those of the contacts the rattlers leave are gone
-    let mut force = sys.force.clone();
-    let mut p_left = 0.0;
-    for (ct, _) in cs.iter().zip(&out.opens).filter(|(_, o)| **o) {
-        force[ct.i] += ct.n * ct.f_n;
-        force[ct.j] -= ct.n * ct.f_n;
-        p_left += ct.f_n * ct.d.norm();
-    }
     let mut f0 = vec![0.0; n];
     for (g, t) in dofs.trans.iter().enumerate() {
         if let Some(t) = *t {
-            f0[t..t + 3].copy_from_slice(force[g].as_slice());
+            f0[t..t + 3].copy_from_slice(sys.force[g].as_slice());
         }
+    }
+    // the forces the unknowns must balance: those of the contacts the rattlers leave are gone
+    let out = rattlers_out(sys, &cs, &dofs);
+    let mut p_left = 0.0;
+    for (ct, _) in cs.iter().zip(&out.opens).filter(|(_, o)| **o) {
+        for (g, f) in [(ct.i, ct.n * ct.f_n), (ct.j, -(ct.n * ct.f_n))] {
+            if let Some(t) = dofs.trans[g] {
+                f0[t..t + 3]
+                    .iter_mut()
+                    .zip(f.iter())
+                    .for_each(|(x, y)| *x += y);
+            }
+        }
+        p_left += ct.f_n * ct.d.norm();
     }
     let iso = Matrix3::identity();
     let zero = vec![0.0; n];
