@@ -17,9 +17,14 @@
 //! each part) is the stage's `detail`, copied into the final packing's metadata as `minimize`.
 //! Where Newton stalls within `FLOOR_MARGIN` of the imbalance that rounding of the positions alone
 //! gives (`rounding_floor`, about 1e-10 at 1 kPa), the stage ends there and records the floor.
+//! The stage counts as balanced only where the packing read back from its file (positions moved
+//! by about eps L in the wraps on the way) is too. The neighbour list's skin follows the rate of
+//! its rebuilds (`super::skin`: up to four times the stage's own while the gas jams, the stage's
+//! own at the target).
 //! The stage writes no checkpoints: a killed run resumes at the start of the stage.
 
 use super::progress::{say, show};
+use super::skin::SkinControl;
 use super::state::{guard, over_budget, step_for, time_step, watch, CHECK_EVERY};
 use super::PrepareJob;
 use crate::dynamics::box_fire::BoxFire;
@@ -86,8 +91,11 @@ pub(super) struct MinimizeDetail {
     fire_s: f64,
     /// Seconds in Newton.
     newton_s: f64,
-    /// Where the stage stopped above `tol_imbalance` at the rounding floor: the floor's estimate.
+    /// Where the stage stopped at the rounding floor, here or as read back short of
+    /// `tol_imbalance`: the floor's estimate.
     rounding_floor: Option<f64>,
+    /// The widest neighbour-list skin the stage used, as a multiple of its own (`super::skin`).
+    widest_skin: f64,
 }
 
 /// A Newton stall this many times the rounding floor or closer ends the stage.
@@ -100,6 +108,15 @@ fn rounding_floor(sys: &System, w: &super::state::Watch) -> f64 {
     let l = (0..3).map(|k| h.column(k).norm()).fold(0.0, f64::max);
     let d = 2.0 * sys.radius.iter().sum::<f64>() / sys.len() as f64;
     f64::EPSILON * l / (w.overlap_ratio * d)
+}
+
+/// The imbalance is below `tol` here and in the packing as it will be read back from its file
+/// ([`super::record::read_back`]: its positions differ by about eps L).
+fn balanced(job: &PrepareJob, sys: &System, c: &Contacts<Hertz>, tol: f64) -> bool {
+    imbalance(sys, c) < tol && {
+        let (back, c) = super::record::read_back(job, sys);
+        imbalance(&back, &c) < tol
+    }
 }
 
 /// The relative pressure error.
@@ -115,8 +132,10 @@ pub(super) fn minimize(
 ) -> anyhow::Result<(u64, MinimizeDetail)> {
     let mut d = MinimizeDetail {
         levels: levels(job),
+        widest_skin: 1.0,
         ..Default::default()
     };
+    let mut skin = SkinControl::new(sys, 0);
     say(
         job,
         format!(
@@ -129,9 +148,10 @@ pub(super) fn minimize(
     let levels = d.levels.clone();
     let (above, target) = levels.split_at(levels.len() - 1);
     for &p in above {
-        relax_box(job, sys, c, (p, LEVEL_TOL, LEVEL_TOL), &mut d)?;
+        relax_box(job, (sys, c, &mut skin), (p, LEVEL_TOL, LEVEL_TOL), &mut d)?;
     }
-    settle(job, sys, c, target[0], &mut d)?;
+    settle(job, (sys, c, &mut skin), target[0], &mut d)?;
+    skin.restore(sys);
     sys.vel.iter_mut().for_each(|v| v.fill(0.0));
     Ok((d.fire_steps + d.newton.len() as u64, d))
 }
@@ -158,19 +178,23 @@ fn levels(job: &PrepareJob) -> Vec<f64> {
 /// tries again; a stall at the rounding floor ends the stage.
 fn settle(
     job: &PrepareJob,
-    sys: &mut System,
-    c: &mut Contacts<Hertz>,
+    (sys, c, skin): (&mut System, &mut Contacts<Hertz>, &mut SkinControl),
     p: f64,
     d: &mut MinimizeDetail,
 ) -> anyhow::Result<()> {
     let s = &job.settings;
     let tol = (s.tol_imbalance, s.tol_pressure);
     let done = |sys: &System, c: &Contacts<Hertz>, q: f64| {
-        imbalance(sys, c) < tol.0 && pressure_error(q, p) < tol.1
+        pressure_error(q, p) < tol.1 && balanced(job, sys, c, tol.0)
     };
     let mut handoff = FIRST_HANDOFF;
     loop {
-        relax_box(job, sys, c, (p, handoff.max(tol.0), handoff.max(tol.1)), d)?;
+        relax_box(
+            job,
+            (&mut *sys, &mut *c, &mut *skin),
+            (p, handoff.max(tol.0), handoff.max(tol.1)),
+            d,
+        )?;
         if done(sys, c, crate::dynamics::box_fire::pressure(sys, c)) {
             return Ok(());
         }
@@ -189,7 +213,8 @@ fn settle(
                 job,
                 format!(
                     "imbalance {:.2e} is at the rounding floor {floor:.1e} (eps L / mean \
-                     overlap): stopping above tol_imbalance {:e}",
+                     overlap): stopping short of tol_imbalance {:e} (here or in the packing read \
+                     back from its file)",
                     w.imbalance, tol.0
                 ),
             );
@@ -236,7 +261,7 @@ fn newton_try(
             ),
         );
         let p = crate::dynamics::box_fire::pressure(sys, c);
-        if imbalance(sys, c) < tol.0 && pressure_error(p, target) < tol.1 {
+        if pressure_error(p, target) < tol.1 && balanced(job, sys, c, tol.0) {
             return Ok(true);
         }
         if step.length == 0.0 || step.merit_after > SLOW * step.merit_before {
@@ -248,11 +273,11 @@ fn newton_try(
 
 /// FIRE 2.0 with the cell from rest at pressure `p` until the imbalance is below `tol` and the
 /// relative pressure error below `tol_p`, reported; FIRE's largest step follows the stable limit
-/// of the current stiffest contact, as in the FIRE method's stage.
+/// of the current stiffest contact, as in the FIRE method's stage, and the neighbour list's skin
+/// the rate of its rebuilds (`skin`).
 fn relax_box(
     job: &PrepareJob,
-    sys: &mut System,
-    c: &mut Contacts<Hertz>,
+    (sys, c, skin): (&mut System, &mut Contacts<Hertz>, &mut SkinControl),
     (p, tol, tol_p): (f64, f64, f64),
     d: &mut MinimizeDetail,
 ) -> anyhow::Result<()> {
@@ -281,6 +306,16 @@ fn relax_box(
         }
         d.fire_steps += CHECK_EVERY;
         guard(sys, d.fire_steps)?;
+        if let Some((growth, why)) = skin.update(sys, d.fire_steps) {
+            d.widest_skin = d.widest_skin.max(growth);
+            say(
+                job,
+                format!(
+                    "FIRE step {}: neighbour skin {growth} x the stage's ({why})",
+                    d.fire_steps
+                ),
+            );
+        }
         if d.fire_steps.is_multiple_of(BEAT_STEPS) {
             let w = watch(sys, c);
             show(job, d.fire_steps, &w);

@@ -37,6 +37,7 @@ mod plane;
 mod progress;
 mod record;
 mod settings;
+mod skin;
 mod state;
 
 pub use record::StageRecord;

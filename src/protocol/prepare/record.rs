@@ -5,7 +5,8 @@ use super::state::{law, loaded};
 use super::{Method, PrepareJob};
 use crate::io::{Packing, PackingFile};
 use crate::measure;
-use crate::system::System;
+use crate::physics::Hertz;
+use crate::system::{Contacts, System};
 use anyhow::anyhow;
 use serde::{Deserialize, Serialize};
 use serde_json::{json, Map};
@@ -45,10 +46,7 @@ pub(super) fn finish_stage(
     path: &Path,
 ) -> anyhow::Result<(Packing, StageRecord)> {
     let (name, steps, wall_s, detail) = run;
-    let mut sys = sys.clone();
-    let mut c = law(job);
-    sys.vel.iter_mut().for_each(|v| v.fill(0.0));
-    sys.compute_forces(&mut c, 0.0, false);
+    let (sys, c) = at_rest(job, sys);
     let snap = measure::snapshot(&sys, &c);
     let rec = StageRecord {
         name: name.to_string(),
@@ -69,6 +67,27 @@ pub(super) fn finish_stage(
         .map_err(|e| anyhow!("{}: {e}", path.display()))?;
     let back = Packing::read(path)?;
     Ok((back, rec))
+}
+
+/// A copy of `sys` stopped, with its forces re-evaluated on a fresh list (as a stage file records
+/// it).
+fn at_rest(job: &PrepareJob, sys: &System) -> (System, Contacts<Hertz>) {
+    let mut sys = sys.clone();
+    let mut c = law(job);
+    sys.vel.iter_mut().for_each(|v| v.fill(0.0));
+    sys.compute_forces(&mut c, 0.0, false);
+    (sys, c)
+}
+
+/// `sys` as the final packing will be read back from its stage file (written as [`finish_stage`]
+/// writes it, loaded as [`final_packing`] loads it). Each wrap of the positions into the cell on
+/// the way (a round trip through fractional coordinates) moves them by about eps L, which near
+/// jamming moves the imbalance: a 10^4-grain packing at 0.1 MPa balanced to 7.3e-11 read back at
+/// 1.19e-10.
+pub(super) fn read_back(job: &PrepareJob, sys: &System) -> (System, Contacts<Hertz>) {
+    let (sys, _) = at_rest(job, sys);
+    let (back, c, _) = loaded(job, &sys.to_packing(Map::new()));
+    (back, c)
 }
 
 /// The final packing with its sidecar: protocol, measured state and stages.

@@ -79,6 +79,8 @@ pub struct NeighborList {
     pub adjacency: Vec<u32>,
     ref_pos: Vec<Vector3<f64>>,
     ref_h: Matrix3<f64>,
+    /// The skin changed since the build: the next test rebuilds.
+    stale: bool,
     /// Number of builds so far.
     pub builds: u64,
 }
@@ -94,6 +96,7 @@ impl NeighborList {
             adjacency: Vec::new(),
             ref_pos: Vec::new(),
             ref_h: *cell.matrix(),
+            stale: false,
             builds: 0,
         };
         nl.rebuild(pos, radius, cell);
@@ -103,6 +106,9 @@ impl NeighborList {
     /// True when some pair may have come within contact since the last build: twice the largest
     /// grain displacement plus the largest change of an image shift exceeds the skin.
     pub fn needs_rebuild(&self, pos: &[Vector3<f64>], cell: &Cell) -> bool {
+        if self.stale {
+            return true;
+        }
         let max_d2 = pos
             .par_iter()
             .zip(self.ref_pos.par_iter())
@@ -110,6 +116,13 @@ impl NeighborList {
             .reduce(|| 0.0, f64::max);
         let dh = (cell.matrix() - self.ref_h).norm() * 3f64.sqrt();
         2.0 * max_d2.sqrt() + dh > self.skin
+    }
+
+    /// Change the skin (m); the next [`NeighborList::needs_rebuild`] asks for a build with it
+    /// (a list built with a smaller skin misses pairs the larger one allows for).
+    pub fn set_skin(&mut self, skin: f64) {
+        self.skin = skin;
+        self.stale = true;
     }
 
     /// Rebuild from wrapped positions.
@@ -205,6 +218,7 @@ impl NeighborList {
         self.ref_pos.clear();
         self.ref_pos.extend_from_slice(pos);
         self.ref_h = h;
+        self.stale = false;
         self.builds += 1;
     }
 
@@ -287,5 +301,28 @@ mod tests {
                 assert!(as_j.iter().all(|&k| nl.pairs[k as usize].j() as usize == g));
             }
         }
+    }
+
+    #[test]
+    fn a_new_skin_rebuilds_the_list_at_the_next_test_and_the_build_uses_it() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let cell =
+            Cell::from_vectors([[6.0, 0.0, 0.0], [0.3, 6.0, 0.0], [0.0, -0.2, 6.0]]).unwrap();
+        let r: Vec<f64> = (0..150).map(|_| rng.gen_range(0.4..0.6)).collect();
+        let pos: Vec<Vector3<f64>> = (0..150)
+            .map(|_| cell.to_cart(&Vector3::new(rng.gen(), rng.gen(), rng.gen())))
+            .collect();
+        let mut nl = NeighborList::build(&pos, &r, &cell, 0.1);
+        assert!(!nl.needs_rebuild(&pos, &cell));
+        // nothing moved, yet a wider skin must rebuild: the list lacks the pairs it allows for
+        nl.set_skin(0.4);
+        assert!(nl.needs_rebuild(&pos, &cell));
+        nl.rebuild(&pos, &r, &cell);
+        assert!(!nl.needs_rebuild(&pos, &cell));
+        let mut got: Vec<_> = nl.pairs.iter().map(|p| (p.i, p.j(), p.image())).collect();
+        got.sort();
+        let want = brute(&pos, &r, &cell, 0.4);
+        assert!(want.len() > brute(&pos, &r, &cell, 0.1).len());
+        assert_eq!(got, want);
     }
 }
