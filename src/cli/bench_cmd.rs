@@ -9,6 +9,7 @@ use crate::harness::bench::{
     bench_side_by_side, scene_for, BenchReport, BenchSettings, Measured, Reload,
 };
 use crate::harness::bench_prepare::METHOD;
+use crate::io::unchanged::Unchanged;
 use crate::io::{read_any, InputError};
 use crate::io::{write_atomic, Packing, PackingFile};
 use crate::material::Material;
@@ -242,13 +243,22 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
     let (packing, job, reload): (_, _, Reload) = match given {
         Some((p, path)) => {
             let options = a.codes.format.options()?;
-            (p, None, Box::new(move || Ok(read_any(&path, &options)?)))
+            let file = Unchanged::new(&path)?;
+            (
+                p,
+                None,
+                Box::new(move || file.read(|f| Ok(read_any(f, &options)?))),
+            )
         }
         None => {
             let job = default_job(a.n, physics.material, &a.out);
-            let file = job.dir.join("packing.csv");
             let p = default_packing(&job)?;
-            (p, Some(job), Box::new(move || Ok(Packing::read(&file)?)))
+            let file = Unchanged::new(&job.dir.join("packing.csv"))?;
+            (
+                p,
+                Some(job),
+                Box::new(move || file.read(|f| Ok(Packing::read(f)?))),
+            )
         }
     };
     if job.is_none() && a.stages.contains(&Stage::Prepare) {

@@ -1,6 +1,6 @@
 //! Files at the edges: the packing formats (crossdem's and the codes'), atomic writes, the
-//! output-folder lock, results reused by fingerprint and input
-//! errors that name their place.
+//! output-folder lock, results reused by fingerprint, files held unchanged between reads and
+//! input errors that name their place.
 
 pub mod atomic;
 pub mod dump;
@@ -11,6 +11,7 @@ pub mod packing;
 pub mod physics;
 pub mod plane;
 pub mod reuse;
+pub mod unchanged;
 
 pub use atomic::write_atomic;
 pub use error::InputError;
