@@ -132,7 +132,6 @@ pub(super) fn minimize(
 ) -> anyhow::Result<(u64, MinimizeDetail)> {
     let mut d = MinimizeDetail {
         levels: levels(job),
-        widest_skin: 1.0,
         ..Default::default()
     };
     let mut skin = SkinControl::new(sys, 0);
@@ -151,6 +150,7 @@ pub(super) fn minimize(
         relax_box(job, (sys, c, &mut skin), (p, LEVEL_TOL, LEVEL_TOL), &mut d)?;
     }
     settle(job, (sys, c, &mut skin), target[0], &mut d)?;
+    d.widest_skin = skin.widest();
     skin.restore(sys);
     sys.vel.iter_mut().for_each(|v| v.fill(0.0));
     Ok((d.fire_steps + d.newton.len() as u64, d))
@@ -307,7 +307,6 @@ fn relax_box(
         d.fire_steps += CHECK_EVERY;
         guard(sys, d.fire_steps)?;
         if let Some((growth, why)) = skin.update(sys, d.fire_steps) {
-            d.widest_skin = d.widest_skin.max(growth);
             say(
                 job,
                 format!(

@@ -20,12 +20,14 @@ const MIN_INTERVAL: u64 = 15;
 /// The widest skin, as a multiple of the stage's own.
 const MAX_GROWTH: f64 = 4.0;
 
-/// The skin rule's state: the stage's own skin and the counts at the start of the window.
+/// The skin rule's state: the stage's own skin, the counts at the start of the window and the
+/// widest skin so far (a multiple of the stage's own).
 #[derive(Debug, Clone, Copy)]
 pub(super) struct SkinControl {
     base: f64,
     window_steps: u64,
     window_builds: u64,
+    widest: f64,
 }
 
 impl SkinControl {
@@ -35,7 +37,13 @@ impl SkinControl {
             base: sys.nl.skin,
             window_steps: steps,
             window_builds: sys.nl.builds,
+            widest: 1.0,
         }
+    }
+
+    /// The widest skin the rule has used, as a multiple of the stage's own.
+    pub(super) fn widest(&self) -> f64 {
+        self.widest
     }
 
     /// At step `steps`: at the end of a window, widen or narrow the skin by the window's rebuild
@@ -64,7 +72,11 @@ impl SkinControl {
             sys.nl.set_skin(*new);
         }
         self.window_builds = sys.nl.builds;
-        change.map(|(new, why)| (new / self.base, why))
+        let change = change.map(|(new, why)| (new / self.base, why));
+        if let Some((growth, _)) = &change {
+            self.widest = self.widest.max(*growth);
+        }
+        change
     }
 
     /// Back to the stage's own skin (the list rebuilds at the next force evaluation if it differs).
@@ -103,5 +115,6 @@ mod tests {
         assert_eq!(rule.update(&mut sys, 1200).map(|c| c.0), Some(1.0));
         assert_eq!(rule.update(&mut sys, 1400), None);
         assert_eq!(sys.nl.skin, 1e-5);
+        assert_eq!(rule.widest(), 4.0);
     }
 }
